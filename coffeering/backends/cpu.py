@@ -1,0 +1,672 @@
+"""CPU backend: ``numba.njit(parallel=True)`` loop shells over the physics of
+:mod:`coffeering.physics`.
+
+Neighbour search
+----------------
+Cell-linked lists rebuilt every step by a stable counting sort (O(N) memory: a cell index per
+particle, a start offset per cell).  The particle arrays are reordered by cell, so the
+neighbours of a particle sit together in memory.
+
+The smoothing length follows the density (h = eps_k (m/rho)^(1/d)), so vapour particles carry
+an h several times the liquid's, and the long range doubles it again.  The cells are sized
+for the *smallest* short-range support (2 h_min) and each cell records the largest h it holds.
+A pass needs the pair (a, b) when r_ab < B(h_a, h_b), a bound linear in the two lengths
+(short range: h_a + h_b = 2 h_ab; adaptive long range: 2 H_ab; fixed: 2 H).
+Particle a visits a cell only if the gap between a and the cell's box is below
+B(h_a, h_max(cell)): a liquid particle deep in the drop scans the few liquid cells around it
+and only reaches out to a distant cell when that cell holds a large-h vapour particle that can
+touch it.  Every pair is then evaluated at its own h_ab (and H_ab), so all sums are symmetric
+and momentum is conserved to round-off.
+
+Periodic axes use the minimum image per pair; the cell gap on a periodic axis is the smallest
+over the images, and an axis whose stencil would wrap is scanned once, cell by cell, so no
+pair is ever counted twice.  The reach must stay below half the box on periodic axes
+(checked by :meth:`CPUBackend.check_reach`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+from ..physics import params as P
+from ..physics.compile import compile_physics
+
+phys = compile_physics(njit(cache=False), "cpu")
+
+#: Per-pass pair bounds (k1, k2, c0): the pass needs (a, b) when r < k1 h_a + k2 h_b + c0.
+SHORT_BOUND = (1.0, 1.0, 0.0)
+
+
+def long_bound(mode: int, factor: float, length: float) -> tuple[float, float, float]:
+    """Linear upper bound of 2 H_ab in (h_a, h_b) for each long-range mode."""
+    if mode == P.LR_ADAPTIVE:
+        return (factor, factor, 0.0)
+    return (0.0, 0.0, 2.0 * length)
+
+
+# --------------------------------------------------------------------------------------
+# cells
+# --------------------------------------------------------------------------------------
+@njit(parallel=True, cache=True)
+def _cell_ids(n, pos, lo, csize, ncell, cell_id):
+    for i in prange(n):
+        c = 0
+        stride = 1
+        for d in range(3):
+            k = int(math.floor((pos[d, i] - lo[d]) / csize[d]))
+            if k < 0:
+                k = 0
+            elif k >= ncell[d]:
+                k = ncell[d] - 1
+            c += k * stride
+            stride *= ncell[d]
+        cell_id[i] = c
+
+
+@njit(cache=True)
+def _counting_sort(n, cell_id, ncells, cell_start, order):
+    """Stable counting sort of particles by cell: cell_start[c]..cell_start[c+1] index ``order``."""
+    for c in range(ncells + 1):
+        cell_start[c] = 0
+    for i in range(n):
+        cell_start[cell_id[i] + 1] += 1
+    for c in range(ncells):
+        cell_start[c + 1] += cell_start[c]
+    fill = cell_start[:ncells].copy()
+    for i in range(n):
+        c = cell_id[i]
+        order[fill[c]] = i
+        fill[c] += 1
+
+
+@njit(parallel=True, cache=True)
+def _cell_hmax(ncells, cell_start, h, hmax):
+    for c in prange(ncells):
+        m = 0.0
+        for j in range(cell_start[c], cell_start[c + 1]):
+            if h[j] > m:
+                m = h[j]
+        hmax[c] = m
+
+
+@njit(inline="always")
+def _axis_gap(o, f, c):
+    """Gap along one axis between a point at offset f inside its cell and the cell o cells away."""
+    if o > 0:
+        return o * c - f
+    if o < 0:
+        return f - (o + 1) * c
+    return 0.0
+
+
+@njit(inline="always")
+def _bound(ha, hb, k1, k2, c0, l1, l2, e0):
+    b1 = k1 * ha + k2 * hb + c0
+    b2 = l1 * ha + l2 * hb + e0
+    return b1 if b1 > b2 else b2
+
+
+@njit
+def _stencil(xa, ya, za, ha, k1, k2, c0, l1, l2, e0, hmax_all, lo, length, periodic, csize, ncell,
+             cell_start, hmax, axt, axg, nax, cbuf):
+    """Fill cbuf with the cells particle a must scan; return their count (see module doc)."""
+    reach = _bound(ha, hmax_all, k1, k2, c0, l1, l2, e0)
+    xs = (xa, ya, za)
+    for d in range(3):
+        n = ncell[d]
+        c = csize[d]
+        k = int(math.floor((xs[d] - lo[d]) / c))
+        if k < 0:
+            k = 0
+        elif k >= n:
+            k = n - 1
+        f = xs[d] - lo[d] - k * c
+        L = int(reach / c) + 1
+        cnt = 0
+        if periodic[d] and 2 * L + 1 >= n:
+            for t in range(n):
+                o = t - k
+                g = _axis_gap(o, f, c)
+                g2 = _axis_gap(o - n, f, c)
+                g3 = _axis_gap(o + n, f, c)
+                if g2 < g:
+                    g = g2
+                if g3 < g:
+                    g = g3
+                if g < reach:
+                    axt[d, cnt] = t
+                    axg[d, cnt] = g
+                    cnt += 1
+        else:
+            for o in range(-L, L + 1):
+                t = k + o
+                if periodic[d]:
+                    t = t % n
+                elif t < 0 or t >= n:
+                    continue
+                g = _axis_gap(o, f, c)
+                if g < reach:
+                    axt[d, cnt] = t
+                    axg[d, cnt] = g
+                    cnt += 1
+        nax[d] = cnt
+    nc = 0
+    nx = ncell[0]
+    ny = ncell[1]
+    for iz in range(nax[2]):
+        gz = axg[2, iz]
+        tz = axt[2, iz]
+        for iy in range(nax[1]):
+            gy = axg[1, iy]
+            gyz = gy * gy + gz * gz
+            base = nx * (axt[1, iy] + ny * tz)
+            for ix in range(nax[0]):
+                cell = axt[0, ix] + base
+                if cell_start[cell + 1] == cell_start[cell]:
+                    continue
+                gx = axg[0, ix]
+                b = _bound(ha, hmax[cell], k1, k2, c0, l1, l2, e0)
+                if gx * gx + gyz < b * b:
+                    cbuf[nc] = cell
+                    nc += 1
+    return nc
+
+
+@njit(inline="always")
+def _min_image(d, length, periodic):
+    if periodic:
+        half = 0.5 * length
+        if d > half:
+            return d - length
+        if d < -half:
+            return d + length
+    return d
+
+
+def _chunks(n: int) -> int:
+    # Many more chunks than threads: the cost per particle varies (vapour vs liquid), and
+    # numba's prange hands out chunks statically, so fine chunks balance the load.
+    return max(1, min(n, 64 * numba.get_num_threads()))
+
+
+# --------------------------------------------------------------------------------------
+# passes
+# --------------------------------------------------------------------------------------
+@njit(parallel=True, cache=False)
+def _density_pass(n, nchunk, pos, h, m, rho, rho_lr, par, pairs, dim, lo, length, periodic, csize, ncell,
+                  cell_start, hmax, hmax_all, lb):
+    """rho_a = sum_b m_b W(r_ab, h_ab) (self included), and the long-range density
+    rho~_a = sum_b m_b W(r_ab, H_ab) seen by the cohesive interaction."""
+    ncells = cell_start.shape[0] - 1
+    per = n // nchunk + 1
+    mode = int(par[P.P_LR_MODE])
+    lfac = par[P.P_LR_FACTOR]
+    llen = par[P.P_LR_LENGTH]
+    for ch in prange(nchunk):
+        axt = np.empty((3, ncells + 3), np.int64)
+        axg = np.empty((3, ncells + 3), np.float64)
+        cbuf = np.empty(ncells, np.int64)
+        nax = np.empty(3, np.int64)
+        a0 = ch * per
+        a1 = min(n, a0 + per)
+        for a in range(a0, a1):
+            xa = pos[0, a]
+            ya = pos[1, a]
+            za = pos[2, a]
+            ha = h[a]
+            nc = _stencil(xa, ya, za, ha, 1.0, 1.0, 0.0, lb[0], lb[1], lb[2], hmax_all, lo, length, periodic,
+                          csize, ncell, cell_start, hmax, axt, axg, nax, cbuf)
+            s = 0.0
+            sl = 0.0
+            cnt = 0
+            for ic in range(nc):
+                cell = cbuf[ic]
+                for b in range(cell_start[cell], cell_start[cell + 1]):
+                    dx = _min_image(xa - pos[0, b], length[0], periodic[0])
+                    dy = _min_image(ya - pos[1, b], length[1], periodic[1])
+                    dz = _min_image(za - pos[2, b], length[2], periodic[2])
+                    r2 = dx * dx + dy * dy + dz * dz
+                    hb = h[b]
+                    sup = ha + hb
+                    Hab = phys.long_range_pair(ha, hb, mode, lfac, llen)
+                    in_short = r2 < sup * sup
+                    in_long = r2 < 4.0 * Hab * Hab
+                    if in_short or in_long:
+                        r = math.sqrt(r2)
+                        cnt += 1
+                        if in_short:
+                            s += m[b] * phys.kernel_hyperbolic_w(r, 0.5 * sup, dim)
+                        if in_long:
+                            sl += m[b] * phys.kernel_hyperbolic_w(r, Hab, dim)
+            rho[a] = s
+            rho_lr[a] = sl
+            pairs[a] = cnt - 1  # the self term is not a pair
+
+
+@njit(parallel=True, cache=False)
+def _state_update(n, rho, rho_lr, u, T, h, m, par, dim, eps_k, update_h):
+    """T from u (or held, isothermal), and h from rho.
+
+    The cohesive energy of a particle is -alpha rho~ with rho~ the density its long-range
+    kernel sees: that is what the cohesive pair force is the gradient of, so the cohesive
+    work changes u by exactly -alpha d(rho~) and T = (u + alpha rho~)/c_v does not move with it.
+    (With the short-range rho here, a vapour particle approaching the liquid sees rho~ grow
+    faster than rho and its T collapses; see tests/test_energy.py.)
+    """
+    alpha = par[P.P_ALPHA]
+    cv = par[P.P_CV]
+    iso = par[P.P_ISOTHERMAL] > 0.5
+    for a in prange(n):
+        if iso:
+            T[a] = par[P.P_T_HOLD]
+            u[a] = phys.vdw_internal_energy(T[a], rho_lr[a], alpha, cv)
+        else:
+            T[a] = phys.vdw_temperature(u[a], rho_lr[a], alpha, cv)
+        if update_h:
+            h[a] = phys.smoothing_length_from_density(m[a], rho[a], eps_k, dim)
+
+
+@njit(parallel=True, cache=False)
+def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, par, S, C, grad_rho, lap_rho, pairs, dim, lo,
+                   length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb):
+    """Strain rate (short range) -> short stress S = M/rho^2; with Korteweg, grad rho and
+    lap rho (long range) -> long stress C = M_H/rho^2."""
+    ncells = cell_start.shape[0] - 1
+    per = n // nchunk + 1
+    alpha = par[P.P_ALPHA]
+    beta = par[P.P_BETA]
+    kbar = par[P.P_KBAR]
+    K = par[P.P_KORTEWEG]
+    eps = par[P.P_COND_EPS]
+    mode = int(par[P.P_LR_MODE])
+    lfac = par[P.P_LR_FACTOR]
+    llen = par[P.P_LR_LENGTH]
+    l1, l2, e0 = (lb[0], lb[1], lb[2]) if korteweg else (0.0, 0.0, 0.0)
+    for ch in prange(nchunk):
+        axt = np.empty((3, ncells + 3), np.int64)
+        axg = np.empty((3, ncells + 3), np.float64)
+        cbuf = np.empty(ncells, np.int64)
+        nax = np.empty(3, np.int64)
+        a0 = ch * per
+        a1 = min(n, a0 + per)
+        for a in range(a0, a1):
+            xa = pos[0, a]
+            ya = pos[1, a]
+            za = pos[2, a]
+            ha = h[a]
+            rhoa = rho[a]
+            nc = _stencil(xa, ya, za, ha, 1.0, 1.0, 0.0, l1, l2, e0, hmax_all, lo, length, periodic,
+                          csize, ncell, cell_start, hmax, axt, axg, nax, cbuf)
+            e0_ = 0.0
+            e1_ = 0.0
+            e2_ = 0.0
+            e3_ = 0.0
+            e4_ = 0.0
+            e5_ = 0.0
+            gr0 = 0.0
+            gr1 = 0.0
+            gr2 = 0.0
+            lap = 0.0
+            cnt = 0
+            for ic in range(nc):
+                cell = cbuf[ic]
+                for b in range(cell_start[cell], cell_start[cell + 1]):
+                    if b == a:
+                        continue
+                    dx = _min_image(xa - pos[0, b], length[0], periodic[0])
+                    dy = _min_image(ya - pos[1, b], length[1], periodic[1])
+                    dz = _min_image(za - pos[2, b], length[2], periodic[2])
+                    r2 = dx * dx + dy * dy + dz * dz
+                    hb = h[b]
+                    sup = ha + hb
+                    vol_b = m[b] / rho[b]
+                    counted = False
+                    if r2 < sup * sup and r2 > 0.0:
+                        r = math.sqrt(r2)
+                        fr = phys.kernel_hyperbolic_dwdr(r, 0.5 * sup, dim) / r
+                        e = phys.velocity_gradient_pair(vol_b, vel[0, b] - vel[0, a], vel[1, b] - vel[1, a],
+                                                        vel[2, b] - vel[2, a], fr * dx, fr * dy, fr * dz)
+                        e0_ += e[0]
+                        e1_ += e[1]
+                        e2_ += e[2]
+                        e3_ += e[3]
+                        e4_ += e[4]
+                        e5_ += e[5]
+                        counted = True
+                    if korteweg:
+                        Hab = phys.long_range_pair(ha, hb, mode, lfac, llen)
+                        if r2 < 4.0 * Hab * Hab and r2 > 0.0:
+                            r = math.sqrt(r2)
+                            fr = phys.kernel_hyperbolic_dwdr(r, Hab, dim) / r
+                            g = phys.density_gradient_pair(vol_b, rho[b] - rhoa, fr * dx, fr * dy, fr * dz)
+                            gr0 += g[0]
+                            gr1 += g[1]
+                            gr2 += g[2]
+                            lap += phys.laplacian_pair(vol_b, rhoa, rho[b], fr * r2, r2, Hab * Hab, eps)
+                            counted = True
+                    if counted:
+                        cnt += 1
+            pairs[a] = cnt
+            eta = phys.blend_phase(rhoa, par[P.P_ETA_V], par[P.P_ETA_L], par[P.P_RHO_V_REF], par[P.P_RHO_L_REF])
+            s = phys.stress_short(rhoa, T[a], (e0_, e1_, e2_, e3_, e4_, e5_), eta, beta, kbar)
+            for k in range(6):
+                S[k, a] = s[k]
+            if korteweg:
+                grad_rho[0, a] = gr0
+                grad_rho[1, a] = gr1
+                grad_rho[2, a] = gr2
+                lap_rho[a] = lap
+                cc = phys.stress_long(rhoa, gr0, gr1, gr2, lap, K, alpha)
+                for k in range(6):
+                    C[k, a] = cc[k]
+
+
+@njit(parallel=True, cache=False)
+def _rates_pass(n, nchunk, pos, vel, h, m, rho, T, par, S, C, acc, dudt, pairs, dim, lo, length,
+                periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb, conduction):
+    """Accelerations and energy rates: short-range stress and conduction (h_ab), long-range
+    cohesion (H_ab), body force."""
+    ncells = cell_start.shape[0] - 1
+    per = n // nchunk + 1
+    alpha = par[P.P_ALPHA]
+    eps = par[P.P_COND_EPS]
+    mode = int(par[P.P_LR_MODE])
+    lfac = par[P.P_LR_FACTOR]
+    llen = par[P.P_LR_LENGTH]
+    kv = par[P.P_KAPPA_V]
+    kl = par[P.P_KAPPA_L]
+    rv = par[P.P_RHO_V_REF]
+    rl = par[P.P_RHO_L_REF]
+    gxb = par[P.P_GX]
+    gyb = par[P.P_GY]
+    gzb = par[P.P_GZ]
+    l1 = lb[0]
+    l2 = lb[1]
+    e0 = lb[2]
+    for ch in prange(nchunk):
+        axt = np.empty((3, ncells + 3), np.int64)
+        axg = np.empty((3, ncells + 3), np.float64)
+        cbuf = np.empty(ncells, np.int64)
+        nax = np.empty(3, np.int64)
+        a0 = ch * per
+        a1 = min(n, a0 + per)
+        for a in range(a0, a1):
+            xa = pos[0, a]
+            ya = pos[1, a]
+            za = pos[2, a]
+            vxa = vel[0, a]
+            vya = vel[1, a]
+            vza = vel[2, a]
+            ha = h[a]
+            rhoa = rho[a]
+            Ta = T[a]
+            kappa_a = phys.blend_phase(rhoa, kv, kl, rv, rl)
+            Sa = (S[0, a], S[1, a], S[2, a], S[3, a], S[4, a], S[5, a])
+            if korteweg:
+                Ca = (C[0, a], C[1, a], C[2, a], C[3, a], C[4, a], C[5, a])
+            else:
+                Ca = (alpha, alpha, alpha, 0.0, 0.0, 0.0)
+            nc = _stencil(xa, ya, za, ha, 1.0, 1.0, 0.0, l1, l2, e0, hmax_all, lo, length, periodic,
+                          csize, ncell, cell_start, hmax, axt, axg, nax, cbuf)
+            ax = 0.0
+            ay = 0.0
+            az = 0.0
+            du = 0.0
+            cnt = 0
+            for ic in range(nc):
+                cell = cbuf[ic]
+                for b in range(cell_start[cell], cell_start[cell + 1]):
+                    if b == a:
+                        continue
+                    dx = _min_image(xa - pos[0, b], length[0], periodic[0])
+                    dy = _min_image(ya - pos[1, b], length[1], periodic[1])
+                    dz = _min_image(za - pos[2, b], length[2], periodic[2])
+                    r2 = dx * dx + dy * dy + dz * dz
+                    if r2 == 0.0:
+                        continue  # coincident particles exert no central force (direction undefined)
+                    hb = h[b]
+                    sup = ha + hb
+                    Hab = phys.long_range_pair(ha, hb, mode, lfac, llen)
+                    in_short = r2 < sup * sup
+                    in_long = r2 < 4.0 * Hab * Hab
+                    if not (in_short or in_long):
+                        continue
+                    cnt += 1
+                    r = math.sqrt(r2)
+                    mb = m[b]
+                    vx = vxa - vel[0, b]
+                    vy = vya - vel[1, b]
+                    vz = vza - vel[2, b]
+                    if in_short:
+                        hab = 0.5 * sup
+                        fr = phys.kernel_hyperbolic_dwdr(r, hab, dim) / r
+                        gx = fr * dx
+                        gy = fr * dy
+                        gz = fr * dz
+                        Sb = (S[0, b], S[1, b], S[2, b], S[3, b], S[4, b], S[5, b])
+                        f = phys.pair_stress_rate(Sa, Sb, mb, vx, vy, vz, gx, gy, gz)
+                        ax += f[0]
+                        ay += f[1]
+                        az += f[2]
+                        du += f[3]
+                        if conduction:
+                            rhob = rho[b]
+                            kappa_b = phys.blend_phase(rhob, kv, kl, rv, rl)
+                            du += phys.heat_flux_cleary(kappa_a, kappa_b, mb, rhoa, rhob, Ta, T[b], fr * r2, r2,
+                                                        hab, eps)
+                    if in_long:
+                        fr = phys.kernel_hyperbolic_dwdr(r, Hab, dim) / r
+                        gx = fr * dx
+                        gy = fr * dy
+                        gz = fr * dz
+                        if korteweg:
+                            Cb = (C[0, b], C[1, b], C[2, b], C[3, b], C[4, b], C[5, b])
+                            f = phys.pair_stress_rate(Ca, Cb, mb, vx, vy, vz, gx, gy, gz)
+                        else:
+                            f = phys.pair_cohesion_rate(alpha, mb, vx, vy, vz, gx, gy, gz)
+                        ax += f[0]
+                        ay += f[1]
+                        az += f[2]
+                        du += f[3]
+            acc[0, a] = ax + gxb
+            acc[1, a] = ay + gyb
+            acc[2, a] = az + gzb
+            dudt[a] = du
+            pairs[a] = cnt
+
+
+@njit(parallel=True, cache=True)
+def _kick(n, vel, acc, u, dudt, dt, dim, with_u):
+    for a in prange(n):
+        for d in range(dim):
+            vel[d, a] += dt * acc[d, a]
+        if with_u:
+            u[a] += dt * dudt[a]
+
+
+@njit(parallel=True, cache=True)
+def _predict(n, vel, acc, u, dudt, dt, dim, vel_out, u_out):
+    for a in prange(n):
+        for d in range(3):
+            vel_out[d, a] = vel[d, a] + dt * acc[d, a] if d < dim else 0.0
+        u_out[a] = u[a] + dt * dudt[a]
+
+
+@njit(parallel=True, cache=True)
+def _drift(n, pos, vel, dt, dim, lo, length, periodic):
+    for a in prange(n):
+        for d in range(dim):
+            x = pos[d, a] + dt * vel[d, a]
+            if periodic[d]:
+                y = x - lo[d]
+                y -= length[d] * math.floor(y / length[d])
+                if y >= length[d]:  # round-off at the upper edge
+                    y -= length[d]
+                x = lo[d] + y
+            pos[d, a] = x
+
+
+@njit(parallel=True, cache=False)
+def _step_limit(n, h, rho, T, vel, acc, par, cfl, visc, therm, force, dt_out):
+    beta = par[P.P_BETA]
+    kbar = par[P.P_KBAR]
+    cv = par[P.P_CV]
+    for a in prange(n):
+        c = phys.vdw_sound_speed_bound(rho[a], T[a], beta, kbar, cv)
+        vmag = math.sqrt(vel[0, a] ** 2 + vel[1, a] ** 2 + vel[2, a] ** 2)
+        eta = phys.blend_phase(rho[a], par[P.P_ETA_V], par[P.P_ETA_L], par[P.P_RHO_V_REF], par[P.P_RHO_L_REF])
+        kap = phys.blend_phase(rho[a], par[P.P_KAPPA_V], par[P.P_KAPPA_L], par[P.P_RHO_V_REF], par[P.P_RHO_L_REF])
+        amag = math.sqrt(acc[0, a] ** 2 + acc[1, a] ** 2 + acc[2, a] ** 2)
+        dt_out[a] = phys.step_limit(h[a], rho[a], c + vmag, eta, kap, cv, amag, cfl, visc, therm, force)
+
+
+# --------------------------------------------------------------------------------------
+# backend object
+# --------------------------------------------------------------------------------------
+class CPUBackend:
+    """The CPU path.  Entry points (identical on every backend): ``sort``, ``density``,
+    ``rates``, ``kick``, ``drift``, ``predict``, ``step_limits``."""
+
+    name = "cpu"
+    precision = "float64"
+
+    def __init__(self, domain, par: np.ndarray, dim: int, eps_k: float, threads: int | None = None):
+        if threads is not None:
+            numba.set_num_threads(int(threads))
+        self.threads = numba.get_num_threads()
+        self.dim = dim
+        self.eps_k = float(eps_k)
+        self.par = np.ascontiguousarray(par, dtype=np.float64)
+        self.lo = np.ascontiguousarray(domain.lo, dtype=np.float64)
+        self.length = np.ascontiguousarray(domain.length, dtype=np.float64)
+        self.periodic = np.ascontiguousarray(domain.periodic, dtype=np.bool_)
+        self.korteweg = bool(self.par[P.P_KORTEWEG] != 0.0)
+        self.conduction = not (self.par[P.P_ISOTHERMAL] > 0.5)
+        self.lb = np.array(long_bound(int(self.par[P.P_LR_MODE]), self.par[P.P_LR_FACTOR], self.par[P.P_LR_LENGTH]))
+        self.stage_seconds: dict[str, float] = {}
+        self.pair_counts: dict[str, int] = {}
+        self._grid = None
+
+    # ---- bookkeeping -----------------------------------------------------------------
+    def _tick(self, stage, t0):
+        self.stage_seconds[stage] = self.stage_seconds.get(stage, 0.0) + time.perf_counter() - t0
+
+    def _count(self, stage, pairs, n):
+        self.pair_counts[stage] = self.pair_counts.get(stage, 0) + int(pairs[:n].sum())
+
+    def reach(self, h_max: float) -> float:
+        """Largest pair distance any pass can need for the given largest h."""
+        k = max(2.0, self.lb[0] + self.lb[1]) * h_max
+        return max(k, self.lb[2])
+
+    def check_reach(self, state) -> None:
+        n = state.n
+        r = self.reach(float(state.h[:n].max()))
+        for d in range(self.dim):
+            if self.periodic[d] and r >= 0.5 * self.length[d]:
+                from ..errors import SimulationError
+
+                raise SimulationError(
+                    f"interaction reach {r:.4g} exceeds half the periodic box ({0.5 * self.length[d]:.4g}) "
+                    f"along axis {'xyz'[d]}: enlarge the box or refine the vapour"
+                )
+
+    # ---- stages ----------------------------------------------------------------------
+    def sort(self, state) -> None:
+        """Rebuild the cell list and reorder the particle arrays by cell."""
+        t0 = time.perf_counter()
+        n = state.n
+        h_min = float(state.h[:n].min())
+        csize = np.ones(3)
+        ncell = np.ones(3, np.int64)
+        target = 2.0 * h_min
+        for _ in range(60):
+            for d in range(3):
+                if d < self.dim:
+                    ncell[d] = max(1, int(self.length[d] / target))
+                    csize[d] = self.length[d] / ncell[d]
+                else:
+                    ncell[d] = 1
+                    csize[d] = 1.0
+            if ncell.prod() <= 2 * n + 64:  # O(N) memory, whatever the spread of h
+                break
+            target *= 1.25
+        ncells = int(ncell.prod())
+        cell_id = np.empty(n, np.int64)
+        _cell_ids(n, state.pos, self.lo, csize, ncell, cell_id)
+        cell_start = np.empty(ncells + 1, np.int64)
+        order = np.empty(n, np.int64)
+        _counting_sort(n, cell_id, ncells, cell_start, order)
+        state.permute(order)
+        self._grid = (csize, ncell, cell_start, np.empty(ncells))
+        self._tick("neighbours", t0)
+
+    def _refresh_hmax(self, state):
+        csize, ncell, cell_start, hmax = self._grid
+        _cell_hmax(cell_start.shape[0] - 1, cell_start, state.h, hmax)
+        return float(hmax.max()) if hmax.size else 0.0
+
+    def density(self, state, update_h: bool = True, iterations: int = 1) -> None:
+        """Summation density with the current h, then T (from u) and h (from rho)."""
+        t0 = time.perf_counter()
+        n = state.n
+        csize, ncell, cell_start, hmax = self._grid
+        for _ in range(max(1, iterations)):
+            hmax_all = self._refresh_hmax(state)
+            _density_pass(n, _chunks(n), state.pos, state.h, state.m, state.rho, state.rho_lr, self.par,
+                          state.pairs, self.dim, self.lo, self.length, self.periodic, csize, ncell, cell_start, hmax,
+                          hmax_all, self.lb)
+            self._count("density", state.pairs, n)
+            _state_update(n, state.rho, state.rho_lr, state.u, state.T, state.h, state.m, self.par, self.dim,
+                          self.eps_k, update_h)
+        self._tick("density", t0)
+
+    def temperature(self, state, u) -> None:
+        """T from a given internal energy (used with the predicted u of the step)."""
+        n = state.n
+        _state_update(n, state.rho, state.rho_lr, u, state.T, state.h, state.m, self.par, self.dim, self.eps_k,
+                      False)
+
+    def rates(self, state, vel) -> None:
+        """Gradients then rates, with velocities ``vel`` (the step's predicted velocity)."""
+        n = state.n
+        csize, ncell, cell_start, hmax = self._grid
+        hmax_all = self._refresh_hmax(state)
+        t0 = time.perf_counter()
+        _gradient_pass(n, _chunks(n), state.pos, vel, state.h, state.m, state.rho, state.T, self.par, state.S,
+                       state.C, state.grad_rho, state.lap_rho, state.pairs, self.dim, self.lo, self.length,
+                       self.periodic, csize, ncell, cell_start, hmax, hmax_all, self.korteweg, self.lb)
+        self._count("gradients", state.pairs, n)
+        self._tick("gradients", t0)
+        t0 = time.perf_counter()
+        _rates_pass(n, _chunks(n), state.pos, vel, state.h, state.m, state.rho, state.T, self.par, state.S, state.C,
+                    state.acc, state.dudt, state.pairs, self.dim, self.lo, self.length, self.periodic, csize, ncell,
+                    cell_start, hmax, hmax_all, self.korteweg, self.lb, self.conduction)
+        self._count("rates", state.pairs, n)
+        self._tick("rates", t0)
+
+    def kick(self, state, dt: float) -> None:
+        t0 = time.perf_counter()
+        _kick(state.n, state.vel, state.acc, state.u, state.dudt, dt, self.dim, self.conduction)
+        self._tick("integrate", t0)
+
+    def predict(self, state, dt: float, vel_out, u_out) -> None:
+        _predict(state.n, state.vel, state.acc, state.u, state.dudt, dt, self.dim, vel_out, u_out)
+
+    def drift(self, state, dt: float) -> None:
+        t0 = time.perf_counter()
+        _drift(state.n, state.pos, state.vel, dt, self.dim, self.lo, self.length, self.periodic)
+        self._tick("integrate", t0)
+
+    def step_limits(self, state, numerics) -> float:
+        n = state.n
+        out = np.empty(n)
+        therm = numerics.thermal_safety if self.conduction else 0.0
+        _step_limit(n, state.h, state.rho, state.T, state.vel, state.acc, self.par, numerics.cfl,
+                    numerics.viscous_safety, therm, numerics.force_safety, out)
+        return float(out.min())

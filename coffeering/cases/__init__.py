@@ -1,0 +1,7 @@
+"""Case builders, registered by name (DESIGN.md): each turns a validated Case into an initial
+State, its Domain and a dictionary of derived facts (actual densities, spacings, counts)."""
+
+from .base import CASES, Built, Domain, build_case, register_case
+from . import fluid_cases  # noqa: F401  (registers slab and drop)
+
+__all__ = ["CASES", "Built", "Domain", "build_case", "register_case"]

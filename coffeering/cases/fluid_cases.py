@@ -1,0 +1,137 @@
+"""The periodic fluid cases: ``slab`` (a flat film in its vapour) and ``drop`` (a free drop).
+
+Every fluid particle has the same mass m (MODEL.md §6).  The liquid sits on a square/cubic
+lattice of spacing dx and m is chosen so that this lattice's SPH density is exactly rho_l
+(:func:`lattice_kernel_sum`); the vapour sits on a lattice of spacing dx (rho_l/rho_v)^(1/d),
+fitted to the box, so it starts at rho_v.  Every particle starts at rest at the initial
+temperature.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..state import State
+from .base import Built, Domain, register_case
+from .lattice import lattice_kernel_sum, lattice_points
+
+
+def resolve_densities(case) -> dict:
+    """Initial liquid and vapour densities and the temperature, from the case's choices."""
+    f = case.vdw()
+    T = case.initial.temperature
+    b = f.binodal(T)
+    rl = b.rho_l if case.initial.rho_liquid == "binodal" else float(case.initial.rho_liquid)
+    vd = case.initial.vapour_density
+    if vd == "binodal":
+        rv = b.rho_v
+    elif isinstance(vd, float):
+        rv = vd
+    else:
+        rv = vd.ratio * rl
+    if not rv < rl:
+        raise ConfigError(f"initial.vapour_density: {rv:g} is not below the liquid density {rl:g}")
+    return {"T": T, "rho_l": rl, "rho_v": rv, "binodal": b}
+
+
+def particle_mass(case, rho_l: float) -> float:
+    dx = case.case.dx
+    return rho_l * dx**case.dim / lattice_kernel_sum(case.dim, case.numerics.smoothing_factor)
+
+
+def _vapour_spacing(case, m: float, rho_v: float) -> float:
+    return (m * lattice_kernel_sum(case.dim, case.numerics.smoothing_factor) / rho_v) ** (1.0 / case.dim)
+
+
+def _finish(case, liquid: np.ndarray, vapour: np.ndarray, m: float, dens: dict, domain: Domain,
+            s_v: float, v_vapour: float, extra: dict) -> Built:
+    dim = case.dim
+    pos = np.concatenate([liquid, vapour], axis=0)
+    eps = case.numerics.smoothing_factor
+    h = np.concatenate([np.full(len(liquid), eps * case.case.dx), np.full(len(vapour), eps * s_v)])
+    rho = np.concatenate([np.full(len(liquid), dens["rho_l"]), np.full(len(vapour), dens["rho_v"])])
+    state = State.from_arrays(pos, m=m, rho=rho, T=dens["T"], h=h)
+    info = {
+        "n_particles": int(len(pos)),
+        "n_liquid": int(len(liquid)),
+        "n_vapour": int(len(vapour)),
+        "mass": m,
+        "dx": case.case.dx,
+        "vapour_spacing": s_v,
+        "rho_l": dens["rho_l"],
+        "rho_v": dens["rho_v"],
+        "rho_v_lattice": len(vapour) * m / v_vapour if v_vapour > 0 else 0.0,
+        "T": dens["T"],
+        "rho_l_binodal": dens["binodal"].rho_l,
+        "rho_v_binodal": dens["binodal"].rho_v,
+        "box": [float(x) for x in domain.length[:dim]],
+        **extra,
+    }
+    return Built(state=state, domain=domain, info=info)
+
+
+@register_case("slab")
+def build_slab(case) -> Built:
+    c = case.case
+    dim = case.dim
+    dens = resolve_densities(case)
+    m = particle_mass(case, dens["rho_l"])
+    dx = c.dx
+    counts = [max(1, round(L / dx)) for L in c.box]
+    nw = max(1, round(c.thickness / dx))
+    if nw >= counts[-1]:
+        raise ConfigError("case.thickness: the film fills the box")
+    box = np.array([n * dx for n in counts], float)  # snapped to the liquid lattice
+    domain = Domain.periodic_box(box, dim)
+    w = nw * dx
+    Ln = box[-1]
+    z0 = 0.5 * (Ln - w)
+    lo = np.zeros(dim)
+    hi = box.copy()
+    lo[-1], hi[-1] = z0, z0 + w
+    liquid = lattice_points(lo, hi, counts[:-1] + [nw])
+    s_v = _vapour_spacing(case, m, dens["rho_v"])
+    gap = Ln - w
+    vcounts = [max(1, round(L / s_v)) for L in box[:-1]] + [max(1, round(gap / s_v))]
+    vlo = np.zeros(dim)
+    vhi = box.copy()
+    vlo[-1], vhi[-1] = z0 + w, z0 + w + gap
+    vapour = lattice_points(vlo, vhi, vcounts)
+    vapour[:, -1] = np.mod(vapour[:, -1], Ln)  # the gap wraps through the periodic boundary
+    s_eff = float(np.prod([(vhi[d] - vlo[d]) / vcounts[d] for d in range(dim)]) ** (1.0 / dim))
+    v_vap = float(np.prod(box[:-1]) * gap)
+    return _finish(case, liquid, vapour, m, dens, domain, s_eff, v_vap,
+                   {"film": [float(z0), float(z0 + w)], "normal_axis": dim - 1})
+
+
+@register_case("drop")
+def build_drop(case) -> Built:
+    c = case.case
+    dim = case.dim
+    dens = resolve_densities(case)
+    m = particle_mass(case, dens["rho_l"])
+    dx = c.dx
+    nb = max(2, round(c.box_factor * c.diameter / dx))
+    Lb = nb * dx
+    box = np.full(dim, Lb)
+    domain = Domain.periodic_box(box, dim)
+    R = 0.5 * c.diameter
+    centre = np.full(dim, 0.5 * Lb)
+    # liquid: the box lattice restricted to the drop's bounding cube, then to the ball
+    i0 = int(math.floor((centre[0] - R) / dx)) - 1
+    i1 = int(math.ceil((centre[0] + R) / dx)) + 1
+    k = i1 - i0
+    cube = lattice_points(np.full(dim, i0 * dx), np.full(dim, i1 * dx), [k] * dim)
+    liquid = cube[np.sum((cube - centre) ** 2, axis=1) < R * R]
+    s_v = _vapour_spacing(case, m, dens["rho_v"])
+    nv = max(1, round(Lb / s_v))
+    sv = Lb / nv
+    vap = lattice_points(np.zeros(dim), box, [nv] * dim)
+    vapour = vap[np.sum((vap - centre) ** 2, axis=1) >= (R + 0.5 * sv) ** 2]
+    unit_ball = math.pi if dim == 2 else 4.0 * math.pi / 3.0
+    v_vap = Lb**dim - unit_ball * R**dim
+    return _finish(case, liquid, vapour, m, dens, domain, sv, v_vap,
+                   {"centre": centre.tolist(), "diameter": c.diameter})

@@ -1,0 +1,195 @@
+"""The ``coffeering`` command.  Thin: each command builds a library object and runs it; heavy
+imports happen inside the commands.  A user error prints one line and exits with code 2."""
+
+from __future__ import annotations
+
+import functools
+import json
+import shlex
+import sys
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="SPH simulation of evaporating van der Waals droplets and the deposits they leave.")
+
+
+def _fail(msg: str) -> None:
+    typer.echo(f"error: {msg}", err=True)
+    raise typer.Exit(code=2)
+
+
+def user_errors(fn):
+    """Turn CoffeeringError (and a missing optional file) into one line and exit code 2."""
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        from .errors import CoffeeringError
+
+        try:
+            return fn(*args, **kwargs)
+        except CoffeeringError as exc:
+            _fail(str(exc))
+        except KeyboardInterrupt:
+            _fail("interrupted")
+
+    return wrapper
+
+
+@app.command()
+@user_errors
+def run(
+    case_file: Path = typer.Argument(..., help="case YAML file", metavar="CASE.yaml"),
+    out: Optional[Path] = typer.Option(None, "--out", help="output HDF5 path (default runs/<name>.h5)"),
+    steps: Optional[int] = typer.Option(None, "--steps", min=0, help="number of steps (overrides run.steps)"),
+    t_end: Optional[float] = typer.Option(None, "--t-end", min=0.0, help="physical end time (overrides run.t_end)"),
+    set_: List[str] = typer.Option([], "--set", help="override a case field: a.b=VALUE (repeatable)"),
+    threads: Optional[int] = typer.Option(None, "--threads", min=1, help="CPU threads (default: all)"),
+    quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
+):
+    """Run a case and write an HDF5 file (and an XDMF file for ParaView)."""
+    from rich.console import Console
+
+    from .config import load_case
+
+    case = load_case(case_file, set_)
+    if steps is not None or t_end is not None:
+        case.run.steps, case.run.t_end = steps, t_end
+    out = out or Path("runs") / f"{case.name}.h5"
+    _check_writable(out)
+    console = Console(stderr=True)
+    _print_summary(console, case, out)
+    from .runner import run_case
+
+    summary = run_case(case, out, threads=threads, progress=not quiet, console=console,
+                       command_line=" ".join(shlex.quote(a) for a in ["coffeering", *sys.argv[1:]]))
+    console.print(
+        f"[bold]done[/]: {summary['steps']} steps to t = {summary['time']:.6g} in {summary['wall_seconds']:.1f} s; "
+        f"mass change {summary['mass_change']:.3g}, relative energy change {summary['energy_change_relative']:.3g}, "
+        f"momentum change {max(abs(x) for x in summary['momentum_change']):.3g}")
+    console.print(f"wrote {out} and {out.with_suffix('.xdmf')}")
+
+
+def _check_writable(out: Path) -> None:
+    from .errors import ConfigError
+
+    parent = out.parent if str(out.parent) else Path(".")
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"--out {out}: cannot create the directory: {exc.strerror}") from None
+    if out.is_dir():
+        raise ConfigError(f"--out {out}: is a directory")
+    import os
+
+    if not os.access(parent, os.W_OK):
+        raise ConfigError(f"--out {out}: the directory is not writable")
+
+
+def _print_summary(console, case, out: Path) -> None:
+    from .thermo import VdWFluid
+
+    f: VdWFluid = case.vdw()
+    g = case.case
+    lr = case.numerics.long_range
+    console.print(f"[bold]coffeering[/] case [cyan]{case.name}[/]: {g.kind}, {case.dim}D, dx = {g.dx:g}, "
+                  f"T = {case.initial.temperature:g} (T/T_c = {case.initial.temperature / f.T_c:.3f})"
+                  + (", isothermal" if case.thermal.isothermal else ""))
+    console.print(f"  long range {lr.mode} (factor {lr.factor:g}), eps_k = {case.numerics.smoothing_factor:g}, "
+                  f"run: steps = {case.run.steps}, t_end = {case.run.t_end}; output -> {out}")
+
+
+@app.command()
+@user_errors
+def eos(
+    case_file: Optional[Path] = typer.Argument(None, help="case YAML (default: the study's fluid)", metavar="[CASE.yaml]"),
+    T: float = typer.Option(0.6, "--T", help="temperature"),
+    as_json: bool = typer.Option(False, "--json", help="print JSON"),
+    set_: List[str] = typer.Option([], "--set", help="override a case field: a.b=VALUE"),
+):
+    """Thermodynamics of the case's fluid: critical point, binodal, saturation pressure, latent heat."""
+    from .config import load_case
+    from .errors import ConfigError
+
+    case = load_case(case_file, set_)
+    f = case.vdw()
+    if T <= 0:
+        raise ConfigError(f"--T {T:g}: the temperature must be positive")
+    data = f.summary(T)
+    if as_json:
+        typer.echo(json.dumps(data, indent=2))
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    tab = Table(title=f"van der Waals fluid at T = {T:g}")
+    tab.add_column("quantity")
+    tab.add_column("value", justify="right")
+    for group in ("fluid", "critical", "binodal"):
+        for k, v in data.get(group, {}).items():
+            tab.add_row(f"{group}.{k}", f"{v:.8g}")
+    tab.add_row("T/T_c", f"{data['T_over_Tc']:.6g}")
+    Console().print(tab)
+    if "binodal" not in data:
+        typer.echo("supercritical: no liquid-vapour coexistence at this temperature")
+
+
+@app.command()
+def schema():
+    """Print the JSON schema of case files (for editors)."""
+    from .config import schema as _schema
+
+    typer.echo(json.dumps(_schema(), indent=2))
+
+
+@app.command()
+@user_errors
+def validate(
+    names: List[str] = typer.Argument(None, help="validation cases (default: all)"),
+    quick: bool = typer.Option(False, "--quick", help="CI-sized runs"),
+    out: Path = typer.Option(Path("validation_out"), "--out", help="output directory"),
+    threads: Optional[int] = typer.Option(None, "--threads", min=1),
+):
+    """Run validation cases; write NAME.json and NAME.png per case; exit 1 if any fails."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from .errors import ConfigError
+    from .validation import REGISTRY, run_validation
+
+    if threads is not None:
+        import numba
+
+        numba.set_num_threads(threads)
+    names = list(names or REGISTRY)
+    unknown = [n for n in names if n not in REGISTRY]
+    if unknown:
+        raise ConfigError(f"unknown validation case(s): {', '.join(unknown)} (known: {', '.join(REGISTRY)})")
+    console = Console()
+    results = []
+    for name in names:
+        console.print(f"[bold]validate[/] {name} ({'quick' if quick else 'full'}) ...")
+        results.append(run_validation(name, quick=quick, out=out))
+    tab = Table(title="coffeering validate")
+    for col in ("case", "verdict", "metric", "value", "reference", "tolerance"):
+        tab.add_column(col)
+    for r in results:
+        first = True
+        for key, row in r.get("table", {}).items():
+            tab.add_row(r["name"] if first else "", ("[green]pass[/]" if r["passed"] else "[red]FAIL[/]") if first else "",
+                        key, f"{row['value']:.6g}", f"{row['reference']:.6g}", row["tolerance"])
+            first = False
+    console.print(tab)
+    console.print(f"wrote {out}/<name>.json and .png")
+    if not all(r["passed"] for r in results):
+        raise typer.Exit(code=1)
+
+
+def main() -> None:  # console-script entry point
+    app()
+
+
+if __name__ == "__main__":
+    main()

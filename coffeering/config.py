@@ -1,0 +1,320 @@
+"""Case files: YAML checked by pydantic models (the only schema; DESIGN.md).
+
+Every field has a description, a unit and a default.  Units are the dimensionless units of
+MODEL.md §2 (length 2.81 nm, time 1 ns, mass 1.247e-23 kg, temperature 562 K); "1" marks a
+pure number.  Unknown keys, wrong types and out-of-range values are rejected.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from .errors import ConfigError
+
+#: 9.81 m/s^2 in units of 2.81 m / (1e-9 s)^2 ... = L*/t*^2 = 2.81e9 m/s^2
+STANDARD_GRAVITY = 9.81 / 2.81e9
+
+
+def F(default: Any, description: str, unit: str, **kw) -> Any:
+    """A field with its description and unit (also in the JSON schema as ``unit``)."""
+    return Field(default, description=f"{description} [{unit}]", json_schema_extra={"unit": unit}, **kw)
+
+
+class Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_default=True)
+
+
+# ------------------------------------------------------------------------------------------
+class Fluid(Model):
+    """The van der Waals fluid and its transport coefficients (MODEL.md §2)."""
+
+    alpha: float = F(74379.1386, "vdW attraction alpha-bar", "p*·(1/rho*)^2", gt=0)
+    beta: float = F(0.583371015, "vdW co-volume beta-bar", "1/rho*", gt=0)
+    kbar: float = F(32846.97509, "gas constant k-bar", "e*/T* per unit mass", gt=0)
+    cv: float | None = F(None, "heat capacity at constant volume per unit mass; null: d/2 kbar "
+                         "(mean-field monatomic fluid)", "e*/T* per unit mass", gt=0)
+    eta_liquid: float = F(101.0, "shear viscosity of the liquid", "eta* = 4.44e-6 Pa·s", ge=0)
+    eta_vapour: float = F(10.0, "shear viscosity of the vapour", "eta* = 4.44e-6 Pa·s", ge=0)
+    kappa_liquid: float = F(10425020.05, "thermal conductivity of the liquid", "kappa* = 6.235e-8 W/(m·K)", gt=0)
+    kappa_vapour: float = F(104250.2005, "thermal conductivity of the vapour", "kappa* = 6.235e-8 W/(m·K)", gt=0)
+    korteweg: float = F(0.0, "Korteweg coefficient K of the gradient tensor M_C (0: cohesion alone "
+                        "gives the surface tension)", "p*·L*^2/rho*^2", ge=0)
+    transport_rho_liquid: float | None = F(None, "density at which the liquid viscosity and conductivity "
+                                           "apply (linear blend below, clipped); null: the binodal liquid "
+                                           "density at the initial temperature", "rho* = 562 kg/m^3", gt=0)
+    transport_rho_vapour: float | None = F(None, "density at which the vapour viscosity and conductivity "
+                                           "apply; null: the binodal vapour density at the initial "
+                                           "temperature", "rho* = 562 kg/m^3", gt=0)
+
+
+class VapourRatio(Model):
+    ratio: float = F(0.008, "vapour density as a fraction of the liquid density", "1", gt=0, lt=1)
+
+
+class Initial(Model):
+    """The initial state (MODEL.md §6)."""
+
+    temperature: float = F(0.6, "initial temperature of liquid and vapour", "T* = 562 K", gt=0)
+    rho_liquid: float | Literal["binodal"] = F(1.3875, "initial liquid density, or 'binodal' for the "
+                                               "Maxwell liquid density at the initial temperature",
+                                               "rho* = 562 kg/m^3")
+    vapour_density: float | Literal["binodal"] | VapourRatio = F(
+        "binodal", "initial vapour density: a number, {ratio: r} (a fraction of rho_liquid), or 'binodal'",
+        "rho* = 562 kg/m^3")
+
+    @model_validator(mode="after")
+    def _positive(self):
+        if isinstance(self.rho_liquid, float) and self.rho_liquid <= 0:
+            raise ValueError("rho_liquid must be positive")
+        if isinstance(self.vapour_density, float) and self.vapour_density <= 0:
+            raise ValueError("vapour_density must be positive")
+        return self
+
+
+class Thermal(Model):
+    isothermal: bool = F(False, "hold every particle at a fixed temperature (coexistence studies); "
+                         "energy is then not conserved", "1")
+    temperature: float | None = F(None, "the held temperature; null: the initial temperature", "T* = 562 K", gt=0)
+
+
+class Body(Model):
+    gravity: float | Literal["standard"] = F(
+        "standard", "gravitational acceleration along -y (2D) or -z (3D); 'standard' is 9.81 m/s^2 "
+        f"= {STANDARD_GRAVITY:.4g} in these units, negligible at this scale", "L*/t*^2 = 2.81e9 m/s^2")
+
+    def value(self) -> float:
+        return STANDARD_GRAVITY if self.gravity == "standard" else float(self.gravity)
+
+
+class LongRange(Model):
+    """Range H of the long-range cohesive kernel (MODEL.md §3: a modelling choice that moves
+    the coexistence point; the coexistence validation decides the default)."""
+
+    mode: Literal["adaptive", "fixed"] = F(
+        "adaptive", "adaptive: H_ab = factor·h_ab; fixed: H = length (a molecular range)", "1")
+    factor: float = F(2.0, "H / h in the adaptive mode", "1", gt=0)
+    length: float | None = F(None, "H for the fixed mode; null: factor·h of the initial liquid", "L* = 2.81 nm",
+                             gt=0)
+
+
+class Numerics(Model):
+    """Discretisation and time stepping (MODEL.md §3, §7)."""
+
+    smoothing_factor: float = F(1.8, "eps_k in h = eps_k (m/rho)^(1/d)", "1", gt=0.5, le=4)
+    long_range: LongRange = Field(default_factory=LongRange, description="long-range cohesion range")
+    h_iterations: int = F(1, "density/smoothing-length passes per step (1: h from the previous density)", "1",
+                          ge=1, le=10)
+    initial_h_iterations: int = F(5, "density/smoothing-length passes before the first step", "1", ge=1, le=50)
+    conduction_eps: float = F(0.01, "eps in the Cleary–Monaghan denominator r^2 + eps h^2", "1", gt=0, le=1)
+    cfl: float = F(0.25, "acoustic limit dt <= cfl·h/(c + |v|)", "1", gt=0, le=1)
+    viscous_safety: float = F(0.125, "viscous limit dt <= C·rho h^2/eta", "1", gt=0, le=1)
+    thermal_safety: float = F(0.1, "thermal limit dt <= C·rho c_v h^2/kappa", "1", gt=0, le=1)
+    force_safety: float = F(0.25, "force limit dt <= C·sqrt(h/|a|)", "1", gt=0, le=1)
+    dt_max: float | None = F(None, "upper bound of the step; null: none", "t* = 1 ns", gt=0)
+    dt_min: float = F(1e-9, "a step below this stops the run with an error", "t* = 1 ns", gt=0)
+    backend: Literal["auto", "cpu"] = F("auto", "compute backend; auto: the best usable one", "1")
+    threads: int | None = F(None, "CPU threads; null: all cores (numba's default)", "1", ge=1)
+
+
+class Output(Model):
+    every_steps: int | None = F(None, "write a snapshot every this many steps", "1", ge=1)
+    every_time: float | None = F(None, "write a snapshot every this much physical time; with neither set, "
+                                 "20 snapshots over the run", "t* = 1 ns", gt=0)
+    totals_every: int = F(10, "append the totals time series every this many steps", "1", ge=1)
+    xdmf: bool = F(True, "write an XDMF file beside the HDF5 for ParaView", "1")
+
+
+class Run(Model):
+    steps: int | None = F(None, "number of steps (with t_end: whichever comes first)", "1", ge=0)
+    t_end: float | None = F(None, "physical end time", "t* = 1 ns", ge=0)
+
+    @model_validator(mode="after")
+    def _one(self):
+        if self.steps is None and self.t_end is None:
+            self.steps = 1000
+        return self
+
+
+# ---- case geometries (one model per registered builder) ----------------------------------
+class SlabCase(Model):
+    """A flat liquid film in its vapour, periodic on every side; the film is normal to the last axis."""
+
+    kind: Literal["slab"] = "slab"
+    dx: float = F(0.25, "liquid lattice spacing", "L* = 2.81 nm", gt=0)
+    box: list[float] = F([24.0, 48.0], "box lengths, one per dimension (snapped to the liquid lattice)",
+                         "L* = 2.81 nm", min_length=2, max_length=3)
+    thickness: float = F(12.0, "liquid film thickness", "L* = 2.81 nm", gt=0)
+
+    @model_validator(mode="after")
+    def _fits(self):
+        if any(b <= 0 for b in self.box):
+            raise ValueError("box lengths must be positive")
+        if self.thickness >= self.box[-1]:
+            raise ValueError("the film must be thinner than the box along its normal")
+        return self
+
+
+class DropCase(Model):
+    """A free drop (disc or sphere) at the centre of a periodic vapour box."""
+
+    kind: Literal["drop"] = "drop"
+    dx: float = F(0.25, "liquid lattice spacing", "L* = 2.81 nm", gt=0)
+    diameter: float = F(8.0, "drop diameter D", "L* = 2.81 nm", gt=0)
+    box_factor: float = F(7.5, "box side as a multiple of D", "1", gt=1)
+
+
+CaseGeometry = Annotated[Union[SlabCase, DropCase], Field(discriminator="kind")]
+
+
+class Case(Model):
+    """A coffeering case."""
+
+    name: str = F("case", "a label for the run", "1")
+    dim: Literal[2, 3] = F(2, "dimension", "1")
+    case: CaseGeometry = Field(default_factory=DropCase, description="the case builder and its geometry")
+    fluid: Fluid = Field(default_factory=Fluid)
+    initial: Initial = Field(default_factory=Initial)
+    thermal: Thermal = Field(default_factory=Thermal)
+    body: Body = Field(default_factory=Body)
+    numerics: Numerics = Field(default_factory=Numerics)
+    output: Output = Field(default_factory=Output)
+    run: Run = Field(default_factory=Run)
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if isinstance(self.case, SlabCase) and len(self.case.box) != self.dim:
+            raise ValueError(f"case.box has {len(self.case.box)} lengths for dim = {self.dim}")
+        f = self.vdw()
+        if self.initial.temperature >= f.T_c:
+            raise ValueError(
+                f"initial.temperature {self.initial.temperature:g} is not below the critical temperature "
+                f"{f.T_c:.5g} of this fluid: no liquid-vapour case exists there")
+        return self
+
+    # ---- derived ---------------------------------------------------------------------
+    def cv(self) -> float:
+        return self.fluid.cv if self.fluid.cv is not None else 0.5 * self.dim * self.fluid.kbar
+
+    def vdw(self):
+        from .thermo import VdWFluid
+
+        return VdWFluid(self.fluid.alpha, self.fluid.beta, self.fluid.kbar, self.cv())
+
+
+# ------------------------------------------------------------------------------------------
+def _format_loc(loc) -> str:
+    parts = [str(p) for p in loc]
+    # drop pydantic's union-branch tags (e.g. 'float', 'literal['binodal']', 'drop')
+    out = []
+    for p in parts:
+        if p in ("float", "int", "bool", "str", "VapourRatio") or p.startswith("literal[") or p.startswith("function-"):
+            continue
+        out.append(p)
+    return ".".join(out) if out else "(top level)"
+
+
+def _validation_message(err: ValidationError) -> str:
+    seen = []
+    for e in err.errors():
+        loc = _format_loc(e["loc"])
+        msg = e["msg"].removeprefix("Value error, ")
+        text = f"{loc}: {msg}" if loc != "(top level)" else msg
+        if e["type"] == "extra_forbidden":
+            text = f"{loc}: unknown key"
+        if text not in seen:
+            seen.append(text)
+    if len(seen) > 3:
+        seen = seen[:3] + [f"(+{len(seen) - 3} more)"]
+    return "; ".join(seen)
+
+
+def _known_path(model: type[BaseModel], keys: list[str]) -> bool:
+    """Whether a dotted path names a field of the models (through unions of models)."""
+    import typing
+
+    def models_of(ann) -> list:
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            return [ann]
+        out = []
+        for a in typing.get_args(ann):
+            out += models_of(a)
+        return out
+
+    current = [model]
+    for i, k in enumerate(keys):
+        nxt = []
+        found = False
+        for m in current:
+            if k in m.model_fields:
+                found = True
+                nxt += models_of(m.model_fields[k].annotation)
+        if not found:
+            return False
+        current = nxt
+        if not current and i < len(keys) - 1:
+            return False
+    return True
+
+
+def apply_override(data: dict, assignment: str) -> None:
+    """Apply ``a.b=VALUE`` (VALUE read as YAML) to a raw case dictionary."""
+    if "=" not in assignment:
+        raise ConfigError(f"--set {assignment}: expected KEY=VALUE, e.g. numerics.cfl=0.2")
+    key, _, raw = assignment.partition("=")
+    keys = [k for k in key.strip().split(".") if k]
+    if not keys or not _known_path(Case, keys):
+        raise ConfigError(f"--set {assignment}: no field '{key.strip()}' in the case schema "
+                          f"(see `coffeering schema`)")
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError:
+        value = raw
+    d = data
+    for k in keys[:-1]:
+        if not isinstance(d.get(k), dict):
+            d[k] = {}
+        d = d[k]
+    d[keys[-1]] = value
+
+
+def load_case(path: str | Path | None, overrides: list[str] | None = None) -> Case:
+    """Read, override and validate a case file; every failure is a one-line ConfigError."""
+    data: dict = {}
+    label = "(defaults)"
+    if path is not None:
+        p = Path(path)
+        label = str(p)
+        if not p.is_file():
+            raise ConfigError(f"{label}: no such file")
+        try:
+            data = yaml.safe_load(p.read_text()) or {}
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+            problem = getattr(exc, "problem", None) or "not valid YAML"
+            raise ConfigError(f"{label}: malformed YAML{where}: {problem}") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ConfigError(f"{label}: cannot read: {exc}") from None
+        if not isinstance(data, dict):
+            raise ConfigError(f"{label}: a case file must be a mapping of keys to values")
+    for o in overrides or []:
+        try:
+            apply_override(data, o)
+        except ConfigError as exc:
+            raise ConfigError(f"{label}: {exc}") from None
+    try:
+        return Case.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(f"{label}: {_validation_message(exc)}") from None
+
+
+def case_to_yaml(case: Case) -> str:
+    return yaml.safe_dump(case.model_dump(mode="json"), sort_keys=False)
+
+
+def schema() -> dict:
+    return Case.model_json_schema()

@@ -1,0 +1,178 @@
+"""HDF5 run files and their XDMF companion.
+
+Layout of ``run.h5`` (every array in the dimensionless units of MODEL.md §2)::
+
+    /                      attrs: coffeering_version, backend, precision, numba_version,
+                                  command_line, created, dim, case (resolved YAML), info (JSON)
+    /snapshots/NNNNNN/     attrs: time, step, n_particles
+        position (N, d)  velocity (N, d)  density  temperature  internal_energy
+        smoothing_length  mass  pressure  kind  id
+    /totals/               one row per record: time, step, mass, momentum (d),
+                           kinetic_energy, internal_energy, total_energy
+
+Snapshot arrays are written in particle-id order.  Each snapshot and each batch of totals is
+flushed when written, so a run that stops keeps what it wrote; the XDMF file beside it is
+rewritten after every snapshot, so ParaView opens a run in progress too.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import sys
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from .. import __version__
+
+SNAPSHOT_FIELDS = {
+    # name: (state attribute, is_vector)
+    "position": ("pos", True),
+    "velocity": ("vel", True),
+    "density": ("rho", False),
+    "temperature": ("T", False),
+    "internal_energy": ("u", False),
+    "smoothing_length": ("h", False),
+    "mass": ("m", False),
+    "kind": ("kind", False),
+    "id": ("pid", False),
+}
+
+TOTAL_FIELDS = ("time", "step", "mass", "momentum", "kinetic_energy", "internal_energy", "total_energy")
+
+
+class RunWriter:
+    """Writes one run: snapshots, totals and provenance."""
+
+    def __init__(self, path, case, backend, info: dict, dim: int, command_line: str | None = None,
+                 xdmf: bool = True):
+        import numba
+
+        from ..config import case_to_yaml
+
+        self.path = Path(path)
+        self.dim = dim
+        self.xdmf = xdmf
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.f = h5py.File(self.path, "w")
+        a = self.f.attrs
+        a["coffeering_version"] = __version__
+        a["backend"] = backend.name
+        a["precision"] = backend.precision
+        a["threads"] = getattr(backend, "threads", 0)
+        a["numba_version"] = numba.__version__
+        a["command_line"] = command_line if command_line is not None else " ".join(sys.argv)
+        a["created"] = datetime.datetime.now(datetime.timezone.utc).isoformat()
+        a["dim"] = dim
+        a["case"] = case_to_yaml(case)
+        a["info"] = json.dumps(info, default=float)
+        a["units"] = "dimensionless: length 2.81e-9 m, time 1e-9 s, mass 1.247e-23 kg, temperature 562 K"
+        self.snaps = self.f.create_group("snapshots")
+        tg = self.f.create_group("totals")
+        for name in TOTAL_FIELDS:
+            shape = (0, dim) if name == "momentum" else (0,)
+            maxshape = (None, dim) if name == "momentum" else (None,)
+            tg.create_dataset(name, shape=shape, maxshape=maxshape, dtype="i8" if name == "step" else "f8",
+                              chunks=True)
+        self._snap_meta: list[tuple[str, float, int]] = []
+        self.f.flush()
+
+    # ------------------------------------------------------------------------------
+    def snapshot(self, state, time: float, step: int, pressure: np.ndarray | None = None) -> None:
+        n = state.n
+        order = np.argsort(state.pid[:n], kind="stable")
+        name = f"{len(self._snap_meta):06d}"
+        g = self.snaps.create_group(name)
+        g.attrs["time"] = time
+        g.attrs["step"] = step
+        g.attrs["n_particles"] = n
+        for key, (attr, vec) in SNAPSHOT_FIELDS.items():
+            arr = getattr(state, attr)
+            data = arr[: self.dim, :n][:, order].T if vec else arr[:n][order]
+            g.create_dataset(key, data=np.ascontiguousarray(data))
+        if pressure is not None:
+            g.create_dataset("pressure", data=pressure[:n][order])
+        self._snap_meta.append((name, time, n))
+        self.f.flush()
+        if self.xdmf:
+            write_xdmf(self.path, self._snap_meta, self.dim)
+
+    def totals(self, time: float, step: int, totals: dict) -> None:
+        tg = self.f["totals"]
+        row = {"time": time, "step": step, **totals}
+        for name in TOTAL_FIELDS:
+            ds = tg[name]
+            k = ds.shape[0]
+            ds.resize(k + 1, axis=0)
+            val = row[name]
+            ds[k] = np.asarray(val)[: self.dim] if name == "momentum" else val
+
+    def flush(self) -> None:
+        self.f.flush()
+
+    def close(self, summary: dict | None = None) -> None:
+        if summary is not None:
+            self.f.attrs["summary"] = json.dumps(summary, default=float)
+        self.f.close()
+
+
+def write_xdmf(h5path: Path, snaps, dim: int) -> Path:
+    """An XDMF 3 temporal collection of point clouds referencing the HDF5 datasets."""
+    h5name = h5path.name
+    geom = "XY" if dim == 2 else "XYZ"
+    lines = [
+        '<?xml version="1.0" ?>',
+        '<Xdmf Version="3.0">',
+        "  <Domain>",
+        '    <Grid Name="particles" GridType="Collection" CollectionType="Temporal">',
+    ]
+    for name, t, n in snaps:
+        base = f"{h5name}:/snapshots/{name}"
+        lines += [
+            f'      <Grid Name="step_{name}" GridType="Uniform">',
+            f'        <Time Value="{t:.17g}"/>',
+            f'        <Topology TopologyType="Polyvertex" NumberOfElements="{n}" NodesPerElement="1"/>',
+            f'        <Geometry GeometryType="{geom}">',
+            f'          <DataItem Dimensions="{n} {dim}" NumberType="Float" Precision="8" Format="HDF">{base}/position</DataItem>',
+            "        </Geometry>",
+            '        <Attribute Name="velocity" AttributeType="Vector" Center="Node">',
+            f'          <DataItem Dimensions="{n} {dim}" NumberType="Float" Precision="8" Format="HDF">{base}/velocity</DataItem>',
+            "        </Attribute>",
+        ]
+        for key in ("density", "temperature", "internal_energy", "smoothing_length", "mass", "pressure"):
+            lines += [
+                f'        <Attribute Name="{key}" AttributeType="Scalar" Center="Node">',
+                f'          <DataItem Dimensions="{n}" NumberType="Float" Precision="8" Format="HDF">{base}/{key}</DataItem>',
+                "        </Attribute>",
+            ]
+        for key, prec in (("kind", 4), ("id", 8)):
+            lines += [
+                f'        <Attribute Name="{key}" AttributeType="Scalar" Center="Node">',
+                f'          <DataItem Dimensions="{n}" NumberType="Int" Precision="{prec}" Format="HDF">{base}/{key}</DataItem>',
+                "        </Attribute>",
+            ]
+        lines.append("      </Grid>")
+    lines += ["    </Grid>", "  </Domain>", "</Xdmf>", ""]
+    out = h5path.with_suffix(".xdmf")
+    tmp = out.with_suffix(".xdmf.tmp")
+    tmp.write_text("\n".join(lines))
+    tmp.replace(out)  # atomic: a reader never sees half a file
+    return out
+
+
+def read_snapshot(path, index: int = -1) -> dict:
+    """A snapshot as a dict of arrays plus its time and step (index -1: the last)."""
+    with h5py.File(path, "r") as f:
+        names = sorted(f["snapshots"].keys())
+        g = f["snapshots"][names[index]]
+        out = {k: g[k][()] for k in g.keys()}
+        out["time"] = float(g.attrs["time"])
+        out["step"] = int(g.attrs["step"])
+    return out
+
+
+def read_totals(path) -> dict:
+    with h5py.File(path, "r") as f:
+        return {k: f["totals"][k][()] for k in f["totals"].keys()}

@@ -1,0 +1,54 @@
+"""Compile the plain physics functions for one backend.
+
+``compile_physics(jit)`` returns a module object whose attributes are the functions of
+:data:`coffeering.physics.PHYSICS_MODULES` compiled with ``jit`` (``numba.njit`` on the CPU,
+``numba.cuda.jit(device=True, inline=True)`` on the GPU).  Each compiled function sees the
+compiled versions of its siblings under their bare names, so ``pairs.heat_flux_cleary`` may
+call ``kernels.kernel_hyperbolic_w`` and the call is resolved inside the backend.  Loop shells
+use the result as ``phys.kernel_hyperbolic_w(...)``: numba resolves attributes of a module
+global at compile time.
+
+The functions are rebuilt with ``types.FunctionType`` over a shared globals dictionary; the
+source modules stay plain Python, importable and testable without numba.
+"""
+
+from __future__ import annotations
+
+import inspect
+import types
+
+
+def physics_functions() -> dict:
+    """name -> plain function, over every physics module (names must be unique)."""
+    from . import PHYSICS_MODULES
+
+    out: dict = {}
+    for mod in PHYSICS_MODULES:
+        for name, obj in vars(mod).items():
+            if inspect.isfunction(obj) and obj.__module__ == mod.__name__:
+                if name in out:
+                    raise RuntimeError(f"physics function {name} is defined twice")
+                out[name] = obj
+    return out
+
+
+def compile_physics(jit, name: str = "compiled") -> types.ModuleType:
+    from . import PHYSICS_MODULES
+
+    shared: dict = {}
+    for mod in PHYSICS_MODULES:  # constants and imports (math) of every physics module
+        shared.update({k: v for k, v in vars(mod).items() if not k.startswith("__")})
+    shared["__builtins__"] = __builtins__
+    module = types.ModuleType(f"coffeering.physics.{name}")
+    for fname, f in physics_functions().items():
+        g = types.FunctionType(f.__code__, shared, fname, f.__defaults__, f.__closure__)
+        g.__doc__ = f.__doc__
+        g.__module__ = f.__module__
+        g.__qualname__ = f.__qualname__
+        compiled = jit(g)
+        shared[fname] = compiled
+        setattr(module, fname, compiled)
+    for k, v in shared.items():  # constants too, so shells can read e.g. phys.LR_FIXED
+        if not hasattr(module, k) and not k.startswith("__") and not isinstance(v, types.ModuleType):
+            setattr(module, k, v)
+    return module

@@ -1,0 +1,152 @@
+"""SPH pair terms of the vdW fluid (MODEL.md §3; Nugent & Posch 2000; Sigalotti et al. 2003).
+
+Symmetric tensors are 6-tuples (xx, yy, zz, xy, xz, yz); vectors are 3-tuples or three scalars.
+In 2D every z component is zero and the same formulas hold.
+
+Sign conventions, fixed by total-energy conservation in an isolated box:
+
+* momentum  dv_a/dt = sum_b m_b (S_a + S_b) . grad_a W_ab,        S = M / rho^2,
+* energy    du_a/dt = -1/2 sum_b m_b (v_a - v_b) . (S_a + S_b) . grad_a W_ab,
+
+so that sum_a m_a (v_a . dv_a/dt + du_a/dt) = 0 term by term (grad_a W_ab = -grad_b W_ba).
+The short-range stress S uses the kernel with h_ab, the long-range (cohesive) stress C the
+kernel with H_ab.
+"""
+
+import math
+
+from .params import LR_ADAPTIVE
+
+
+def smoothing_pair(h_a, h_b):
+    """h_ab = (h_a + h_b) / 2 (MODEL.md §3)."""
+    return 0.5 * (h_a + h_b)
+
+
+def long_range_pair(h_a, h_b, mode, factor, length):
+    """Range H_ab of the cohesive interaction.
+
+    adaptive: H_ab = factor * h_ab (the study's H = 2h with factor 2);
+    fixed:    H_ab = length, a molecular range independent of the local spacing.
+    """
+    if mode == LR_ADAPTIVE:
+        return factor * 0.5 * (h_a + h_b)
+    return length
+
+
+def smoothing_length_from_density(m, rho, eps_k, dim):
+    """h = eps_k (m / rho)^(1/d) (MODEL.md §3)."""
+    return eps_k * (m / rho) ** (1.0 / dim)
+
+
+def velocity_gradient_pair(vol_b, dvx, dvy, dvz, gx, gy, gz):
+    """One neighbour's share of the strain rate grad v + grad v^T, as a 6-tuple.
+
+    (grad v)_a = sum_b (m_b / rho_b) (v_b - v_a) (x) grad_a W_ab; dv = v_b - v_a.
+    """
+    return (
+        2.0 * vol_b * dvx * gx,
+        2.0 * vol_b * dvy * gy,
+        2.0 * vol_b * dvz * gz,
+        vol_b * (dvx * gy + dvy * gx),
+        vol_b * (dvx * gz + dvz * gx),
+        vol_b * (dvy * gz + dvz * gy),
+    )
+
+
+def density_gradient_pair(vol_b, drho, gx, gy, gz):
+    """One neighbour's share of grad rho_a = sum_b (m_b/rho_b)(rho_b - rho_a) grad_a W; drho = rho_b - rho_a."""
+    s = vol_b * drho
+    return s * gx, s * gy, s * gz
+
+
+def laplacian_pair(vol_b, f_a, f_b, x_dot_grad, r2, H2, eps):
+    """Brookshaw (1985) Laplacian share 2 (m_b/rho_b)(f_a - f_b) x_ab.grad_a W / (r^2 + eps H^2)."""
+    return 2.0 * vol_b * (f_a - f_b) * x_dot_grad / (r2 + eps * H2)
+
+
+def stress_short(rho, T, strain, eta, beta, kbar):
+    """S = M / rho^2 for the short-range stress M = -p_r I + eta (grad v + grad v^T)."""
+    p_r = rho * kbar * T / (1.0 - beta * rho)
+    inv = 1.0 / (rho * rho)
+    return (
+        (eta * strain[0] - p_r) * inv,
+        (eta * strain[1] - p_r) * inv,
+        (eta * strain[2] - p_r) * inv,
+        eta * strain[3] * inv,
+        eta * strain[4] * inv,
+        eta * strain[5] * inv,
+    )
+
+
+def stress_long(rho, grx, gry, grz, lap, K, alpha):
+    """C = M_H / rho^2 with M_H = alpha rho^2 I + M_C, and the Korteweg tensor
+    M_C = K (rho lap rho + |grad rho|^2 / 2) I - K grad rho (x) grad rho (MODEL.md §3)."""
+    inv = 1.0 / (rho * rho)
+    iso = alpha + K * (rho * lap + 0.5 * (grx * grx + gry * gry + grz * grz)) * inv
+    return (
+        iso - K * grx * grx * inv,
+        iso - K * gry * gry * inv,
+        iso - K * grz * grz * inv,
+        -K * grx * gry * inv,
+        -K * grx * grz * inv,
+        -K * gry * grz * inv,
+    )
+
+
+def pair_stress_rate(Sa, Sb, m_b, vx, vy, vz, gx, gy, gz):
+    """Acceleration and energy rate on a from b for stresses S = M/rho^2 (see module doc).
+
+    v = v_a - v_b, g = grad_a W_ab.  Returns (ax, ay, az, du).
+    """
+    sxx = Sa[0] + Sb[0]
+    syy = Sa[1] + Sb[1]
+    szz = Sa[2] + Sb[2]
+    sxy = Sa[3] + Sb[3]
+    sxz = Sa[4] + Sb[4]
+    syz = Sa[5] + Sb[5]
+    fx = m_b * (sxx * gx + sxy * gy + sxz * gz)
+    fy = m_b * (sxy * gx + syy * gy + syz * gz)
+    fz = m_b * (sxz * gx + syz * gy + szz * gz)
+    return fx, fy, fz, -0.5 * (vx * fx + vy * fy + vz * fz)
+
+
+def pair_cohesion_rate(alpha, m_b, vx, vy, vz, gx, gy, gz):
+    """pair_stress_rate for C_a = C_b = alpha I (no Korteweg term): the mean-field attraction
+    2 alpha m_b grad_a W(H), the gradient of the pair potential -alpha m_a m_b W(H)."""
+    s = 2.0 * alpha * m_b
+    fx = s * gx
+    fy = s * gy
+    fz = s * gz
+    return fx, fy, fz, -0.5 * (vx * fx + vy * fy + vz * fz)
+
+
+def heat_flux_cleary(kappa_a, kappa_b, m_b, rho_a, rho_b, T_a, T_b, x_dot_grad, r2, h_ab, eps):
+    """Conduction du_a/dt share, Cleary & Monaghan (1999):
+
+        2 kappa_ab m_b (x_ab . grad_a W_ab)(T_a - T_b) / (rho_a rho_b (r^2 + eps h_ab^2))
+
+    with kappa_ab the harmonic mean.  eps (default 0.01) keeps the denominator finite for
+    near-coincident particles without changing the flux at normal spacings (r ~ h).
+    Antisymmetric in a <-> b, so it conserves energy exactly.
+    """
+    k_ab = 2.0 * kappa_a * kappa_b / (kappa_a + kappa_b)
+    return 2.0 * k_ab * m_b * x_dot_grad * (T_a - T_b) / (rho_a * rho_b * (r2 + eps * h_ab * h_ab))
+
+
+def step_limit(h, rho, c, eta, kappa, cv, acc, cfl, visc, therm, force):
+    """Largest stable step for one particle (MODEL.md §7): acoustic C h/c, viscous
+    C rho h^2/eta, thermal C rho c_v h^2/kappa (skipped when therm <= 0), force C sqrt(h/|a|)."""
+    dt = cfl * h / c
+    dv = visc * rho * h * h / eta
+    if dv < dt:
+        dt = dv
+    if therm > 0.0:
+        dth = therm * rho * cv * h * h / kappa
+        if dth < dt:
+            dt = dth
+    if acc > 0.0:
+        df = force * math.sqrt(h / acc)
+        if df < dt:
+            dt = df
+    return dt

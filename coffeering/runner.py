@@ -1,0 +1,115 @@
+"""A whole run: simulation, output schedule, progress and the end-of-run summary."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .io import RunWriter
+from .sim import Simulation
+
+
+def pressure_of(sim: Simulation) -> np.ndarray:
+    """Full vdW pressure p_r(rho, T) - alpha rho^2 of every particle (for output)."""
+    st = sim.state
+    f = sim.case.fluid
+    n = st.n
+    rho = st.rho[:n]
+    return rho * f.kbar * st.T[:n] / (1.0 - f.beta * rho) - f.alpha * rho * rho
+
+
+class Schedule:
+    """When to write snapshots: every N steps, every dt of physical time, or (neither set)
+    20 snapshots over the run."""
+
+    def __init__(self, output, steps: int | None, t_end: float | None):
+        self.every_steps = output.every_steps
+        self.every_time = output.every_time
+        if self.every_steps is None and self.every_time is None:
+            if t_end is not None and (steps is None):
+                self.every_time = t_end / 20 if t_end > 0 else None
+            if self.every_time is None:
+                self.every_steps = max(1, (steps or 20) // 20)
+        self.next_time = self.every_time
+
+    def due(self, step: int, t: float) -> bool:
+        if self.every_steps is not None and step % self.every_steps == 0:
+            return True
+        if self.every_time is not None and t >= self.next_time * (1 - 1e-12):
+            while self.next_time <= t * (1 + 1e-12):
+                self.next_time += self.every_time
+            return True
+        return False
+
+
+def run_case(case, out: Path, steps: int | None = None, t_end: float | None = None, threads: int | None = None,
+             backend: str | None = None, progress: bool = True, console=None, command_line: str | None = None) -> dict:
+    """Run a validated case to ``steps`` / ``t_end`` (default: the case's ``run`` section) and
+    write ``out`` (HDF5) and its XDMF.  Returns the end-of-run summary."""
+    if steps is None and t_end is None:
+        steps, t_end = case.run.steps, case.run.t_end
+    t_wall = time.perf_counter()
+    sim = Simulation(case, backend_name=backend, threads=threads)
+    writer = RunWriter(out, case, sim.backend, sim.info, case.dim, command_line=command_line,
+                       xdmf=case.output.xdmf)
+    sched = Schedule(case.output, steps, t_end)
+    every_tot = case.output.totals_every
+    writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim))
+    writer.totals(sim.t, sim.step, sim.state.totals())
+    last_snap = 0
+
+    bar = None
+    task = None
+    if progress:
+        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+        bar = Progress(TextColumn("step {task.fields[step]}"), BarColumn(), TextColumn("t = {task.fields[t]:.4g}"),
+                       TextColumn("dt = {task.fields[dt]:.3g}"), TimeElapsedColumn(), TextColumn("ETA"),
+                       TimeRemainingColumn(), console=console, transient=False)
+        total = t_end if t_end is not None else steps
+        task = bar.add_task("run", total=total, step=0, t=0.0, dt=sim.dt)
+        bar.start()
+
+    def callback(s, info):
+        nonlocal last_snap
+        if s.step % every_tot == 0:
+            writer.totals(s.t, s.step, s.state.totals())
+        if sched.due(s.step, s.t):
+            writer.snapshot(s.state, s.t, s.step, pressure_of(s))
+            last_snap = s.step
+        if bar is not None and (s.step % 10 == 0):
+            done = s.t if t_end is not None else s.step
+            bar.update(task, completed=done, step=s.step, t=s.t, dt=info.dt)
+
+    try:
+        sim.run(steps=steps, t_end=t_end, callback=callback)
+    finally:
+        if bar is not None:
+            bar.stop()
+        if last_snap != sim.step:
+            writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim))
+        if sim.step % every_tot != 0:
+            writer.totals(sim.t, sim.step, sim.state.totals())
+        summary = summarize(sim, time.perf_counter() - t_wall)
+        writer.close(summary)
+    return summary
+
+
+def summarize(sim: Simulation, wall: float) -> dict:
+    e0 = sim.e0
+    e1 = sim.state.totals()
+    p_scale = float(np.sum(sim.state.m[: sim.state.n] * np.sqrt(np.sum(sim.state.vel[:, : sim.state.n] ** 2, axis=0))))
+    return {
+        "steps": sim.step,
+        "time": sim.t,
+        "wall_seconds": wall,
+        "n_particles": sim.state.n,
+        "mass_change": e1["mass"] - e0["mass"],
+        "momentum_change": (e1["momentum"] - e0["momentum"]).tolist(),
+        "momentum_scale": p_scale,
+        "energy_change_relative": (e1["total_energy"] - e0["total_energy"]) / abs(e0["total_energy"]),
+        "pair_interactions": sim.pair_interactions(),
+        "stage_seconds": sim.wall_seconds(),
+    }

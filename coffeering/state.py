@@ -1,0 +1,104 @@
+"""Particle state: one struct of flat arrays, the same layout on host and device (DESIGN.md).
+
+Vectors are stored as (3, N) arrays (component-major, so each component is contiguous, as
+coalesced GPU access wants); symmetric tensors as (6, N) in the order xx, yy, zz, xy, xz, yz.
+In 2D the z components are zero.  ``n`` is the number of live particles (the arrays may have
+a larger capacity for cases whose particle count changes).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: particle kinds
+KIND_FLUID = 0
+
+#: arrays carried from step to step (and reordered with the particles)
+PERSISTENT = ("pos", "vel", "rho", "u", "T", "h", "m", "kind", "pid", "acc", "dudt")
+
+
+@dataclass
+class State:
+    pos: np.ndarray
+    vel: np.ndarray
+    rho: np.ndarray
+    u: np.ndarray
+    T: np.ndarray
+    h: np.ndarray
+    m: np.ndarray
+    kind: np.ndarray
+    pid: np.ndarray
+    acc: np.ndarray = field(default=None)
+    dudt: np.ndarray = field(default=None)
+    # work arrays of a step (not carried)
+    S: np.ndarray = field(default=None)
+    C: np.ndarray = field(default=None)
+    grad_rho: np.ndarray = field(default=None)
+    lap_rho: np.ndarray = field(default=None)
+    rho_lr: np.ndarray = field(default=None)  # long-range density rho~ (cohesion), recomputed each step
+    pairs: np.ndarray = field(default=None)
+    n: int = 0
+
+    @classmethod
+    def from_arrays(cls, pos, m, rho, T, h, vel=None, kind=None) -> "State":
+        """A state from host arrays: pos (and vel) of shape (N, d), d = 1, 2 or 3."""
+        pos = np.atleast_2d(np.asarray(pos, dtype=np.float64))
+        n, d = pos.shape
+        p3 = np.zeros((3, n))
+        p3[:d] = pos.T
+        v3 = np.zeros((3, n))
+        if vel is not None:
+            v3[:d] = np.asarray(vel, dtype=np.float64).reshape(n, d).T
+        full = lambda x: np.broadcast_to(np.asarray(x, np.float64), (n,)).copy()  # noqa: E731
+        st = cls(
+            pos=p3,
+            vel=v3,
+            rho=full(rho),
+            u=np.zeros(n),
+            T=full(T),
+            h=full(h),
+            m=full(m),
+            kind=np.zeros(n, np.int32) if kind is None else np.asarray(kind, np.int32).copy(),
+            pid=np.arange(n, dtype=np.int64),
+            n=n,
+        )
+        st.allocate_work()
+        return st
+
+    def allocate_work(self) -> None:
+        n = self.pos.shape[1]
+        self.acc = np.zeros((3, n)) if self.acc is None else self.acc
+        self.dudt = np.zeros(n) if self.dudt is None else self.dudt
+        self.S = np.zeros((6, n))
+        self.C = np.zeros((6, n))
+        self.grad_rho = np.zeros((3, n))
+        self.lap_rho = np.zeros(n)
+        self.rho_lr = np.zeros(n)
+        self.pairs = np.zeros(n, np.int64)
+
+    def permute(self, order: np.ndarray) -> None:
+        """Reorder the live particles: new particle i is old particle order[i]."""
+        n = self.n
+        for name in PERSISTENT:
+            arr = getattr(self, name)
+            if arr.ndim == 1:
+                arr[:n] = arr[:n][order]
+            else:
+                arr[:, :n] = arr[:, :n][:, order]
+
+    # ---- totals ----------------------------------------------------------------------
+    def totals(self) -> dict:
+        n = self.n
+        m = self.m[:n]
+        v = self.vel[:, :n]
+        ke = 0.5 * float(np.sum(m * np.sum(v * v, axis=0)))
+        ie = float(np.sum(m * self.u[:n]))
+        return {
+            "mass": float(m.sum()),
+            "momentum": (v * m).sum(axis=1),
+            "kinetic_energy": ke,
+            "internal_energy": ie,
+            "total_energy": ke + ie,
+        }

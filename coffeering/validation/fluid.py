@@ -1,0 +1,253 @@
+"""Fluid-core validations: liquid–vapour coexistence of flat slabs against the Maxwell
+binodal, and conservation in an isolated periodic box."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..config import Case
+from ..sim import Simulation
+from . import register
+
+
+def _figure():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+# ------------------------------------------------------------------------------------------
+def slab_case(T: float, dim: int, dx: float, mode: str = "adaptive", rows: int = 16, steps: int = 2000) -> Case:
+    """A film of ``rows`` liquid layers held at T, in a box sized by the vapour's reach:
+    the box is wider than twice the longest interaction range (8 eps_k s_v, s_v the vapour
+    spacing) and the vapour gap holds a bulk region more than one range from each interface."""
+    base = Case(dim=dim)
+    f = base.vdw()
+    b = f.binodal(T)
+    eps = base.numerics.smoothing_factor
+    s_v = dx * (b.rho_l / b.rho_v) ** (1.0 / dim)
+    lateral = max(24 * dx, 1.2 * 8.0 * eps * s_v)
+    gap = 3.0 * 4.0 * eps * s_v
+    box = [lateral] * (dim - 1) + [rows * dx + gap]
+    return Case.model_validate({
+        "name": f"slab_{dim}d_T{T:g}",
+        "dim": dim,
+        "case": {"kind": "slab", "dx": dx, "box": box, "thickness": rows * dx},
+        "initial": {"temperature": T, "rho_liquid": "binodal", "vapour_density": "binodal"},
+        "thermal": {"isothermal": True},
+        "body": {"gravity": 0.0},
+        "numerics": {"long_range": {"mode": mode}},
+        "run": {"steps": steps},
+    })
+
+
+def slab_bulk(sim: Simulation) -> tuple[float, float, np.ndarray, np.ndarray]:
+    """Bulk densities far from the interfaces: the liquid in the middle half of the film,
+    the vapour in the middle third of the gap.  Also the (normal coordinate, density) cloud."""
+    st = sim.state
+    n = st.n
+    ax = sim.case.dim - 1
+    L = sim.info["box"][-1]
+    z = st.pos[ax, :n]
+    rho = st.rho[:n]
+    mid = 0.5 * (sim.info["rho_l_binodal"] + sim.info["rho_v_binodal"])
+    liq = rho > mid
+    # film centre by the circular mean (the film may drift through the periodic boundary)
+    ang = 2 * math.pi * z[liq] / L
+    zc = (math.atan2(np.sin(ang).mean(), np.cos(ang).mean()) * L / (2 * math.pi)) % L
+    d = np.abs(((z - zc + 0.5 * L) % L) - 0.5 * L)
+    thick = liq.sum() * st.m[0] / sim.info["rho_l_binodal"] / np.prod(sim.info["box"][:-1])
+    inner = d < 0.25 * thick
+    gap = L - thick
+    far = d > 0.5 * thick + gap / 3.0
+    return float(rho[inner].mean()), float(rho[far].mean()), d, rho
+
+
+def run_slab(T, dim, dx, steps, mode="adaptive", rows=16, samples=20):
+    case = slab_case(T, dim, dx, mode=mode, rows=rows, steps=steps)
+    sim = Simulation(case)
+    ref = sim.info
+    start = steps // 2  # average over the second half of the run
+    rl, rv = [], []
+    chunk = max(1, (steps - start) // samples)
+    sim.run(steps=start)
+    while sim.step < steps:
+        sim.run(steps=min(chunk, steps - sim.step))
+        a, b, d, rho = slab_bulk(sim)
+        rl.append(a)
+        rv.append(b)
+    point = {
+        "T": T,
+        "dim": dim,
+        "mode": mode,
+        "rho_l": float(np.mean(rl)),
+        "rho_v": float(np.mean(rv)),
+        "rho_l_std": float(np.std(rl)),
+        "rho_v_std": float(np.std(rv)),
+        "rho_l_ref": ref["rho_l_binodal"],
+        "rho_v_ref": ref["rho_v_binodal"],
+        "n_particles": ref["n_particles"],
+        "steps": steps,
+        "time": sim.t,
+    }
+    point["err_l"] = point["rho_l"] / point["rho_l_ref"] - 1.0
+    point["err_v"] = point["rho_v"] / point["rho_v_ref"] - 1.0
+    return point, (d, rho)
+
+
+@register("coexistence")
+def coexistence(quick: bool, out: Path) -> dict:
+    """Isothermal slabs: bulk densities against the Maxwell binodal (2D at three temperatures,
+    3D at one); full mode also runs the other long-range mode for comparison."""
+    tol_l, tol_v = 0.02, 0.10
+    temps = [0.6, 0.7, 0.8]
+    if quick:
+        runs = [(T, 2, 0.5, 2000, "adaptive") for T in temps]
+    else:
+        runs = [(T, 2, 0.25, 8000, "adaptive") for T in temps] + [(0.8, 3, 0.5, 1500, "adaptive")]
+        runs += [(T, 2, 0.25, 8000, "fixed") for T in temps]
+    points, profiles = [], {}
+    for T, dim, dx, steps, mode in runs:
+        p, prof = run_slab(T, dim, dx, steps, mode=mode)
+        points.append(p)
+        profiles[(T, dim, mode)] = prof
+    judged = [p for p in points if p["mode"] == "adaptive"]
+    passed = all(abs(p["err_l"]) <= tol_l and abs(p["err_v"]) <= tol_v for p in judged)
+    table = {}
+    for p in points:
+        tag = f"{p['dim']}D T={p['T']:g} {p['mode']}"
+        table[f"rho_l {tag}"] = {"value": p["rho_l"], "reference": p["rho_l_ref"], "tolerance": "2 %"}
+        table[f"rho_v {tag}"] = {"value": p["rho_v"], "reference": p["rho_v_ref"], "tolerance": "10 %"}
+    _coexistence_figure(out / "coexistence.png", points, profiles)
+    return {
+        "passed": passed,
+        "metrics": {"max_abs_err_l": max(abs(p["err_l"]) for p in judged),
+                    "max_abs_err_v": max(abs(p["err_v"]) for p in judged)},
+        "reference": "Maxwell construction of the vdW binodal (coffeering.thermo)",
+        "tolerance": {"rho_l": tol_l, "rho_v": tol_v},
+        "points": points,
+        "table": table,
+        "figure": "coexistence.png",
+    }
+
+
+def _coexistence_figure(path, points, profiles):
+    from ..thermo import STUDY_FLUID
+
+    plt = _figure()
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4.2))
+    Ts = np.linspace(0.3 * STUDY_FLUID.T_c, 0.995 * STUDY_FLUID.T_c, 120)
+    bs = [STUDY_FLUID.binodal(T) for T in Ts]
+    axs[0].plot([b.rho_l for b in bs], Ts, "k-", lw=1, label="Maxwell binodal")
+    axs[0].plot([b.rho_v for b in bs], Ts, "k-", lw=1)
+    for p in points:
+        mk = {"adaptive": "o", "fixed": "s"}[p["mode"]]
+        col = "C0" if p["dim"] == 2 else "C3"
+        axs[0].plot([p["rho_l"], p["rho_v"]], [p["T"], p["T"]], mk, color=col, mfc="none" if p["mode"] == "fixed" else col,
+                    label=f"{p['dim']}D {p['mode']}")
+    h, lab = axs[0].get_legend_handles_labels()
+    uniq = dict(zip(lab, h))
+    axs[0].legend(uniq.values(), uniq.keys(), fontsize=8)
+    axs[0].set_xscale("log")
+    axs[0].set_xlabel("density")
+    axs[0].set_ylabel("temperature")
+    axs[0].set_title("coexistence: slabs vs binodal")
+    for (T, dim, mode), (d, rho) in profiles.items():
+        if dim == 2 and mode == "adaptive":
+            axs[1].plot(d, rho, ".", ms=2, label=f"T={T:g}")
+    axs[1].set_yscale("log")
+    axs[1].set_xlabel("distance from film centre")
+    axs[1].set_ylabel("SPH density")
+    axs[1].legend(fontsize=8)
+    axs[1].set_title("density profiles (2D, end of run)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# ------------------------------------------------------------------------------------------
+def conservation_case(steps: int, dx: float = 0.25) -> Case:
+    return Case.model_validate({
+        "name": "conservation",
+        "dim": 2,
+        "case": {"kind": "drop", "dx": dx, "diameter": 8.0, "box_factor": 7.5},
+        "initial": {"temperature": 0.6, "rho_liquid": "binodal", "vapour_density": "binodal"},
+        "body": {"gravity": 0.0},
+        "run": {"steps": steps},
+    })
+
+
+@register("conservation")
+def conservation(quick: bool, out: Path) -> dict:
+    """An isolated periodic box with a drop, not isothermal: momentum, energy and mass."""
+    steps = 2000 if quick else 10000
+    case = conservation_case(steps)
+    sim = Simulation(case)
+    st = sim.state
+    e0 = st.totals()
+    m0 = float(np.sum(st.m[: st.n]))
+    thermal0 = float(np.sum(st.m[: st.n] * case.cv() * st.T[: st.n]))
+    rec = {"step": [], "dE": [], "dP": [], "P_scale": []}
+    pscale = 0.0
+
+    def cb(s, info):
+        nonlocal pscale
+        if s.step % 10 == 0:
+            t = s.state.totals()
+            ps = float(np.sum(s.state.m[: s.state.n] * np.sqrt(np.sum(s.state.vel[:, : s.state.n] ** 2, axis=0))))
+            pscale = max(pscale, ps)
+            rec["step"].append(s.step)
+            rec["dE"].append((t["total_energy"] - e0["total_energy"]) / abs(e0["total_energy"]))
+            rec["dP"].append(float(np.max(np.abs(t["momentum"] - e0["momentum"]))))
+            rec["P_scale"].append(ps)
+
+    sim.run(steps=steps, callback=cb)
+    e1 = st.totals()
+    m1 = float(np.sum(st.m[: st.n]))
+    dP = float(np.max(np.abs(e1["momentum"] - e0["momentum"])))
+    mom_rel = float(max(rec["dP"]) / pscale) if pscale > 0 else 0.0
+    dE = abs(e1["total_energy"] - e0["total_energy"]) / abs(e0["total_energy"])
+    dE_max = float(np.max(np.abs(rec["dE"])))
+    dE_thermal = abs(e1["total_energy"] - e0["total_energy"]) / thermal0
+    passed = mom_rel <= 1e-10 and dE_max <= 5e-3 and m1 == m0 and steps >= 2000
+    plt = _figure()
+    fig, axs = plt.subplots(1, 2, figsize=(10, 3.8))
+    axs[0].plot(rec["step"], rec["dE"])
+    axs[0].set_xlabel("step")
+    axs[0].set_ylabel("(E - E0)/|E0|")
+    axs[0].set_title("total energy")
+    axs[1].semilogy(rec["step"], np.array(rec["dP"]) / max(pscale, 1e-300) + 1e-300)
+    axs[1].set_xlabel("step")
+    axs[1].set_ylabel("|P - P0| / sum m|v|")
+    axs[1].set_title("total momentum")
+    fig.tight_layout()
+    fig.savefig(out / "conservation.png", dpi=110)
+    plt.close(fig)
+    return {
+        "passed": bool(passed),
+        "metrics": {
+            "steps": sim.step,
+            "momentum_change_relative": mom_rel,
+            "momentum_change_abs": dP,
+            "energy_drift_relative_max": dE_max,
+            "energy_drift_relative_end": dE,
+            "energy_drift_over_thermal_energy": dE_thermal,
+            "mass_change": m1 - m0,
+            "n_particles": st.n,
+            "time": sim.t,
+        },
+        "reference": "exact conservation (momentum to round-off, energy up to time-integration error, mass exact)",
+        "tolerance": {"momentum_relative": 1e-10, "energy_relative": 5e-3, "mass": 0.0},
+        "table": {
+            "momentum change / sum m|v|": {"value": mom_rel, "reference": 0.0, "tolerance": "1e-10"},
+            "max |E - E0| / |E0|": {"value": dE_max, "reference": 0.0, "tolerance": "0.5 %"},
+            "mass change": {"value": m1 - m0, "reference": 0.0, "tolerance": "exact"},
+        },
+        "figure": "conservation.png",
+    }
