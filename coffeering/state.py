@@ -38,6 +38,7 @@ class State:
     grad_rho: np.ndarray = field(default=None)
     lap_rho: np.ndarray = field(default=None)
     rho_lr: np.ndarray = field(default=None)  # long-range density rho~ (cohesion), recomputed each step
+    drho_dh: np.ndarray = field(default=None)  # d rho_a / d h_a, for the Newton update of h
     pairs: np.ndarray = field(default=None)
     n: int = 0
 
@@ -76,6 +77,7 @@ class State:
         self.grad_rho = np.zeros((3, n))
         self.lap_rho = np.zeros(n)
         self.rho_lr = np.zeros(n)
+        self.drho_dh = np.zeros(n)
         self.pairs = np.zeros(n, np.int64)
 
     def permute(self, order: np.ndarray) -> None:

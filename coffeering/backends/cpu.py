@@ -198,10 +198,11 @@ def _chunks(n: int) -> int:
 # passes
 # --------------------------------------------------------------------------------------
 @njit(parallel=True, cache=False)
-def _density_pass(n, nchunk, pos, h, m, rho, rho_lr, par, pairs, dim, lo, length, periodic, csize, ncell,
+def _density_pass(n, nchunk, pos, h, m, rho, rho_lr, drho_dh, par, pairs, dim, lo, length, periodic, csize, ncell,
                   cell_start, hmax, hmax_all, lb):
     """rho_a = sum_b m_b W(r_ab, h_ab) (self included), and the long-range density
-    rho~_a = sum_b m_b W(r_ab, H_ab) seen by the cohesive interaction."""
+    rho~_a = sum_b m_b W(r_ab, H_ab) seen by the cohesive interaction; and d rho_a / d h_a
+    (with h_ab = (h_a + h_b)/2, d h_ab / d h_a = 1/2) for the Newton update of h."""
     ncells = cell_start.shape[0] - 1
     per = n // nchunk + 1
     mode = int(par[P.P_LR_MODE])
@@ -223,6 +224,7 @@ def _density_pass(n, nchunk, pos, h, m, rho, rho_lr, par, pairs, dim, lo, length
                           csize, ncell, cell_start, hmax, axt, axg, nax, cbuf)
             s = 0.0
             sl = 0.0
+            sh = 0.0
             cnt = 0
             for ic in range(nc):
                 cell = cbuf[ic]
@@ -241,16 +243,18 @@ def _density_pass(n, nchunk, pos, h, m, rho, rho_lr, par, pairs, dim, lo, length
                         cnt += 1
                         if in_short:
                             s += m[b] * phys.kernel_hyperbolic_w(r, 0.5 * sup, dim)
+                            sh += 0.5 * m[b] * phys.kernel_hyperbolic_dwdh(r, 0.5 * sup, dim)
                         if in_long:
                             sl += m[b] * phys.kernel_hyperbolic_w(r, Hab, dim)
             rho[a] = s
             rho_lr[a] = sl
+            drho_dh[a] = sh
             pairs[a] = cnt - 1  # the self term is not a pair
 
 
 @njit(parallel=True, cache=False)
-def _state_update(n, rho, rho_lr, u, T, h, m, par, dim, eps_k, update_h):
-    """T from u (or held, isothermal), and h from rho.
+def _state_update(n, rho, rho_lr, drho_dh, u, T, h, m, par, dim, eps_k, update_h):
+    """T from u (or held, isothermal), and h from rho (a Newton step, see smoothing_length_newton).
 
     The cohesive energy of a particle is -alpha rho~ with rho~ the density its long-range
     kernel sees: that is what the cohesive pair force is the gradient of, so the cohesive
@@ -268,7 +272,7 @@ def _state_update(n, rho, rho_lr, u, T, h, m, par, dim, eps_k, update_h):
         else:
             T[a] = phys.vdw_temperature(u[a], rho_lr[a], alpha, cv)
         if update_h:
-            h[a] = phys.smoothing_length_from_density(m[a], rho[a], eps_k, dim)
+            h[a] = phys.smoothing_length_newton(h[a], m[a], rho[a], drho_dh[a], eps_k, dim)
 
 
 @njit(parallel=True, cache=False)
@@ -618,19 +622,19 @@ class CPUBackend:
         csize, ncell, cell_start, hmax = self._grid
         for _ in range(max(1, iterations)):
             hmax_all = self._refresh_hmax(state)
-            _density_pass(n, _chunks(n), state.pos, state.h, state.m, state.rho, state.rho_lr, self.par,
+            _density_pass(n, _chunks(n), state.pos, state.h, state.m, state.rho, state.rho_lr, state.drho_dh, self.par,
                           state.pairs, self.dim, self.lo, self.length, self.periodic, csize, ncell, cell_start, hmax,
                           hmax_all, self.lb)
             self._count("density", state.pairs, n)
-            _state_update(n, state.rho, state.rho_lr, state.u, state.T, state.h, state.m, self.par, self.dim,
-                          self.eps_k, update_h)
+            _state_update(n, state.rho, state.rho_lr, state.drho_dh, state.u, state.T, state.h, state.m, self.par,
+                          self.dim, self.eps_k, update_h)
         self._tick("density", t0)
 
     def temperature(self, state, u) -> None:
         """T from a given internal energy (used with the predicted u of the step)."""
         n = state.n
-        _state_update(n, state.rho, state.rho_lr, u, state.T, state.h, state.m, self.par, self.dim, self.eps_k,
-                      False)
+        _state_update(n, state.rho, state.rho_lr, state.drho_dh, u, state.T, state.h, state.m, self.par, self.dim,
+                      self.eps_k, False)
 
     def rates(self, state, vel) -> None:
         """Gradients then rates, with velocities ``vel`` (the step's predicted velocity)."""

@@ -57,3 +57,9 @@ def kernel_hyperbolic_w_dwdr(r, h, dim):
         return sig * (q * q * q - 6.0 * q + 6.0), sig * (3.0 * q * q - 6.0) / h
     s = 2.0 - q
     return sig * s * s * s, -3.0 * sig * s * s / h
+
+
+def kernel_hyperbolic_dwdh(r, h, dim):
+    """dW/dh at fixed r: W = sigma_d h^-d w(r/h) gives dW/dh = -(d W + r dW/dr) / h."""
+    w, dw = kernel_hyperbolic_w_dwdr(r, h, dim)
+    return -(dim * w + r * dw) / h

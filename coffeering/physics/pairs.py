@@ -39,6 +39,30 @@ def smoothing_length_from_density(m, rho, eps_k, dim):
     return eps_k * (m / rho) ** (1.0 / dim)
 
 
+def smoothing_length_newton(h, m, rho, drho_dh, eps_k, dim):
+    """One Newton step on g(h) = h - eps_k (m / rho(h))^(1/d) = 0 (Springel & Hernquist 2002).
+
+    The plain update h <- eps_k (m/rho)^(1/d) is a fixed-point map with multiplier
+    mu = -(h_f / (d rho)) drho/dh.  For a vapour particle next to the liquid a larger h takes in
+    more liquid, drho/dh > 0 and mu < -1: the plain map flips h between two values every step,
+    the forces jitter, and the energy error becomes first order in dt.  Newton,
+    h - (h - h_f)/(1 - mu), damps that flip (it is the plain map relaxed by 1/(1 - mu)).
+    Guards: 1 - mu is kept >= 0.5 (a particle with almost no neighbours has mu -> 1 and no
+    fixed point), and h moves by at most a factor 1.5 per call.
+    """
+    h_f = eps_k * (m / rho) ** (1.0 / dim)
+    mu = -(h_f / (dim * rho)) * drho_dh
+    gp = 1.0 - mu
+    if gp < 0.5:
+        gp = 0.5
+    h_new = h - (h - h_f) / gp
+    if h_new > 1.5 * h:
+        h_new = 1.5 * h
+    elif h_new < h / 1.5:
+        h_new = h / 1.5
+    return h_new
+
+
 def velocity_gradient_pair(vol_b, dvx, dvy, dvz, gx, gy, gz):
     """One neighbour's share of the strain rate grad v + grad v^T, as a 6-tuple.
 

@@ -32,7 +32,7 @@ def slab_case(T: float, dim: int, dx: float, mode: str = "adaptive", rows: int =
     b = f.binodal(T)
     eps = base.numerics.smoothing_factor
     s_v = dx * (b.rho_l / b.rho_v) ** (1.0 / dim)
-    lateral = max(24 * dx, 1.2 * 8.0 * eps * s_v)
+    lateral = max(24 * dx, 1.6 * 8.0 * eps * s_v)  # the vapour h fluctuates: keep a margin
     gap = 3.0 * 4.0 * eps * s_v
     box = [lateral] * (dim - 1) + [rows * dx + gap]
     return Case.model_validate({

@@ -1,0 +1,20 @@
+# A flat 2D liquid film in its vapour at T = 0.6, held isothermal (~2,400 particles).
+name: slab_2d_small
+dim: 2
+case:
+  kind: slab
+  dx: 0.5
+  box: [107.0, 108.0]   # lateral > twice the vapour reach; the gap holds bulk vapour
+  thickness: 8.0
+initial:
+  temperature: 0.6
+  rho_liquid: binodal
+  vapour_density: binodal
+thermal:
+  isothermal: true
+body:
+  gravity: 0.0
+run:
+  steps: 600
+output:
+  every_steps: 100

@@ -1,0 +1,20 @@
+# A 3D liquid film in its vapour at T = 0.8, isothermal (coarse).
+name: slab_3d
+dim: 3
+case:
+  kind: slab
+  dx: 0.5
+  box: [24.0, 24.0, 52.0]
+  thickness: 8.0
+initial:
+  temperature: 0.8
+  rho_liquid: binodal
+  vapour_density: binodal
+thermal:
+  isothermal: true
+body:
+  gravity: 0.0
+run:
+  steps: 1000
+output:
+  every_steps: 100

@@ -1,0 +1,45 @@
+"""Small states for tests: a jittered two-phase lattice in a periodic box."""
+
+import numpy as np
+
+from coffeering.cases.base import Domain
+from coffeering.config import Case
+from coffeering.sim import build_params
+from coffeering.state import State
+
+
+def random_state(dim=2, n_side=14, seed=0, spacing=0.5, two_phase=True, box_scale=1.0):
+    """Liquid lattice on the left part of the box, sparse 'vapour' on the right, jittered,
+    with random velocities and temperatures; h varies by a factor ~3 across the phases."""
+    rng = np.random.default_rng(seed)
+    L = n_side * spacing * box_scale
+    pts = []
+    hs = []
+    ax = (np.arange(n_side) + 0.5) * spacing
+    grid = np.stack(np.meshgrid(*([ax] * dim), indexing="ij"), -1).reshape(-1, dim)
+    for p in grid:
+        if two_phase and p[0] > 0.5 * L:
+            if rng.random() < 0.7:  # sparse side
+                continue
+            hs.append(3.0 * spacing)
+        else:
+            hs.append(1.8 * spacing)
+        pts.append(p + rng.uniform(-0.2, 0.2, dim) * spacing)
+    pos = np.array(pts) % L
+    n = len(pos)
+    st = State.from_arrays(pos, m=spacing**dim, rho=1.0, T=rng.uniform(0.5, 0.7, n), h=np.array(hs),
+                           vel=rng.normal(0, 5.0, (n, dim)))
+    dom = Domain.periodic_box(np.full(dim, L), dim)
+    return st, dom
+
+
+def params_for(dim=2, **over):
+    data = {"dim": dim, "body": {"gravity": 0.0}}
+    for k, v in over.items():
+        sec, key = k.split("__")
+        data.setdefault(sec, {})[key] = v
+    case = Case.model_validate(data)
+    f = case.vdw()
+    b = f.binodal(case.initial.temperature)
+    info = {"rho_l_binodal": b.rho_l, "rho_v_binodal": b.rho_v, "dx": 0.5}
+    return case, build_params(case, info)

@@ -1,0 +1,58 @@
+"""Whole runs, small enough for CI: conservation in an isolated periodic box, isothermal mode."""
+
+import numpy as np
+
+from coffeering.config import Case
+from coffeering.sim import Simulation
+
+
+def small_drop(**over):
+    data = {"dim": 2, "case": {"kind": "drop", "dx": 0.25, "diameter": 8.0, "box_factor": 7.5},
+            "initial": {"rho_liquid": "binodal"}, "body": {"gravity": 0.0}}
+    data.update(over)
+    return Case.model_validate(data)
+
+
+def test_isolated_box_conserves_momentum_energy_and_mass():
+    sim = Simulation(small_drop())
+    st = sim.state
+    e0 = st.totals()
+    m0 = st.m[: st.n].sum()
+    pscale = 0.0
+    worst_p = 0.0
+
+    def cb(s, info):
+        nonlocal pscale, worst_p
+        t = s.state.totals()
+        pscale = max(pscale, float(np.sum(s.state.m * np.sqrt((s.state.vel**2).sum(0)))))
+        worst_p = max(worst_p, float(np.abs(t["momentum"] - e0["momentum"]).max()))
+
+    sim.run(steps=300, callback=cb)
+    e1 = st.totals()
+    assert pscale > 1.0  # the drop and its vapour do move
+    assert worst_p < 1e-10 * pscale
+    assert abs(e1["total_energy"] - e0["total_energy"]) < 1e-4 * abs(e0["total_energy"])
+    # and against the (much smaller) thermal energy, so the test can fail
+    thermal = float(np.sum(st.m * sim.case.cv() * st.T))
+    assert abs(e1["total_energy"] - e0["total_energy"]) < 2e-3 * thermal
+    assert st.m[: st.n].sum() == m0
+    assert np.all(np.isfinite(st.T)) and st.T.min() > 0
+
+
+def test_energy_error_is_second_order_in_dt():
+    """Halving the step divides the energy error over a fixed time by ~4 (KDK is 2nd order)."""
+    errs = []
+    for dtm in (4e-5, 2e-5):
+        sim = Simulation(small_drop(numerics={"dt_max": dtm}))
+        e0 = sim.state.totals()["total_energy"]
+        sim.run(t_end=2e-3)
+        errs.append(abs(sim.state.totals()["total_energy"] - e0))
+    assert errs[1] < errs[0] / 2.5
+
+
+def test_isothermal_mode_holds_temperature():
+    sim = Simulation(small_drop(thermal={"isothermal": True, "temperature": 0.65}))
+    sim.run(steps=20)
+    assert np.allclose(sim.state.T[: sim.state.n], 0.65)
+    f = sim.case.fluid
+    np.testing.assert_allclose(sim.state.u, sim.case.cv() * 0.65 - f.alpha * sim.state.rho_lr, rtol=1e-12)
