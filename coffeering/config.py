@@ -97,6 +97,8 @@ class LongRange(Model):
     mode: Literal["adaptive", "fixed"] = F(
         "adaptive", "adaptive: H_ab = factor·h_ab; fixed: H = length (a molecular range)", "1")
     factor: float = F(2.0, "H / h in the adaptive mode", "1", gt=0)
+    grad_h: bool = F(True, "adaptive mode: include the grad-h term that makes the cohesive force the gradient "
+                     "of the cohesive energy where h varies (see physics.pairs.cohesion_grad_h)", "1")
     length: float | None = F(None, "H for the fixed mode; null: factor·h of the initial liquid", "L* = 2.81 nm",
                              gt=0)
 

@@ -39,6 +39,7 @@ class State:
     lap_rho: np.ndarray = field(default=None)
     rho_lr: np.ndarray = field(default=None)  # long-range density rho~ (cohesion), recomputed each step
     drho_dh: np.ndarray = field(default=None)  # d rho_a / d h_a, for the Newton update of h
+    zeta: np.ndarray = field(default=None)  # sum_b m_b dW/dH (r_ab, H_ab), for the cohesion grad-h term
     pairs: np.ndarray = field(default=None)
     n: int = 0
 
@@ -78,6 +79,7 @@ class State:
         self.lap_rho = np.zeros(n)
         self.rho_lr = np.zeros(n)
         self.drho_dh = np.zeros(n)
+        self.zeta = np.zeros(n)
         self.pairs = np.zeros(n, np.int64)
 
     def permute(self, order: np.ndarray) -> None:

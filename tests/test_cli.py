@@ -72,3 +72,21 @@ def test_run_writes_hdf5_and_xdmf(tmp_path):
         assert np.all(tot["mass"][()] == tot["mass"][0])
     x = out.with_suffix(".xdmf").read_text()
     assert x.count("<Grid Name=\"step_") == 4 and "drop.h5:/snapshots/000003/position" in x
+
+
+def test_validate_unknown_case_exits_2():
+    r = runner.invoke(app, ["validate", "no_such_case"])
+    assert r.exit_code == 2 and "unknown validation case" in r.output
+
+
+def test_validate_conservation_quick(tmp_path):
+    """The real quick validation: >= 2,000 steps of an isolated drop (about a minute)."""
+    r = runner.invoke(app, ["validate", "conservation", "--quick", "--out", str(tmp_path)])
+    data = json.loads((tmp_path / "conservation.json").read_text())
+    assert set(data) >= {"name", "passed", "metrics", "reference", "tolerance"}
+    assert (tmp_path / "conservation.png").stat().st_size > 1000
+    assert data["metrics"]["steps"] >= 2000
+    assert data["metrics"]["momentum_change_relative"] < 1e-10
+    assert data["metrics"]["energy_drift_relative_max"] < 5e-3
+    assert data["metrics"]["mass_change"] == 0.0
+    assert data["passed"] and r.exit_code == 0, r.output

@@ -16,6 +16,7 @@ from .helpers import params_for, random_state
 
 def rates_of(dim, korteweg=0.0, mode="adaptive", seed=1, isothermal=False):
     st, dom = random_state(dim=dim, n_side=12 if dim == 2 else 6, seed=seed)
+    # (grad-h of the adaptive cohesion is on by default: the identity must hold with it)
     case, par = params_for(dim, fluid__korteweg=korteweg, thermal__isothermal=isothermal)
     from coffeering.physics import params as P
 
@@ -101,7 +102,7 @@ def test_velocity_gradient_of_a_linear_field():
 def test_stress_short_formula():
     rho, T, eta, beta, kbar = 1.2, 0.7, 3.0, 0.58, 32846.0
     strain = (0.1, -0.2, 0.0, 0.3, 0.0, 0.0)
-    S = pairs.stress_short(rho, T, strain, eta, beta, kbar)
+    S = pairs.stress_short(rho, T, strain, eta, beta, kbar, 0.0)
     p_r = rho * kbar * T / (1 - beta * rho)
     assert S[0] == pytest.approx((eta * 0.1 - p_r) / rho**2)
     assert S[3] == pytest.approx(eta * 0.3 / rho**2)

@@ -198,7 +198,7 @@ def _chunks(n: int) -> int:
 # passes
 # --------------------------------------------------------------------------------------
 @njit(parallel=True, cache=False)
-def _density_pass(n, nchunk, pos, h, m, rho, rho_lr, drho_dh, par, pairs, dim, lo, length, periodic, csize, ncell,
+def _density_pass(n, nchunk, pos, h, m, rho, rho_lr, drho_dh, zeta, par, pairs, dim, lo, length, periodic, csize, ncell,
                   cell_start, hmax, hmax_all, lb):
     """rho_a = sum_b m_b W(r_ab, h_ab) (self included), and the long-range density
     rho~_a = sum_b m_b W(r_ab, H_ab) seen by the cohesive interaction; and d rho_a / d h_a
@@ -225,6 +225,7 @@ def _density_pass(n, nchunk, pos, h, m, rho, rho_lr, drho_dh, par, pairs, dim, l
             s = 0.0
             sl = 0.0
             sh = 0.0
+            sz = 0.0
             cnt = 0
             for ic in range(nc):
                 cell = cbuf[ic]
@@ -246,9 +247,11 @@ def _density_pass(n, nchunk, pos, h, m, rho, rho_lr, drho_dh, par, pairs, dim, l
                             sh += 0.5 * m[b] * phys.kernel_hyperbolic_dwdh(r, 0.5 * sup, dim)
                         if in_long:
                             sl += m[b] * phys.kernel_hyperbolic_w(r, Hab, dim)
+                            sz += m[b] * phys.kernel_hyperbolic_dwdh(r, Hab, dim)
             rho[a] = s
             rho_lr[a] = sl
             drho_dh[a] = sh
+            zeta[a] = sz
             pairs[a] = cnt - 1  # the self term is not a pair
 
 
@@ -276,8 +279,8 @@ def _state_update(n, rho, rho_lr, drho_dh, u, T, h, m, par, dim, eps_k, update_h
 
 
 @njit(parallel=True, cache=False)
-def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, par, S, C, grad_rho, lap_rho, pairs, dim, lo,
-                   length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb):
+def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, drho_dh, zeta, par, S, C, grad_rho, lap_rho, pairs, dim, lo,
+                   length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb, eps_k, grad_h):
     """Strain rate (short range) -> short stress S = M/rho^2; with Korteweg, grad rho and
     lap rho (long range) -> long stress C = M_H/rho^2."""
     ncells = cell_start.shape[0] - 1
@@ -357,7 +360,10 @@ def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, par, S, C, grad_rho, lap_r
                         cnt += 1
             pairs[a] = cnt
             eta = phys.blend_phase(rhoa, par[P.P_ETA_V], par[P.P_ETA_L], par[P.P_RHO_V_REF], par[P.P_RHO_L_REF])
-            s = phys.stress_short(rhoa, T[a], (e0_, e1_, e2_, e3_, e4_, e5_), eta, beta, kbar)
+            chi = 0.0
+            if grad_h:
+                chi = phys.cohesion_grad_h(alpha, lfac, zeta[a], ha, rhoa, drho_dh[a], eps_k, dim)
+            s = phys.stress_short(rhoa, T[a], (e0_, e1_, e2_, e3_, e4_, e5_), eta, beta, kbar, chi)
             for k in range(6):
                 S[k, a] = s[k]
             if korteweg:
@@ -551,6 +557,7 @@ class CPUBackend:
         self.periodic = np.ascontiguousarray(domain.periodic, dtype=np.bool_)
         self.korteweg = bool(self.par[P.P_KORTEWEG] != 0.0)
         self.conduction = not (self.par[P.P_ISOTHERMAL] > 0.5)
+        self.grad_h = bool(self.par[P.P_GRAD_H] > 0.5 and int(self.par[P.P_LR_MODE]) == P.LR_ADAPTIVE)
         self.lb = np.array(long_bound(int(self.par[P.P_LR_MODE]), self.par[P.P_LR_FACTOR], self.par[P.P_LR_LENGTH]))
         self.stage_seconds: dict[str, float] = {}
         self.pair_counts: dict[str, int] = {}
@@ -622,7 +629,8 @@ class CPUBackend:
         csize, ncell, cell_start, hmax = self._grid
         for _ in range(max(1, iterations)):
             hmax_all = self._refresh_hmax(state)
-            _density_pass(n, _chunks(n), state.pos, state.h, state.m, state.rho, state.rho_lr, state.drho_dh, self.par,
+            _density_pass(n, _chunks(n), state.pos, state.h, state.m, state.rho, state.rho_lr, state.drho_dh,
+                          state.zeta, self.par,
                           state.pairs, self.dim, self.lo, self.length, self.periodic, csize, ncell, cell_start, hmax,
                           hmax_all, self.lb)
             self._count("density", state.pairs, n)
@@ -642,9 +650,10 @@ class CPUBackend:
         csize, ncell, cell_start, hmax = self._grid
         hmax_all = self._refresh_hmax(state)
         t0 = time.perf_counter()
-        _gradient_pass(n, _chunks(n), state.pos, vel, state.h, state.m, state.rho, state.T, self.par, state.S,
-                       state.C, state.grad_rho, state.lap_rho, state.pairs, self.dim, self.lo, self.length,
-                       self.periodic, csize, ncell, cell_start, hmax, hmax_all, self.korteweg, self.lb)
+        _gradient_pass(n, _chunks(n), state.pos, vel, state.h, state.m, state.rho, state.T, state.drho_dh, state.zeta,
+                       self.par, state.S, state.C, state.grad_rho, state.lap_rho, state.pairs, self.dim, self.lo,
+                       self.length, self.periodic, csize, ncell, cell_start, hmax, hmax_all, self.korteweg, self.lb,
+                       self.eps_k, self.grad_h)
         self._count("gradients", state.pairs, n)
         self._tick("gradients", t0)
         t0 = time.perf_counter()

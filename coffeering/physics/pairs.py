@@ -63,6 +63,28 @@ def smoothing_length_newton(h, m, rho, drho_dh, eps_k, dim):
     return h_new
 
 
+def cohesion_grad_h(alpha, factor, zeta, h, rho, drho_dh, eps_k, dim):
+    """The grad-h term of the adaptive cohesion, as an extra p/rho^2 (coffeering's derivation).
+
+    With H_ab = factor (h_a + h_b)/2 the cohesive energy U = -alpha sum_ab m_a m_b W(r_ab, H_ab)
+    also changes when h changes.  Its full gradient adds to the pair force on c
+
+        -m_c sum_b m_b (chi_c + chi_b) grad_c W(r_cb, h_cb),
+        chi_a = alpha factor zeta_a h_a / (d rho_a Omega_a),  zeta_a = sum_b m_b dW/dH (r_ab, H_ab),
+
+    from dh_a/dx = -(h_a / (d rho_a Omega_a)) d rho_a/dx (h = eps_k (m/rho)^(1/d); Omega_a =
+    1 - mu_a, mu_a as in smoothing_length_newton, kept >= 0.5).  It acts exactly like a pressure
+    term chi = p/rho^2 in the short-range stress, so momentum and the energy identity hold.
+    Without it the cohesive force is not the gradient of any energy where h varies (at the
+    interface), and a vapour particle's long reach into the liquid pulls the vapour in.
+    """
+    mu = -(h / (dim * rho)) * drho_dh
+    omega = 1.0 - mu
+    if omega < 0.5:
+        omega = 0.5
+    return alpha * factor * zeta * h / (dim * rho * omega)
+
+
 def velocity_gradient_pair(vol_b, dvx, dvy, dvz, gx, gy, gz):
     """One neighbour's share of the strain rate grad v + grad v^T, as a 6-tuple.
 
@@ -89,14 +111,15 @@ def laplacian_pair(vol_b, f_a, f_b, x_dot_grad, r2, H2, eps):
     return 2.0 * vol_b * (f_a - f_b) * x_dot_grad / (r2 + eps * H2)
 
 
-def stress_short(rho, T, strain, eta, beta, kbar):
-    """S = M / rho^2 for the short-range stress M = -p_r I + eta (grad v + grad v^T)."""
+def stress_short(rho, T, strain, eta, beta, kbar, chi):
+    """S = M / rho^2 for the short-range stress M = -p_r I + eta (grad v + grad v^T), plus the
+    grad-h pressure term chi of the adaptive cohesion (cohesion_grad_h; 0 when not used)."""
     p_r = rho * kbar * T / (1.0 - beta * rho)
     inv = 1.0 / (rho * rho)
     return (
-        (eta * strain[0] - p_r) * inv,
-        (eta * strain[1] - p_r) * inv,
-        (eta * strain[2] - p_r) * inv,
+        (eta * strain[0] - p_r) * inv - chi,
+        (eta * strain[1] - p_r) * inv - chi,
+        (eta * strain[2] - p_r) * inv - chi,
         eta * strain[3] * inv,
         eta * strain[4] * inv,
         eta * strain[5] * inv,

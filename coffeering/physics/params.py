@@ -25,7 +25,8 @@ P_ISOTHERMAL = 16  # 1: temperature held at P_T_HOLD
 P_GX = 17  # body acceleration
 P_GY = 18
 P_GZ = 19
-N_PAR = 20
+P_GRAD_H = 20  # 1: include the grad-h term of the adaptive cohesion
+N_PAR = 21
 
 LR_ADAPTIVE = 0
 LR_FIXED = 1

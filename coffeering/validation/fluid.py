@@ -32,7 +32,7 @@ def slab_case(T: float, dim: int, dx: float, mode: str = "adaptive", rows: int =
     b = f.binodal(T)
     eps = base.numerics.smoothing_factor
     s_v = dx * (b.rho_l / b.rho_v) ** (1.0 / dim)
-    lateral = max(24 * dx, 1.6 * 8.0 * eps * s_v)  # the vapour h fluctuates: keep a margin
+    lateral = max(24 * dx, 2.0 * 8.0 * eps * s_v)  # the vapour h fluctuates: keep a margin
     gap = 3.0 * 4.0 * eps * s_v
     box = [lateral] * (dim - 1) + [rows * dx + gap]
     return Case.model_validate({
@@ -250,4 +250,98 @@ def conservation(quick: bool, out: Path) -> dict:
             "mass change": {"value": m1 - m0, "reference": 0.0, "tolerance": "exact"},
         },
         "figure": "conservation.png",
+    }
+
+
+# ------------------------------------------------------------------------------------------
+def drop_shape(sim: Simulation) -> dict:
+    """Liquid mass, centroid (periodic-safe), radius of gyration, the ratio of the principal
+    radii (1 for a round drop), and the smallest particle separation over dx (clumping)."""
+    st = sim.state
+    n = st.n
+    dim = sim.case.dim
+    L = np.asarray(sim.info["box"])
+    mid = 0.5 * (sim.info["rho_l_binodal"] + sim.info["rho_v_binodal"])
+    liq = st.rho[:n] > mid
+    x = st.pos[:dim, :n][:, liq]
+    c = np.empty(dim)
+    for d in range(dim):
+        ang = 2 * math.pi * x[d] / L[d]
+        c[d] = (math.atan2(np.sin(ang).mean(), np.cos(ang).mean()) * L[d] / (2 * math.pi)) % L[d]
+    dx = x - c[:, None]
+    dx -= L[:, None] * np.round(dx / L[:, None])
+    cov = dx @ dx.T / x.shape[1]
+    ev = np.sort(np.linalg.eigvalsh(cov))
+    # closest pair among liquid particles (cell-free brute force on a sample is enough here)
+    pts = dx.T
+    sample = pts[:: max(1, len(pts) // 400)]
+    dmin = np.inf
+    for p in sample:
+        r = np.sqrt(((pts - p) ** 2).sum(1))
+        r = r[r > 0]
+        if r.size:
+            dmin = min(dmin, float(r.min()))
+    return {
+        "liquid_mass": float(st.m[:n][liq].sum()),
+        "radius_gyration": float(math.sqrt(ev.sum())),
+        "aspect": float(math.sqrt(ev[-1] / ev[0])),
+        "min_separation_over_dx": dmin / sim.info["dx"],
+        "max_speed": float(np.sqrt((st.vel[:, :n] ** 2).sum(0)).max()),
+    }
+
+
+@register("drop_stability")
+def drop_stability(quick: bool, out: Path) -> dict:
+    """A free 2D drop in its vapour (not isothermal): it stays round, keeps its liquid, does
+    not clump and does not blow up (full: 20,000 steps)."""
+    steps = 2000 if quick else 20000
+    case = conservation_case(steps)
+    sim = Simulation(case)
+    e0 = sim.state.totals()["total_energy"]
+    s0 = drop_shape(sim)
+    hist = {"step": [0], "aspect": [s0["aspect"]], "radius_gyration": [s0["radius_gyration"]],
+            "liquid_mass": [s0["liquid_mass"]], "min_separation_over_dx": [s0["min_separation_over_dx"]]}
+    every = max(1, steps // 40)
+    while sim.step < steps:
+        sim.run(steps=min(every, steps - sim.step))
+        s = drop_shape(sim)
+        for k in hist:
+            hist[k].append(sim.step if k == "step" else s[k])
+    s1 = drop_shape(sim)
+    dE = abs(sim.state.totals()["total_energy"] - e0) / abs(e0)
+    late = slice(len(hist["aspect"]) // 2, None)
+    aspect_late = float(np.max(hist["aspect"][late]))
+    mass_ratio = s1["liquid_mass"] / s0["liquid_mass"]
+    sep = float(np.min(hist["min_separation_over_dx"]))
+    passed = aspect_late < 1.1 and 0.9 < mass_ratio < 1.1 and sep > 0.5 and dE < 5e-3 and sim.step >= steps
+    plt = _figure()
+    fig, axs = plt.subplots(1, 3, figsize=(13, 3.8))
+    axs[0].plot(hist["step"], hist["aspect"])
+    axs[0].set_title("principal-radius ratio (1 = round)")
+    axs[1].plot(hist["step"], np.array(hist["liquid_mass"]) / s0["liquid_mass"])
+    axs[1].set_title("liquid mass / initial")
+    st = sim.state
+    axs[2].scatter(st.pos[0, : st.n], st.pos[1, : st.n], c=np.log10(st.rho[: st.n]), s=1, cmap="viridis")
+    axs[2].set_aspect("equal")
+    axs[2].set_title(f"step {sim.step}: log10 density")
+    for a in axs[:2]:
+        a.set_xlabel("step")
+    fig.tight_layout()
+    fig.savefig(out / "drop_stability.png", dpi=110)
+    plt.close(fig)
+    return {
+        "passed": bool(passed),
+        "metrics": {"steps": sim.step, "time": sim.t, "aspect_late_max": aspect_late, "liquid_mass_ratio": mass_ratio,
+                    "min_separation_over_dx": sep, "energy_drift_relative": dE, "max_speed_end": s1["max_speed"],
+                    "radius_gyration_end": s1["radius_gyration"]},
+        "reference": "a round drop (aspect 1), liquid mass kept, no pairing (separation >> 0), bounded energy",
+        "tolerance": {"aspect": "< 1.1 over the second half", "liquid_mass_ratio": "within 10 %",
+                      "min_separation_over_dx": "> 0.5", "energy_relative": 5e-3},
+        "history": hist,
+        "table": {
+            "aspect (late max)": {"value": aspect_late, "reference": 1.0, "tolerance": "< 1.1"},
+            "liquid mass ratio": {"value": mass_ratio, "reference": 1.0, "tolerance": "10 %"},
+            "min separation / dx": {"value": sep, "reference": 1.0, "tolerance": "> 0.5"},
+        },
+        "figure": "drop_stability.png",
     }

@@ -85,3 +85,16 @@ def test_compiled_equals_plain():
             w, dw = both(r, 1.0, dim)
             assert w == kernel_hyperbolic_w(r, 1.0, dim)
             assert dw == kernel_hyperbolic_dwdr(r, 1.0, dim)
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_h_derivative_matches_finite_differences(dim):
+    from coffeering.physics.kernels import kernel_hyperbolic_dwdh
+
+    for h in (0.5, 1.3):
+        for r in np.linspace(0.0, 2.2 * h, 41):
+            if abs(r - h) < 1e-3 or abs(r - 2 * h) < 1e-3:
+                continue
+            eps = 1e-7
+            fd = (kernel_hyperbolic_w(r, h + eps, dim) - kernel_hyperbolic_w(r, h - eps, dim)) / (2 * eps)
+            assert kernel_hyperbolic_dwdh(r, h, dim) == pytest.approx(fd, rel=1e-5, abs=1e-9)
