@@ -94,12 +94,15 @@ class LongRange(Model):
     """Range H of the long-range cohesive kernel (MODEL.md §3: a modelling choice that moves
     the coexistence point; the coexistence validation decides the default)."""
 
-    mode: Literal["adaptive", "fixed"] = F(
-        "adaptive", "adaptive: H_ab = factor·h_ab; fixed: H = length (a molecular range)", "1")
+    mode: Literal["adaptive", "fixed", "hybrid"] = F(
+        "hybrid", "adaptive: H_ab = factor·h_ab (the study's H = 2h); fixed: H = length (a molecular range); "
+        "hybrid: H_ab = max(length, h_ab). The default is the one closest to the Maxwell binodal in "
+        "`coffeering validate coexistence` (README)", "1")
     factor: float = F(2.0, "H / h in the adaptive mode", "1", gt=0)
-    grad_h: bool = F(True, "adaptive mode: include the grad-h term that makes the cohesive force the gradient "
+    grad_h: bool = F(False, "adaptive mode: include the grad-h term that makes the cohesive force the gradient "
                      "of the cohesive energy where h varies (see physics.pairs.cohesion_grad_h)", "1")
-    length: float | None = F(None, "H for the fixed mode; null: factor·h of the initial liquid", "L* = 2.81 nm",
+    length: float | None = F(None, "H for the fixed and hybrid modes; null: factor·h of the initial liquid (2 h_l)",
+                             "L* = 2.81 nm",
                              gt=0)
 
 

@@ -45,7 +45,7 @@ def build_params(case, info: dict) -> np.ndarray:
     par[P.P_KORTEWEG] = f.korteweg
     par[P.P_COND_EPS] = case.numerics.conduction_eps
     lr = case.numerics.long_range
-    par[P.P_LR_MODE] = {"adaptive": P.LR_ADAPTIVE, "fixed": P.LR_FIXED}[lr.mode]
+    par[P.P_LR_MODE] = {"adaptive": P.LR_ADAPTIVE, "fixed": P.LR_FIXED, "hybrid": P.LR_HYBRID}[lr.mode]
     par[P.P_LR_FACTOR] = lr.factor
     par[P.P_LR_LENGTH] = lr.length if lr.length is not None else lr.factor * case.numerics.smoothing_factor * info["dx"]
     par[P.P_GRAD_H] = 1.0 if lr.grad_h else 0.0

@@ -14,13 +14,13 @@ from coffeering.physics import pairs
 from .helpers import params_for, random_state
 
 
-def rates_of(dim, korteweg=0.0, mode="adaptive", seed=1, isothermal=False):
+def rates_of(dim, korteweg=0.0, mode="adaptive", seed=1, isothermal=False, grad_h=False):
     st, dom = random_state(dim=dim, n_side=12 if dim == 2 else 6, seed=seed)
-    # (grad-h of the adaptive cohesion is on by default: the identity must hold with it)
     case, par = params_for(dim, fluid__korteweg=korteweg, thermal__isothermal=isothermal)
     from coffeering.physics import params as P
 
-    par[P.P_LR_MODE] = {"adaptive": P.LR_ADAPTIVE, "fixed": P.LR_FIXED}[mode]
+    par[P.P_LR_MODE] = {"adaptive": P.LR_ADAPTIVE, "fixed": P.LR_FIXED, "hybrid": P.LR_HYBRID}[mode]
+    par[P.P_GRAD_H] = 1.0 if grad_h else 0.0
     par[P.P_LR_LENGTH] = 1.8
     be = CPUBackend(dom, par, dim, 1.8)
     be.sort(st)
@@ -32,9 +32,10 @@ def rates_of(dim, korteweg=0.0, mode="adaptive", seed=1, isothermal=False):
 
 @pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("korteweg", [0.0, 50.0])
-@pytest.mark.parametrize("mode", ["adaptive", "fixed"])
-def test_rates_conserve_momentum_and_energy(dim, korteweg, mode):
-    st = rates_of(dim, korteweg, mode)
+@pytest.mark.parametrize("mode,grad_h", [("adaptive", False), ("adaptive", True), ("fixed", False),
+                                         ("hybrid", False)])
+def test_rates_conserve_momentum_and_energy(dim, korteweg, mode, grad_h):
+    st = rates_of(dim, korteweg, mode, grad_h=grad_h)
     n = st.n
     m = st.m[:n]
     f = st.acc[:, :n] * m

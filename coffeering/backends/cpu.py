@@ -46,6 +46,7 @@ def long_bound(mode: int, factor: float, length: float) -> tuple[float, float, f
     """Linear upper bound of 2 H_ab in (h_a, h_b) for each long-range mode."""
     if mode == P.LR_ADAPTIVE:
         return (factor, factor, 0.0)
+    # fixed: 2H; hybrid: max(2H, h_a + h_b), whose second part is the short-range bound
     return (0.0, 0.0, 2.0 * length)
 
 

@@ -15,7 +15,7 @@ kernel with H_ab.
 
 import math
 
-from .params import LR_ADAPTIVE
+from .params import LR_ADAPTIVE, LR_HYBRID
 
 
 def smoothing_pair(h_a, h_b):
@@ -27,10 +27,18 @@ def long_range_pair(h_a, h_b, mode, factor, length):
     """Range H_ab of the cohesive interaction.
 
     adaptive: H_ab = factor * h_ab (the study's H = 2h with factor 2);
-    fixed:    H_ab = length, a molecular range independent of the local spacing.
+    fixed:    H_ab = length, a molecular range independent of the local spacing;
+    hybrid:   H_ab = max(length, h_ab): the molecular range where the pair resolves it (liquid),
+              and never shorter than the pair's own short range.  Vapour–vapour pairs then keep
+              a mean-field cohesion over their own neighbourhood (the fixed range alone leaves the
+              sparse vapour almost without cohesion, which raises its coexistence density), and a
+              vapour particle's cohesive reach into the liquid is half the adaptive one.
     """
     if mode == LR_ADAPTIVE:
         return factor * 0.5 * (h_a + h_b)
+    if mode == LR_HYBRID:
+        h_ab = 0.5 * (h_a + h_b)
+        return length if length > h_ab else h_ab
     return length
 
 

@@ -23,16 +23,18 @@ def _figure():
 
 
 # ------------------------------------------------------------------------------------------
-def slab_case(T: float, dim: int, dx: float, mode: str = "adaptive", rows: int = 16, steps: int = 2000) -> Case:
-    """A film of ``rows`` liquid layers held at T, in a box sized by the vapour's reach:
-    the box is wider than twice the longest interaction range (8 eps_k s_v, s_v the vapour
-    spacing) and the vapour gap holds a bulk region more than one range from each interface."""
+def slab_case(T: float, dim: int, dx: float, mode: str = "hybrid", rows: int = 16, steps: int = 2000) -> Case:
+    """A film of ``rows`` liquid layers held at T, in a box sized by the vapour's reach: the
+    box is wider than twice the longest interaction range (adaptive 4 h_v, else 2 h_v, with a
+    margin for the vapour's h to grow) and the vapour gap holds a bulk region more than one
+    adaptive range from each interface."""
     base = Case(dim=dim)
     f = base.vdw()
     b = f.binodal(T)
     eps = base.numerics.smoothing_factor
     s_v = dx * (b.rho_l / b.rho_v) ** (1.0 / dim)
-    lateral = max(24 * dx, 2.0 * 8.0 * eps * s_v)  # the vapour h fluctuates: keep a margin
+    reach = (4.0 if mode == "adaptive" else 2.0) * eps * s_v
+    lateral = max(24 * dx, 2.0 * 2.0 * reach)  # the vapour h fluctuates: keep a margin of 2
     gap = 3.0 * 4.0 * eps * s_v
     box = [lateral] * (dim - 1) + [rows * dx + gap]
     return Case.model_validate({
@@ -69,7 +71,7 @@ def slab_bulk(sim: Simulation) -> tuple[float, float, np.ndarray, np.ndarray]:
     return float(rho[inner].mean()), float(rho[far].mean()), d, rho
 
 
-def run_slab(T, dim, dx, steps, mode="adaptive", rows=16, samples=20):
+def run_slab(T, dim, dx, steps, mode="hybrid", rows=16, samples=20):
     case = slab_case(T, dim, dx, mode=mode, rows=rows, steps=steps)
     sim = Simulation(case)
     ref = sim.info
@@ -103,21 +105,24 @@ def run_slab(T, dim, dx, steps, mode="adaptive", rows=16, samples=20):
 
 @register("coexistence")
 def coexistence(quick: bool, out: Path) -> dict:
-    """Isothermal slabs: bulk densities against the Maxwell binodal (2D at three temperatures,
-    3D at one); full mode also runs the other long-range mode for comparison."""
+    """Isothermal slabs: bulk densities against the Maxwell binodal, judged for the default
+    long-range mode (2D at three temperatures; full mode adds a coarse 3D slab and runs the
+    other two long-range modes for comparison)."""
     tol_l, tol_v = 0.02, 0.10
     temps = [0.6, 0.7, 0.8]
-    if quick:
-        runs = [(T, 2, 0.5, 2000, "adaptive") for T in temps]
-    else:
-        runs = [(T, 2, 0.25, 8000, "adaptive") for T in temps] + [(0.8, 3, 0.5, 1500, "adaptive")]
-        runs += [(T, 2, 0.25, 8000, "fixed") for T in temps]
+    default = Case().numerics.long_range.mode
+    # The coexistence state does not depend on dx (every length scales with it, and a flat
+    # interface has no curvature), so dx = 0.5 is as good as finer; steps set the time.
+    runs = [(T, 2, 0.5, 3000, default, 16) for T in temps]
+    if not quick:
+        runs = [(T, 2, 0.5, 6000, mode, 16) for mode in ("hybrid", "adaptive", "fixed") for T in temps]
+        runs += [(0.8, 3, 0.5, 800, default, 8)]
     points, profiles = [], {}
-    for T, dim, dx, steps, mode in runs:
-        p, prof = run_slab(T, dim, dx, steps, mode=mode)
+    for T, dim, dx, steps, mode, rows in runs:
+        p, prof = run_slab(T, dim, dx, steps, mode=mode, rows=rows)
         points.append(p)
         profiles[(T, dim, mode)] = prof
-    judged = [p for p in points if p["mode"] == "adaptive"]
+    judged = [p for p in points if p["mode"] == default]
     passed = all(abs(p["err_l"]) <= tol_l and abs(p["err_v"]) <= tol_v for p in judged)
     table = {}
     for p in points:
@@ -147,9 +152,9 @@ def _coexistence_figure(path, points, profiles):
     axs[0].plot([b.rho_l for b in bs], Ts, "k-", lw=1, label="Maxwell binodal")
     axs[0].plot([b.rho_v for b in bs], Ts, "k-", lw=1)
     for p in points:
-        mk = {"adaptive": "o", "fixed": "s"}[p["mode"]]
+        mk = {"adaptive": "o", "fixed": "s", "hybrid": "D"}[p["mode"]]
         col = "C0" if p["dim"] == 2 else "C3"
-        axs[0].plot([p["rho_l"], p["rho_v"]], [p["T"], p["T"]], mk, color=col, mfc="none" if p["mode"] == "fixed" else col,
+        axs[0].plot([p["rho_l"], p["rho_v"]], [p["T"], p["T"]], mk, color=col, mfc=col if p["mode"] == "hybrid" else "none",
                     label=f"{p['dim']}D {p['mode']}")
     h, lab = axs[0].get_legend_handles_labels()
     uniq = dict(zip(lab, h))
@@ -159,7 +164,7 @@ def _coexistence_figure(path, points, profiles):
     axs[0].set_ylabel("temperature")
     axs[0].set_title("coexistence: slabs vs binodal")
     for (T, dim, mode), (d, rho) in profiles.items():
-        if dim == 2 and mode == "adaptive":
+        if dim == 2 and mode == Case().numerics.long_range.mode:
             axs[1].plot(d, rho, ".", ms=2, label=f"T={T:g}")
     axs[1].set_yscale("log")
     axs[1].set_xlabel("distance from film centre")
