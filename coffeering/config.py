@@ -66,6 +66,12 @@ class Initial(Model):
         "binodal", "initial vapour density: a number, {ratio: r} (a fraction of rho_liquid), or 'binodal'",
         "rho* = 562 kg/m^3")
 
+    relax_steps: int = F(1000, "before t = 0: this many isothermal steps at the initial temperature with "
+                         "damped velocities, so the lattice's sharp interfaces settle before the energy "
+                         "equation starts (otherwise vapour beside the liquid is launched at sonic speed "
+                         "and cools adiabatically)", "1", ge=0)
+    relax_damping: float = F(0.02, "velocity damping per relaxation step (v <- (1 - d) v)", "1", ge=0, lt=1)
+
     @model_validator(mode="after")
     def _positive(self):
         if isinstance(self.rho_liquid, float) and self.rho_liquid <= 0:

@@ -98,7 +98,36 @@ class Simulation:
         be.rates(st, st.vel)
         self._check_finite()
         self.dt = self._next_dt()
+        if case.initial.relax_steps > 0:
+            self._relax(case.initial.relax_steps, case.initial.relax_damping, T0)
         self.e0 = st.totals()
+
+    def _relax(self, steps: int, damping: float, T0: np.ndarray) -> None:
+        """Isothermal, damped steps before t = 0; then T back to its initial value, u from it,
+        and the clock at zero (Initial.relax_steps)."""
+        st = self.state
+        be = self.backend
+        par = self.par
+        held = (par[P.P_ISOTHERMAL], par[P.P_T_HOLD])
+        par[P.P_ISOTHERMAL] = 1.0
+        par[P.P_T_HOLD] = self.case.initial.temperature
+        be.conduction = False
+        try:
+            for _ in range(steps):
+                self.advance()
+                st.vel[:, : st.n] *= 1.0 - damping
+        finally:
+            par[P.P_ISOTHERMAL], par[P.P_T_HOLD] = held
+            be.conduction = not (held[0] > 0.5)
+        T_start = self.case.initial.temperature
+        if held[0] > 0.5 and self.case.thermal.temperature is not None:
+            T_start = self.case.thermal.temperature
+        st.T[: st.n] = T_start
+        st.u[: st.n] = self.case.cv() * st.T[: st.n] - self.case.fluid.alpha * st.rho_lr[: st.n]
+        be.rates(st, st.vel)
+        self.t = 0.0
+        self.step = 0
+        self.dt = self._next_dt()
 
     # ------------------------------------------------------------------------------
     def _next_dt(self) -> float:

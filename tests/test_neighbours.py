@@ -11,7 +11,7 @@ from coffeering.physics.kernels import kernel_hyperbolic_w
 from .helpers import params_for, random_state
 
 
-def brute_density(st, dom, dim, H_factor=2.0):
+def brute_density(st, dom, dim, mode, H_factor=2.0, H_length=1.8):
     n = st.n
     x = st.pos[:, :n]
     rho = np.zeros(n)
@@ -24,7 +24,7 @@ def brute_density(st, dom, dim, H_factor=2.0):
             d[k] -= L * np.round(d[k] / L)
         r = np.sqrt((d * d).sum(0))
         hab = 0.5 * (st.h[a] + st.h[:n])
-        Hab = H_factor * hab
+        Hab = H_factor * hab if mode == "adaptive" else np.maximum(H_length, hab)
         for b in range(n):
             inside = False
             if r[b] < 2 * hab[b]:
@@ -38,16 +38,21 @@ def brute_density(st, dom, dim, H_factor=2.0):
     return rho, rho_lr, pairs
 
 
+@pytest.mark.parametrize("mode", ["adaptive", "hybrid"])
 @pytest.mark.parametrize("dim,n_side,box_scale", [(2, 16, 1.0), (2, 10, 1.0), (3, 7, 1.0), (2, 12, 2.5)])
-def test_density_matches_brute_force(dim, n_side, box_scale):
+def test_density_matches_brute_force(dim, n_side, box_scale, mode):
     st, dom = random_state(dim=dim, n_side=n_side, seed=dim + n_side, box_scale=box_scale)
     case, par = params_for(dim)
+    from coffeering.physics import params as P
+
+    par[P.P_LR_MODE] = P.LR_ADAPTIVE if mode == "adaptive" else P.LR_HYBRID
+    par[P.P_LR_LENGTH] = 1.8
     be = CPUBackend(dom, par, dim, 1.8)
     pid_before = st.pid.copy()
     be.sort(st)
     assert sorted(st.pid) == sorted(pid_before)  # a permutation, nothing lost
     be.density(st, update_h=False)
-    ref, ref_lr, pairs = brute_density(st, dom, dim)
+    ref, ref_lr, pairs = brute_density(st, dom, dim, mode)
     np.testing.assert_allclose(st.rho[: st.n], ref, rtol=1e-12)
     np.testing.assert_allclose(st.rho_lr[: st.n], ref_lr, rtol=1e-12)
     assert be.pair_counts["density"] == pairs

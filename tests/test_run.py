@@ -8,7 +8,7 @@ from coffeering.sim import Simulation
 
 def small_drop(**over):
     data = {"dim": 2, "case": {"kind": "drop", "dx": 0.25, "diameter": 8.0, "box_factor": 7.5},
-            "initial": {"rho_liquid": "binodal"}, "body": {"gravity": 0.0}}
+            "initial": {"rho_liquid": "binodal", "relax_steps": 300}, "body": {"gravity": 0.0}}
     data.update(over)
     return Case.model_validate(data)
 
@@ -40,14 +40,26 @@ def test_isolated_box_conserves_momentum_energy_and_mass():
 
 
 def test_energy_error_is_second_order_in_dt():
-    """Halving the step divides the energy error over a fixed time by ~4 (KDK is 2nd order)."""
+    """Halving the step divides the energy error over a fixed time by ~4 (KDK is 2nd order).
+
+    Measured on the unrelaxed start, whose violent first steps make the time-integration error
+    dominate round-off."""
     errs = []
     for dtm in (4e-5, 2e-5):
-        sim = Simulation(small_drop(numerics={"dt_max": dtm}))
+        sim = Simulation(small_drop(numerics={"dt_max": dtm}, initial={"rho_liquid": "binodal", "relax_steps": 0}))
         e0 = sim.state.totals()["total_energy"]
         sim.run(t_end=2e-3)
         errs.append(abs(sim.state.totals()["total_energy"] - e0))
     assert errs[1] < errs[0] / 2.5
+
+
+def test_relaxation_starts_the_clock_at_rest_and_at_the_initial_temperature():
+    sim = Simulation(small_drop())
+    st = sim.state
+    assert sim.t == 0.0 and sim.step == 0
+    assert np.allclose(st.T[: st.n], 0.6)
+    # damped: the lattice's start-up motion is gone (speeds far below the sound speed ~900)
+    assert np.sqrt((st.vel**2).sum(0)).max() < 50.0
 
 
 def test_isothermal_mode_holds_temperature():

@@ -6,9 +6,10 @@ In 2D every z component is zero and the same formulas hold.
 Sign conventions, fixed by total-energy conservation in an isolated box:
 
 * momentum  dv_a/dt = sum_b m_b (S_a + S_b) . grad_a W_ab,        S = M / rho^2,
-* energy    du_a/dt = -1/2 sum_b m_b (v_a - v_b) . (S_a + S_b) . grad_a W_ab,
+* energy    du_a/dt = -sum_b m_b (v_a - v_b) . S_a . grad_a W_ab,
 
-so that sum_a m_a (v_a . dv_a/dt + du_a/dt) = 0 term by term (grad_a W_ab = -grad_b W_ba).
+so that sum_a m_a (v_a . dv_a/dt + du_a/dt) = 1/2 sum_ab m_a m_b v_ab . (S_b - S_a) . grad_a W_ab = 0
+(the summand is odd under a <-> b since grad_a W_ab = -grad_b W_ba).
 The short-range stress S uses the kernel with h_ab, the long-range (cohesive) stress C the
 kernel with H_ab.
 """
@@ -152,23 +153,30 @@ def stress_long(rho, grx, gry, grz, lap, K, alpha):
 def pair_stress_rate(Sa, Sb, m_b, vx, vy, vz, gx, gy, gz):
     """Acceleration and energy rate on a from b for stresses S = M/rho^2 (see module doc).
 
-    v = v_a - v_b, g = grad_a W_ab.  Returns (ax, ay, az, du).
+    v = v_a - v_b, g = grad_a W_ab.  Returns (ax, ay, az, du) with
+        a  = m_b (S_a + S_b) . g                     (antisymmetric: momentum to round-off)
+        du = -m_b v . S_a . g                        (a's own stress: Monaghan 1992)
+    The energy rate uses a's own stress, not the pair mean: both conserve the total energy
+    exactly with this momentum equation (the difference sums to zero over pairs), but only
+    this one gives every particle its own adiabatic law, du_a = (p_a/rho_a^2) d rho_a.  With
+    the pair mean, a vapour particle beside the liquid gets half its expansion work from the
+    liquid's much smaller p/rho^2, cools below zero and stops the run (tests/test_run.py).
     """
-    sxx = Sa[0] + Sb[0]
-    syy = Sa[1] + Sb[1]
-    szz = Sa[2] + Sb[2]
-    sxy = Sa[3] + Sb[3]
-    sxz = Sa[4] + Sb[4]
-    syz = Sa[5] + Sb[5]
-    fx = m_b * (sxx * gx + sxy * gy + sxz * gz)
-    fy = m_b * (sxy * gx + syy * gy + syz * gz)
-    fz = m_b * (sxz * gx + syz * gy + szz * gz)
-    return fx, fy, fz, -0.5 * (vx * fx + vy * fy + vz * fz)
+    fx = m_b * (Sa[0] * gx + Sa[3] * gy + Sa[4] * gz)
+    fy = m_b * (Sa[3] * gx + Sa[1] * gy + Sa[5] * gz)
+    fz = m_b * (Sa[4] * gx + Sa[5] * gy + Sa[2] * gz)
+    du = -(vx * fx + vy * fy + vz * fz)
+    fx += m_b * (Sb[0] * gx + Sb[3] * gy + Sb[4] * gz)
+    fy += m_b * (Sb[3] * gx + Sb[1] * gy + Sb[5] * gz)
+    fz += m_b * (Sb[4] * gx + Sb[5] * gy + Sb[2] * gz)
+    return fx, fy, fz, du
 
 
 def pair_cohesion_rate(alpha, m_b, vx, vy, vz, gx, gy, gz):
     """pair_stress_rate for C_a = C_b = alpha I (no Korteweg term): the mean-field attraction
-    2 alpha m_b grad_a W(H), the gradient of the pair potential -alpha m_a m_b W(H)."""
+    2 alpha m_b grad_a W(H), the gradient of the pair potential -alpha m_a m_b W(H); the energy
+    rate -alpha m_b v . grad W(H) is -alpha d(rho~_a)/dt, so T = (u + alpha rho~)/c_v is
+    unchanged by cohesion."""
     s = 2.0 * alpha * m_b
     fx = s * gx
     fy = s * gy
