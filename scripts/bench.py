@@ -34,7 +34,8 @@ def one(name: str, threads: int, steps: int, overrides: list[str]) -> dict:
     from coffeering.config import load_case
     from coffeering.sim import Simulation, timed_run
 
-    case = load_case(CASES[name], overrides)
+    # no relaxation before t = 0: the benchmark times steps, and the lattice start is a fair load
+    case = load_case(CASES[name], ["initial.relax_steps=0", *overrides])
     sim = Simulation(case, threads=threads)  # compiles and evaluates the first rates
     sim.run(steps=1)  # warm-up step
     rec = timed_run(sim, steps)
