@@ -101,9 +101,10 @@ class LongRange(Model):
     the coexistence point; the coexistence validation decides the default)."""
 
     mode: Literal["adaptive", "fixed", "hybrid"] = F(
-        "hybrid", "adaptive: H_ab = factor·h_ab (the study's H = 2h); fixed: H = length (a molecular range); "
-        "hybrid: H_ab = max(length, h_ab). The default is the one closest to the Maxwell binodal in "
-        "`coffeering validate coexistence` (README)", "1")
+        "fixed", "adaptive: H_ab = factor·h_ab (the study's H = 2h); fixed: H = length (a molecular range, "
+        "the default: an exact pair potential, so energy is conserved and the free drop is stable); "
+        "hybrid: H_ab = max(length, h_ab) (closer coexistence, but a free drop's vapour goes unstable). "
+        "See `coffeering validate coexistence` and the README", "1")
     factor: float = F(2.0, "H / h in the adaptive mode", "1", gt=0)
     grad_h: bool = F(False, "adaptive mode: include the grad-h term that makes the cohesive force the gradient "
                      "of the cohesive energy where h varies (see physics.pairs.cohesion_grad_h)", "1")

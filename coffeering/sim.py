@@ -2,16 +2,16 @@
 
 Kick–drift–kick (velocity Verlet) with an adaptive step, second order:
 
-1. half kick   v_{1/2} = v_n + dt/2 a_n,  u_{1/2} = u_n + dt/2 (du/dt)_n
+1. half kick   v_{1/2} = v_n + dt/2 a_n,  e_{1/2} = e_n + dt/2 (de/dt)_n  (e = c_v T)
 2. drift       x_{n+1} = x_n + dt v_{1/2}          (periodic wrap)
 3. neighbours  cell lists rebuilt, particles reordered by cell
 4. density     rho_{n+1} by summation, h_{n+1} = eps_k (m/rho)^(1/d)
-5. predict     v* = v_{1/2} + dt/2 a_n, u* likewise, T* = T(u*, rho_{n+1}) for the rates
-6. rates       a_{n+1}, (du/dt)_{n+1} from the gradients and the pair terms at (x_{n+1}, v*, T*)
-7. half kick   v_{n+1} = v_{1/2} + dt/2 a_{n+1},  u likewise
+5. predict     v* = v_{1/2} + dt/2 a_n, e* likewise, T* = e*/c_v for the rates
+6. rates       a_{n+1}, (de/dt)_{n+1} from the gradients and the pair terms at (x_{n+1}, v*, T*)
+7. half kick   v_{n+1} = v_{1/2} + dt/2 a_{n+1},  e likewise; u = e - alpha rho~
 8. next step   dt_{n+1} = min of the acoustic, viscous, thermal and force limits
 
-Using the predicted v*, u* in step 6 keeps the energy error of the velocity-dependent terms
+Using the predicted v*, e* in step 6 keeps the energy error of the velocity-dependent terms
 (viscosity, mechanical work) at O(dt^3) per step.
 """
 
@@ -86,14 +86,15 @@ class Simulation:
         st = self.state
         n = st.pos.shape[1]
         self._vel_pred = np.zeros((3, n))
-        self._u_pred = np.zeros(n)
+        self._e_pred = np.zeros(n)
         # initial density, h and internal energy: the particles start at the initial temperature
         be = self.backend
         be.sort(st)
         T0 = st.T.copy()
         be.density(st, update_h=True, iterations=case.numerics.initial_h_iterations)
         st.T[:] = T0
-        st.u[: st.n] = case.cv() * st.T[: st.n] - case.fluid.alpha * st.rho_lr[: st.n]
+        st.e[: st.n] = case.cv() * st.T[: st.n]
+        be.temperature(st, st.e)
         be.check_reach(st)
         be.rates(st, st.vel)
         self._check_finite()
@@ -122,8 +123,8 @@ class Simulation:
         T_start = self.case.initial.temperature
         if held[0] > 0.5 and self.case.thermal.temperature is not None:
             T_start = self.case.thermal.temperature
-        st.T[: st.n] = T_start
-        st.u[: st.n] = self.case.cv() * st.T[: st.n] - self.case.fluid.alpha * st.rho_lr[: st.n]
+        st.e[: st.n] = self.case.cv() * T_start
+        be.temperature(st, st.e)
         be.rates(st, st.vel)
         self.t = 0.0
         self.step = 0
@@ -167,11 +168,11 @@ class Simulation:
         be.sort(st)
         be.density(st, update_h=True, iterations=num.h_iterations)
         be.check_reach(st) if self.step % 50 == 0 else None
-        be.predict(st, 0.5 * dt, self._vel_pred, self._u_pred)
-        be.temperature(st, self._u_pred)
+        be.predict(st, 0.5 * dt, self._vel_pred, self._e_pred)
+        be.temperature(st, self._e_pred)
         be.rates(st, self._vel_pred)
         be.kick(st, 0.5 * dt)
-        be.temperature(st, st.u)
+        be.temperature(st, st.e)
         self._check_finite()
         self.t += dt
         self.step += 1

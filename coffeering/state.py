@@ -16,7 +16,7 @@ import numpy as np
 KIND_FLUID = 0
 
 #: arrays carried from step to step (and reordered with the particles)
-PERSISTENT = ("pos", "vel", "rho", "u", "T", "h", "m", "kind", "pid", "acc", "dudt")
+PERSISTENT = ("pos", "vel", "rho", "e", "u", "T", "h", "m", "kind", "pid", "acc", "dedt", "dudt")
 
 
 @dataclass
@@ -31,7 +31,9 @@ class State:
     kind: np.ndarray
     pid: np.ndarray
     acc: np.ndarray = field(default=None)
-    dudt: np.ndarray = field(default=None)
+    e: np.ndarray = field(default=None)  # thermal energy per unit mass c_v T: the integrated energy variable
+    dedt: np.ndarray = field(default=None)  # its rate (short-range work and conduction)
+    dudt: np.ndarray = field(default=None)  # rate of u = e - alpha rho~ (with the cohesive work): diagnostics
     # work arrays of a step (not carried)
     S: np.ndarray = field(default=None)
     C: np.ndarray = field(default=None)
@@ -73,6 +75,8 @@ class State:
         n = self.pos.shape[1]
         self.acc = np.zeros((3, n)) if self.acc is None else self.acc
         self.dudt = np.zeros(n) if self.dudt is None else self.dudt
+        self.e = np.zeros(n) if self.e is None else self.e
+        self.dedt = np.zeros(n) if self.dedt is None else self.dedt
         self.S = np.zeros((6, n))
         self.C = np.zeros((6, n))
         self.grad_rho = np.zeros((3, n))

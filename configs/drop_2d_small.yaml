@@ -10,9 +10,10 @@ initial:
   temperature: 0.6
   rho_liquid: binodal
   vapour_density: binodal
+  relax_steps: 400   # isothermal, damped settling of the lattice before t = 0
 body:
   gravity: 0.0      # periodic box: no wall to rest on
 run:
-  steps: 1000
+  steps: 600
 output:
   every_steps: 100

@@ -43,10 +43,13 @@ def test_energy_error_is_second_order_in_dt():
     """Halving the step divides the energy error over a fixed time by ~4 (KDK is 2nd order).
 
     Measured on the unrelaxed start, whose violent first steps make the time-integration error
-    dominate round-off."""
+    dominate round-off, and with the fixed cohesive range, whose semi-discrete equations conserve
+    energy exactly (in the hybrid and adaptive modes H_ab follows h, and the cohesive work done
+    through dH/dt, which no force carries, adds a modelling error that does not shrink with dt)."""
     errs = []
     for dtm in (4e-5, 2e-5):
-        sim = Simulation(small_drop(numerics={"dt_max": dtm}, initial={"rho_liquid": "binodal", "relax_steps": 0}))
+        sim = Simulation(small_drop(numerics={"dt_max": dtm, "long_range": {"mode": "fixed"}},
+                                    initial={"rho_liquid": "binodal", "relax_steps": 0}))
         e0 = sim.state.totals()["total_energy"]
         sim.run(t_end=2e-3)
         errs.append(abs(sim.state.totals()["total_energy"] - e0))

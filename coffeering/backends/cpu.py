@@ -189,6 +189,22 @@ def _min_image(d, length, periodic):
     return d
 
 
+@njit(inline="always")
+def _separation(xa, ya, za, pos, b, length, periodic):
+    """x_a - x_b (minimum image on periodic axes) and its squared length."""
+    dx = _min_image(xa - pos[0, b], length[0], periodic[0])
+    dy = _min_image(ya - pos[1, b], length[1], periodic[1])
+    dz = _min_image(za - pos[2, b], length[2], periodic[2])
+    return dx, dy, dz, dx * dx + dy * dy + dz * dz
+
+
+@njit(inline="always")
+def _search_buffers(ncells):
+    """Per-chunk scratch of _stencil: per-axis cell lists and gaps, their counts, the cells."""
+    return (np.empty((3, ncells + 3), np.int64), np.empty((3, ncells + 3), np.float64), np.empty(3, np.int64),
+            np.empty(ncells, np.int64))
+
+
 def _chunks(n: int) -> int:
     # Many more chunks than threads: the cost per particle varies (vapour vs liquid), and
     # numba's prange hands out chunks statically, so fine chunks balance the load.
@@ -210,10 +226,7 @@ def _density_pass(n, nchunk, pos, h, m, rho, rho_lr, drho_dh, zeta, par, pairs, 
     lfac = par[P.P_LR_FACTOR]
     llen = par[P.P_LR_LENGTH]
     for ch in prange(nchunk):
-        axt = np.empty((3, ncells + 3), np.int64)
-        axg = np.empty((3, ncells + 3), np.float64)
-        cbuf = np.empty(ncells, np.int64)
-        nax = np.empty(3, np.int64)
+        axt, axg, nax, cbuf = _search_buffers(ncells)
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
@@ -231,10 +244,7 @@ def _density_pass(n, nchunk, pos, h, m, rho, rho_lr, drho_dh, zeta, par, pairs, 
             for ic in range(nc):
                 cell = cbuf[ic]
                 for b in range(cell_start[cell], cell_start[cell + 1]):
-                    dx = _min_image(xa - pos[0, b], length[0], periodic[0])
-                    dy = _min_image(ya - pos[1, b], length[1], periodic[1])
-                    dz = _min_image(za - pos[2, b], length[2], periodic[2])
-                    r2 = dx * dx + dy * dy + dz * dz
+                    dx, dy, dz, r2 = _separation(xa, ya, za, pos, b, length, periodic)
                     hb = h[b]
                     sup = ha + hb
                     Hab = phys.long_range_pair(ha, hb, mode, lfac, llen)
@@ -257,14 +267,15 @@ def _density_pass(n, nchunk, pos, h, m, rho, rho_lr, drho_dh, zeta, par, pairs, 
 
 
 @njit(parallel=True, cache=False)
-def _state_update(n, rho, rho_lr, drho_dh, u, T, h, m, par, dim, eps_k, update_h):
-    """T from u (or held, isothermal), and h from rho (a Newton step, see smoothing_length_newton).
+def _state_update(n, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, update_h):
+    """T from the thermal energy e = c_v T (or held, isothermal), u = e - alpha rho~, and h
+    from rho (a Newton step, see smoothing_length_newton).
 
-    The cohesive energy of a particle is -alpha rho~ with rho~ the density its long-range
-    kernel sees: that is what the cohesive pair force is the gradient of, so the cohesive
-    work changes u by exactly -alpha d(rho~) and T = (u + alpha rho~)/c_v does not move with it.
-    (With the short-range rho here, a vapour particle approaching the liquid sees rho~ grow
-    faster than rho and its T collapses; see tests/test_energy.py.)
+    The cohesive energy of a particle is -alpha rho~, with rho~ the density its long-range
+    kernel sees (what the cohesive pair force is the gradient of).  The integrated variable is
+    the thermal part e, changed only by the short-range work and conduction: T never moves with
+    the bookkeeping of rho~ (where H_ab follows h, rho~ changes through H as well as through the
+    motion, and a u-based T of a vapour particle beside the liquid drifted below zero).
     """
     alpha = par[P.P_ALPHA]
     cv = par[P.P_CV]
@@ -272,9 +283,10 @@ def _state_update(n, rho, rho_lr, drho_dh, u, T, h, m, par, dim, eps_k, update_h
     for a in prange(n):
         if iso:
             T[a] = par[P.P_T_HOLD]
-            u[a] = phys.vdw_internal_energy(T[a], rho_lr[a], alpha, cv)
+            e[a] = cv * T[a]
         else:
-            T[a] = phys.vdw_temperature(u[a], rho_lr[a], alpha, cv)
+            T[a] = e[a] / cv
+        u[a] = phys.vdw_internal_energy(T[a], rho_lr[a], alpha, cv)
         if update_h:
             h[a] = phys.smoothing_length_newton(h[a], m[a], rho[a], drho_dh[a], eps_k, dim)
 
@@ -296,10 +308,7 @@ def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, drho_dh, zeta, par, S, C, 
     llen = par[P.P_LR_LENGTH]
     l1, l2, e0 = (lb[0], lb[1], lb[2]) if korteweg else (0.0, 0.0, 0.0)
     for ch in prange(nchunk):
-        axt = np.empty((3, ncells + 3), np.int64)
-        axg = np.empty((3, ncells + 3), np.float64)
-        cbuf = np.empty(ncells, np.int64)
-        nax = np.empty(3, np.int64)
+        axt, axg, nax, cbuf = _search_buffers(ncells)
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
@@ -326,10 +335,7 @@ def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, drho_dh, zeta, par, S, C, 
                 for b in range(cell_start[cell], cell_start[cell + 1]):
                     if b == a:
                         continue
-                    dx = _min_image(xa - pos[0, b], length[0], periodic[0])
-                    dy = _min_image(ya - pos[1, b], length[1], periodic[1])
-                    dz = _min_image(za - pos[2, b], length[2], periodic[2])
-                    r2 = dx * dx + dy * dy + dz * dz
+                    dx, dy, dz, r2 = _separation(xa, ya, za, pos, b, length, periodic)
                     hb = h[b]
                     sup = ha + hb
                     vol_b = m[b] / rho[b]
@@ -378,7 +384,7 @@ def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, drho_dh, zeta, par, S, C, 
 
 
 @njit(parallel=True, cache=False)
-def _rates_pass(n, nchunk, pos, vel, h, m, rho, T, par, S, C, acc, dudt, pairs, dim, lo, length,
+def _rates_pass(n, nchunk, pos, vel, h, m, rho, T, par, S, C, acc, dedt, dudt, pairs, dim, lo, length,
                 periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb, conduction):
     """Accelerations and energy rates: short-range stress and conduction (h_ab), long-range
     cohesion (H_ab), body force."""
@@ -400,10 +406,7 @@ def _rates_pass(n, nchunk, pos, vel, h, m, rho, T, par, S, C, acc, dudt, pairs, 
     l2 = lb[1]
     e0 = lb[2]
     for ch in prange(nchunk):
-        axt = np.empty((3, ncells + 3), np.int64)
-        axg = np.empty((3, ncells + 3), np.float64)
-        cbuf = np.empty(ncells, np.int64)
-        nax = np.empty(3, np.int64)
+        axt, axg, nax, cbuf = _search_buffers(ncells)
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
@@ -427,17 +430,15 @@ def _rates_pass(n, nchunk, pos, vel, h, m, rho, T, par, S, C, acc, dudt, pairs, 
             ax = 0.0
             ay = 0.0
             az = 0.0
-            du = 0.0
+            de = 0.0  # thermal: short-range work and conduction
+            dc = 0.0  # cohesive work (goes into -alpha rho~)
             cnt = 0
             for ic in range(nc):
                 cell = cbuf[ic]
                 for b in range(cell_start[cell], cell_start[cell + 1]):
                     if b == a:
                         continue
-                    dx = _min_image(xa - pos[0, b], length[0], periodic[0])
-                    dy = _min_image(ya - pos[1, b], length[1], periodic[1])
-                    dz = _min_image(za - pos[2, b], length[2], periodic[2])
-                    r2 = dx * dx + dy * dy + dz * dz
+                    dx, dy, dz, r2 = _separation(xa, ya, za, pos, b, length, periodic)
                     if r2 == 0.0:
                         continue  # coincident particles exert no central force (direction undefined)
                     hb = h[b]
@@ -464,11 +465,11 @@ def _rates_pass(n, nchunk, pos, vel, h, m, rho, T, par, S, C, acc, dudt, pairs, 
                         ax += f[0]
                         ay += f[1]
                         az += f[2]
-                        du += f[3]
+                        de += f[3]
                         if conduction:
                             rhob = rho[b]
                             kappa_b = phys.blend_phase(rhob, kv, kl, rv, rl)
-                            du += phys.heat_flux_cleary(kappa_a, kappa_b, mb, rhoa, rhob, Ta, T[b], fr * r2, r2,
+                            de += phys.heat_flux_cleary(kappa_a, kappa_b, mb, rhoa, rhob, Ta, T[b], fr * r2, r2,
                                                         hab, eps)
                     if in_long:
                         fr = phys.kernel_hyperbolic_dwdr(r, Hab, dim) / r
@@ -483,29 +484,30 @@ def _rates_pass(n, nchunk, pos, vel, h, m, rho, T, par, S, C, acc, dudt, pairs, 
                         ax += f[0]
                         ay += f[1]
                         az += f[2]
-                        du += f[3]
+                        dc += f[3]
             acc[0, a] = ax + gxb
             acc[1, a] = ay + gyb
             acc[2, a] = az + gzb
-            dudt[a] = du
+            dedt[a] = de
+            dudt[a] = de + dc
             pairs[a] = cnt
 
 
 @njit(parallel=True, cache=True)
-def _kick(n, vel, acc, u, dudt, dt, dim, with_u):
+def _kick(n, vel, acc, e, dedt, dt, dim, with_e):
     for a in prange(n):
         for d in range(dim):
             vel[d, a] += dt * acc[d, a]
-        if with_u:
-            u[a] += dt * dudt[a]
+        if with_e:
+            e[a] += dt * dedt[a]
 
 
 @njit(parallel=True, cache=True)
-def _predict(n, vel, acc, u, dudt, dt, dim, vel_out, u_out):
+def _predict(n, vel, acc, e, dedt, dt, dim, vel_out, e_out):
     for a in prange(n):
         for d in range(3):
             vel_out[d, a] = vel[d, a] + dt * acc[d, a] if d < dim else 0.0
-        u_out[a] = u[a] + dt * dudt[a]
+        e_out[a] = e[a] + dt * dedt[a]
 
 
 @njit(parallel=True, cache=True)
@@ -635,15 +637,15 @@ class CPUBackend:
                           state.pairs, self.dim, self.lo, self.length, self.periodic, csize, ncell, cell_start, hmax,
                           hmax_all, self.lb)
             self._count("density", state.pairs, n)
-            _state_update(n, state.rho, state.rho_lr, state.drho_dh, state.u, state.T, state.h, state.m, self.par,
-                          self.dim, self.eps_k, update_h)
+            _state_update(n, state.rho, state.rho_lr, state.drho_dh, state.e, state.u, state.T, state.h, state.m,
+                          self.par, self.dim, self.eps_k, update_h)
         self._tick("density", t0)
 
-    def temperature(self, state, u) -> None:
-        """T from a given internal energy (used with the predicted u of the step)."""
+    def temperature(self, state, e) -> None:
+        """T (and u) from a given thermal energy (the step's predicted e, or the state's own)."""
         n = state.n
-        _state_update(n, state.rho, state.rho_lr, state.drho_dh, u, state.T, state.h, state.m, self.par, self.dim,
-                      self.eps_k, False)
+        _state_update(n, state.rho, state.rho_lr, state.drho_dh, e, state.u, state.T, state.h, state.m, self.par,
+                      self.dim, self.eps_k, False)
 
     def rates(self, state, vel) -> None:
         """Gradients then rates, with velocities ``vel`` (the step's predicted velocity)."""
@@ -659,18 +661,18 @@ class CPUBackend:
         self._tick("gradients", t0)
         t0 = time.perf_counter()
         _rates_pass(n, _chunks(n), state.pos, vel, state.h, state.m, state.rho, state.T, self.par, state.S, state.C,
-                    state.acc, state.dudt, state.pairs, self.dim, self.lo, self.length, self.periodic, csize, ncell,
+                    state.acc, state.dedt, state.dudt, state.pairs, self.dim, self.lo, self.length, self.periodic, csize, ncell,
                     cell_start, hmax, hmax_all, self.korteweg, self.lb, self.conduction)
         self._count("rates", state.pairs, n)
         self._tick("rates", t0)
 
     def kick(self, state, dt: float) -> None:
         t0 = time.perf_counter()
-        _kick(state.n, state.vel, state.acc, state.u, state.dudt, dt, self.dim, self.conduction)
+        _kick(state.n, state.vel, state.acc, state.e, state.dedt, dt, self.dim, self.conduction)
         self._tick("integrate", t0)
 
-    def predict(self, state, dt: float, vel_out, u_out) -> None:
-        _predict(state.n, state.vel, state.acc, state.u, state.dudt, dt, self.dim, vel_out, u_out)
+    def predict(self, state, dt: float, vel_out, e_out) -> None:
+        _predict(state.n, state.vel, state.acc, state.e, state.dedt, dt, self.dim, vel_out, e_out)
 
     def drift(self, state, dt: float) -> None:
         t0 = time.perf_counter()

@@ -12,6 +12,13 @@ so that sum_a m_a (v_a . dv_a/dt + du_a/dt) = 1/2 sum_ab m_a m_b v_ab . (S_b - S
 (the summand is odd under a <-> b since grad_a W_ab = -grad_b W_ba).
 The short-range stress S uses the kernel with h_ab, the long-range (cohesive) stress C the
 kernel with H_ab.
+
+The time loop integrates the thermal energy e = c_v T with the short-range work and the
+conduction; the cohesive work is the change of -alpha rho~ (rho~ the long-range density), so
+u = e - alpha rho~.  With a fixed H the cohesive force is the exact gradient of
+-alpha sum m_a m_b W(r_ab, H) and E = sum m (u + v^2/2) is conserved up to time-integration
+error; where H_ab follows h (adaptive, hybrid) rho~ also changes through dH/dt, work that no
+force carries (see cohesion_grad_h).
 """
 
 import math
