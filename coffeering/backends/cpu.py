@@ -38,12 +38,9 @@ from ..physics.compile import compile_physics
 
 phys = compile_physics(njit(cache=False), "cpu")
 
-#: Per-pass pair bounds (k1, k2, c0): the pass needs (a, b) when r < k1 h_a + k2 h_b + c0.
-SHORT_BOUND = (1.0, 1.0, 0.0)
-
-
 def long_bound(mode: int, factor: float, length: float) -> tuple[float, float, float]:
-    """Linear upper bound of 2 H_ab in (h_a, h_b) for each long-range mode."""
+    """Linear upper bound (k1, k2, c0) of 2 H_ab: a pass needs (a, b) when r < k1 h_a + k2 h_b + c0
+    (the short range is (1, 1, 0): r < h_a + h_b = 2 h_ab)."""
     if mode == P.LR_ADAPTIVE:
         return (factor, factor, 0.0)
     # fixed: 2H; hybrid: max(2H, h_a + h_b), whose second part is the short-range bound
@@ -206,8 +203,9 @@ def _search_buffers(ncells):
 
 
 def _chunks(n: int) -> int:
-    # Many more chunks than threads: the cost per particle varies (vapour vs liquid), and
-    # numba's prange hands out chunks statically, so fine chunks balance the load.
+    # Many more chunks than threads: the cost per particle varies (vapour vs liquid).  numba
+    # splits the chunk loop statically; dynamic scheduling (set_parallel_chunksize(1)) was
+    # measured 30 % slower on 2 threads (it applies to every prange loop, per-particle ones too).
     return max(1, min(n, 64 * numba.get_num_threads()))
 
 
@@ -293,7 +291,7 @@ def _state_update(n, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, updat
 
 @njit(parallel=True, cache=False)
 def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, drho_dh, zeta, par, S, C, grad_rho, lap_rho, pairs, dim, lo,
-                   length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb, eps_k, grad_h):
+                   length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb, grad_h):
     """Strain rate (short range) -> short stress S = M/rho^2; with Korteweg, grad rho and
     lap rho (long range) -> long stress C = M_H/rho^2."""
     ncells = cell_start.shape[0] - 1
@@ -369,7 +367,7 @@ def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, drho_dh, zeta, par, S, C, 
             eta = phys.blend_phase(rhoa, par[P.P_ETA_V], par[P.P_ETA_L], par[P.P_RHO_V_REF], par[P.P_RHO_L_REF])
             chi = 0.0
             if grad_h:
-                chi = phys.cohesion_grad_h(alpha, lfac, zeta[a], ha, rhoa, drho_dh[a], eps_k, dim)
+                chi = phys.cohesion_grad_h(alpha, lfac, zeta[a], ha, rhoa, drho_dh[a], dim)
             s = phys.stress_short(rhoa, T[a], (e0_, e1_, e2_, e3_, e4_, e5_), eta, beta, kbar, chi)
             for k in range(6):
                 S[k, a] = s[k]
@@ -656,7 +654,7 @@ class CPUBackend:
         _gradient_pass(n, _chunks(n), state.pos, vel, state.h, state.m, state.rho, state.T, state.drho_dh, state.zeta,
                        self.par, state.S, state.C, state.grad_rho, state.lap_rho, state.pairs, self.dim, self.lo,
                        self.length, self.periodic, csize, ncell, cell_start, hmax, hmax_all, self.korteweg, self.lb,
-                       self.eps_k, self.grad_h)
+                       self.grad_h)
         self._count("gradients", state.pairs, n)
         self._tick("gradients", t0)
         t0 = time.perf_counter()

@@ -24,11 +24,7 @@ force carries (see cohesion_grad_h).
 import math
 
 from .params import LR_ADAPTIVE, LR_HYBRID
-
-
-def smoothing_pair(h_a, h_b):
-    """h_ab = (h_a + h_b) / 2 (MODEL.md §3)."""
-    return 0.5 * (h_a + h_b)
+from .transport import conductivity_harmonic
 
 
 def long_range_pair(h_a, h_b, mode, factor, length):
@@ -79,7 +75,7 @@ def smoothing_length_newton(h, m, rho, drho_dh, eps_k, dim):
     return h_new
 
 
-def cohesion_grad_h(alpha, factor, zeta, h, rho, drho_dh, eps_k, dim):
+def cohesion_grad_h(alpha, factor, zeta, h, rho, drho_dh, dim):
     """The grad-h term of the adaptive cohesion, as an extra p/rho^2 (coffeering's derivation).
 
     With H_ab = factor (h_a + h_b)/2 the cohesive energy U = -alpha sum_ab m_a m_b W(r_ab, H_ab)
@@ -200,7 +196,7 @@ def heat_flux_cleary(kappa_a, kappa_b, m_b, rho_a, rho_b, T_a, T_b, x_dot_grad, 
     near-coincident particles without changing the flux at normal spacings (r ~ h).
     Antisymmetric in a <-> b, so it conserves energy exactly.
     """
-    k_ab = 2.0 * kappa_a * kappa_b / (kappa_a + kappa_b)
+    k_ab = conductivity_harmonic(kappa_a, kappa_b)
     return 2.0 * k_ab * m_b * x_dot_grad * (T_a - T_b) / (rho_a * rho_b * (r2 + eps * h_ab * h_ab))
 
 

@@ -42,7 +42,7 @@ def forces(x, m, h0, with_grad_h):
     hab = 0.5 * (h[:, None] + h[None])
     H = F * hab
     zeta = (m * DWH(r, H, DIM)).sum(1)
-    chi = np.array([pairs.cohesion_grad_h(ALPHA, F, zeta[i], h[i], rho[i], drho[i], EPS, DIM) for i in range(len(h))])
+    chi = np.array([pairs.cohesion_grad_h(ALPHA, F, zeta[i], h[i], rho[i], drho[i], DIM) for i in range(len(h))])
     d = x[:, None] - x[None]
     with np.errstate(invalid="ignore", divide="ignore"):
         unit = np.where(r[..., None] > 0, d / r[..., None], 0.0)
