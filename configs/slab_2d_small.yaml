@@ -1,4 +1,4 @@
-# A flat 2D liquid film in its vapour at T = 0.6, held isothermal (~2,400 particles).
+# A flat 2D liquid film in its vapour at T = 0.6, held isothermal (~3,900 particles; < 1 min on 2 cores).
 name: slab_2d_small
 dim: 2
 case:
@@ -10,6 +10,7 @@ initial:
   temperature: 0.6
   rho_liquid: binodal
   vapour_density: binodal
+  relax_steps: 200   # isothermal, damped settling of the lattice before t = 0
 thermal:
   isothermal: true
 body:
