@@ -100,15 +100,15 @@ class Simulation:
         self._check_finite()
         self.dt = self._next_dt()
         if case.initial.relax_steps > 0:
-            self._relax(case.initial.relax_steps, case.initial.relax_damping, T0)
+            self._relax(case.initial.relax_steps, case.initial.relax_damping)
         self.e0 = st.totals()
 
-    def _relax(self, steps: int, damping: float, T0: np.ndarray) -> None:
+    def _relax(self, steps: int, damping: float) -> None:
         """Isothermal, damped steps before t = 0; then T back to its initial value, u from it,
         and the clock at zero (Initial.relax_steps)."""
         st = self.state
         be = self.backend
-        par = self.par
+        par = be.par  # the vector the loop shells read
         held = (par[P.P_ISOTHERMAL], par[P.P_T_HOLD])
         par[P.P_ISOTHERMAL] = 1.0
         par[P.P_T_HOLD] = self.case.initial.temperature
@@ -167,7 +167,8 @@ class Simulation:
         be.drift(st, dt)
         be.sort(st)
         be.density(st, update_h=True, iterations=num.h_iterations)
-        be.check_reach(st) if self.step % 50 == 0 else None
+        if self.step % 50 == 0:  # h drifts slowly: the reach check need not run every step
+            be.check_reach(st)
         be.predict(st, 0.5 * dt, self._vel_pred, self._e_pred)
         be.temperature(st, self._e_pred)
         be.rates(st, self._vel_pred)
