@@ -563,6 +563,9 @@ class CPUBackend:
         self.stage_seconds: dict[str, float] = {}
         self.pair_counts: dict[str, int] = {}
         self._grid = None
+        #: cell size policy: "smallest" support (default) or "largest" (one cell size set by the
+        #: largest reach, the textbook choice; kept to measure the difference, scripts/bench_neighbours.py)
+        self.cell_policy = "smallest"
 
     # ---- bookkeeping -----------------------------------------------------------------
     def _tick(self, stage, t0):
@@ -596,7 +599,7 @@ class CPUBackend:
         h_min = float(state.h[:n].min())
         csize = np.ones(3)
         ncell = np.ones(3, np.int64)
-        target = 2.0 * h_min
+        target = 2.0 * h_min if self.cell_policy == "smallest" else self.reach(float(state.h[:n].max()))
         for _ in range(60):
             for d in range(3):
                 if d < self.dim:
