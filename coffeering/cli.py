@@ -22,7 +22,8 @@ def _fail(msg: str) -> None:
 
 
 def user_errors(fn):
-    """Turn CoffeeringError (and a missing optional file) into one line and exit code 2."""
+    """Turn CoffeeringError, and OSError from the file system (an output that cannot be
+    written), into one line and exit code 2; Ctrl-C exits 130."""
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
@@ -32,8 +33,11 @@ def user_errors(fn):
             return fn(*args, **kwargs)
         except CoffeeringError as exc:
             _fail(str(exc))
+        except OSError as exc:
+            _fail(f"{exc.filename or ''}: {exc.strerror or exc}" if exc.filename else str(exc))
         except KeyboardInterrupt:
-            _fail("interrupted")
+            typer.echo("error: interrupted", err=True)
+            raise typer.Exit(code=130)
 
     return wrapper
 
@@ -57,6 +61,10 @@ def run(
     case = load_case(case_file, set_)
     if steps is not None or t_end is not None:
         case.run.steps, case.run.t_end = steps, t_end
+    from .backends import check_threads
+
+    check_threads(threads, "--threads")
+    check_threads(case.numerics.threads, "numerics.threads")
     out = out or Path("runs") / f"{case.name}.h5"
     _check_writable(out)
     console = Console(stderr=True)
@@ -162,6 +170,9 @@ def validate(
     if threads is not None:
         import numba
 
+        from .backends import check_threads
+
+        check_threads(threads, "--threads")
         numba.set_num_threads(threads)
     names = list(names or REGISTRY)
     unknown = [n for n in names if n not in REGISTRY]

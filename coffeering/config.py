@@ -37,8 +37,8 @@ class Fluid(Model):
     kbar: float = F(32846.97509, "gas constant k-bar", "e*/T* per unit mass", gt=0)
     cv: float | None = F(None, "heat capacity at constant volume per unit mass; null: d/2 kbar "
                          "(mean-field monatomic fluid)", "e*/T* per unit mass", gt=0)
-    eta_liquid: float = F(101.0, "shear viscosity of the liquid", "eta* = 4.44e-6 Pa·s", ge=0)
-    eta_vapour: float = F(10.0, "shear viscosity of the vapour", "eta* = 4.44e-6 Pa·s", ge=0)
+    eta_liquid: float = F(101.0, "shear viscosity of the liquid", "eta* = 4.44e-6 Pa·s", gt=0)
+    eta_vapour: float = F(10.0, "shear viscosity of the vapour", "eta* = 4.44e-6 Pa·s", gt=0)
     kappa_liquid: float = F(10425020.05, "thermal conductivity of the liquid", "kappa* = 6.235e-8 W/(m·K)", gt=0)
     kappa_vapour: float = F(104250.2005, "thermal conductivity of the vapour", "kappa* = 6.235e-8 W/(m·K)", gt=0)
     korteweg: float = F(0.0, "Korteweg coefficient K of the gradient tensor M_C (0: cohesion alone "
@@ -105,7 +105,8 @@ class LongRange(Model):
         "the default: an exact pair potential, so energy is conserved and the free drop is stable); "
         "hybrid: H_ab = max(length, h_ab) (closer coexistence, but a free drop's vapour goes unstable). "
         "See `coffeering validate coexistence` and the README", "1")
-    factor: float = F(2.0, "H / h in the adaptive mode", "1", gt=0)
+    factor: float = F(2.0, "H / h in the adaptive mode; also the default length of the fixed and hybrid "
+                      "modes, factor·h of the initial liquid", "1", gt=0)
     grad_h: bool = F(False, "adaptive mode: include the grad-h term that makes the cohesive force the gradient "
                      "of the cohesive energy where h varies (see physics.pairs.cohesion_grad_h)", "1")
     length: float | None = F(None, "H for the fixed and hybrid modes; null: factor·h of the initial liquid (2 h_l)",
@@ -121,7 +122,8 @@ class Numerics(Model):
     h_iterations: int = F(1, "density/smoothing-length passes per step (1: h from the previous density)", "1",
                           ge=1, le=10)
     initial_h_iterations: int = F(5, "density/smoothing-length passes before the first step", "1", ge=1, le=50)
-    conduction_eps: float = F(0.01, "eps in the Cleary–Monaghan denominator r^2 + eps h^2", "1", gt=0, le=1)
+    conduction_eps: float = F(0.01, "eps in the Cleary–Monaghan denominator r^2 + eps h^2 (and in the "
+                              "Korteweg Laplacian's r^2 + eps H^2)", "1", gt=0, le=1)
     cfl: float = F(0.25, "acoustic limit dt <= cfl·h/(c + |v|)", "1", gt=0, le=1)
     viscous_safety: float = F(0.125, "viscous limit dt <= C·rho h^2/eta", "1", gt=0, le=1)
     thermal_safety: float = F(0.1, "thermal limit dt <= C·rho c_v h^2/kappa", "1", gt=0, le=1)
@@ -187,7 +189,8 @@ class Case(Model):
 
     name: str = F("case", "a label for the run", "1")
     dim: Literal[2, 3] = F(2, "dimension", "1")
-    case: CaseGeometry = Field(default_factory=DropCase, description="the case builder and its geometry")
+    case: CaseGeometry = Field(default_factory=DropCase, description="the case builder and its geometry "
+                               "(kind: drop when omitted)")
     fluid: Fluid = Field(default_factory=Fluid)
     initial: Initial = Field(default_factory=Initial)
     thermal: Thermal = Field(default_factory=Thermal)
@@ -196,11 +199,24 @@ class Case(Model):
     output: Output = Field(default_factory=Output)
     run: Run = Field(default_factory=Run)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _default_kind(cls, data):
+        if isinstance(data, dict) and isinstance(data.get("case"), dict) and "kind" not in data["case"]:
+            data = {**data, "case": {"kind": "drop", **data["case"]}}
+        return data
+
     @model_validator(mode="after")
     def _consistent(self):
         if isinstance(self.case, SlabCase) and len(self.case.box) != self.dim:
             raise ValueError(f"case.box has {len(self.case.box)} lengths for dim = {self.dim}")
         f = self.vdw()
+        if isinstance(self.initial.rho_liquid, float) and self.initial.rho_liquid * f.beta >= 1.0:
+            raise ValueError(f"initial.rho_liquid {self.initial.rho_liquid:g} is not below the close-packing "
+                             f"density 1/beta = {1.0 / f.beta:.5g}")
+        tl, tv = self.fluid.transport_rho_liquid, self.fluid.transport_rho_vapour
+        if tl is not None and tv is not None and not tv < tl:
+            raise ValueError(f"fluid.transport_rho_vapour {tv:g} must be below fluid.transport_rho_liquid {tl:g}")
         if self.initial.temperature >= f.T_c:
             raise ValueError(
                 f"initial.temperature {self.initial.temperature:g} is not below the critical temperature "
@@ -223,7 +239,8 @@ def _format_loc(loc) -> str:
     # drop pydantic's union-branch tags (e.g. 'float', 'literal['binodal']', 'drop')
     out = []
     for p in parts:
-        if p in ("float", "int", "bool", "str", "VapourRatio") or p.startswith("literal[") or p.startswith("function-"):
+        if p in ("float", "int", "bool", "str", "VapourRatio", "drop", "slab") or p.startswith("literal[") \
+                or p.startswith("function-"):
             continue
         out.append(p)
     return ".".join(out) if out else "(top level)"

@@ -13,11 +13,11 @@ from .sim import Simulation
 
 def pressure_of(sim: Simulation) -> np.ndarray:
     """Full vdW pressure p_r(rho, T) - alpha rho^2 of every particle (for output)."""
+    from .physics.eos import vdw_pressure
+
     st = sim.state
     f = sim.case.fluid
-    n = st.n
-    rho = st.rho[:n]
-    return rho * f.kbar * st.T[:n] / (1.0 - f.beta * rho) - f.alpha * rho * rho
+    return vdw_pressure(st.rho[: st.n], st.T[: st.n], f.alpha, f.beta, f.kbar)
 
 
 class Schedule:
@@ -100,7 +100,7 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
 def summarize(sim: Simulation, wall: float) -> dict:
     e0 = sim.e0
     e1 = sim.state.totals()
-    p_scale = float(np.sum(sim.state.m[: sim.state.n] * np.sqrt(np.sum(sim.state.vel[:, : sim.state.n] ** 2, axis=0))))
+    p_scale = sim.state.momentum_scale()
     return {
         "steps": sim.step,
         "time": sim.t,

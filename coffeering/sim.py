@@ -5,7 +5,8 @@ Kick–drift–kick (velocity Verlet) with an adaptive step, second order:
 1. half kick   v_{1/2} = v_n + dt/2 a_n,  e_{1/2} = e_n + dt/2 (de/dt)_n  (e = c_v T)
 2. drift       x_{n+1} = x_n + dt v_{1/2}          (periodic wrap)
 3. neighbours  cell lists rebuilt, particles reordered by cell
-4. density     rho_{n+1} by summation, h_{n+1} = eps_k (m/rho)^(1/d)
+4. density     rho_{n+1} by summation with h_n, then h_{n+1} by one Newton step on
+               h = eps_k (m/rho)^(1/d)
 5. predict     v* = v_{1/2} + dt/2 a_n, e* likewise, T* = e*/c_v for the rates
 6. rates       a_{n+1}, (de/dt)_{n+1} from the gradients and the pair terms at (x_{n+1}, v*, T*)
 7. half kick   v_{n+1} = v_{1/2} + dt/2 a_{n+1},  e likewise; u = e - alpha rho~
@@ -146,6 +147,10 @@ class Simulation:
         n = st.n
         probe = float(np.sum(st.acc[:, :n]) + np.sum(st.dudt[:n]) + np.sum(st.rho[:n]) + np.sum(st.pos[:, :n]))
         if np.isfinite(probe):
+            i = int(np.argmin(st.T[:n]))
+            if st.T[i] <= 0.0:
+                raise SimulationError(f"step {self.step}: temperature {st.T[i]:.3g} <= 0 at particle id "
+                                      f"{int(st.pid[i])} (t = {self.t:.6g}, density {st.rho[i]:.3g})")
             return
         for name, arr in (("position", st.pos), ("density", st.rho), ("acceleration", st.acc),
                           ("energy rate", st.dudt), ("temperature", st.T)):
@@ -167,8 +172,6 @@ class Simulation:
         be.drift(st, dt)
         be.sort(st)
         be.density(st, update_h=True, iterations=num.h_iterations)
-        if self.step % 50 == 0:  # h drifts slowly: the reach check need not run every step
-            be.check_reach(st)
         be.predict(st, 0.5 * dt, self._vel_pred, self._e_pred)
         be.temperature(st, self._e_pred)
         be.rates(st, self._vel_pred)

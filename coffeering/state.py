@@ -42,6 +42,7 @@ class State:
     rho_lr: np.ndarray = field(default=None)  # long-range density rho~ (cohesion), recomputed each step
     drho_dh: np.ndarray = field(default=None)  # d rho_a / d h_a, for the Newton update of h
     zeta: np.ndarray = field(default=None)  # sum_b m_b dW/dH (r_ab, H_ab), for the cohesion grad-h term
+    chi: np.ndarray = field(default=None)  # the grad-h term itself (a p/rho^2), per particle
     pairs: np.ndarray = field(default=None)
     n: int = 0
 
@@ -64,7 +65,7 @@ class State:
             T=full(T),
             h=full(h),
             m=full(m),
-            kind=np.zeros(n, np.int32) if kind is None else np.asarray(kind, np.int32).copy(),
+            kind=np.full(n, KIND_FLUID, np.int32) if kind is None else np.asarray(kind, np.int32).copy(),
             pid=np.arange(n, dtype=np.int64),
             n=n,
         )
@@ -84,7 +85,13 @@ class State:
         self.rho_lr = np.zeros(n)
         self.drho_dh = np.zeros(n)
         self.zeta = np.zeros(n)
+        self.chi = np.zeros(n)
         self.pairs = np.zeros(n, np.int64)
+
+    def momentum_scale(self) -> float:
+        """sum m |v|: the scale against which a change of total momentum is judged."""
+        n = self.n
+        return float(np.sum(self.m[:n] * np.sqrt(np.sum(self.vel[:, :n] ** 2, axis=0))))
 
     def permute(self, order: np.ndarray) -> None:
         """Reorder the live particles: new particle i is old particle order[i]."""

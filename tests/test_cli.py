@@ -40,6 +40,9 @@ def test_schema():
     (["run", "missing.yaml"], "no such file"),
     (["run", "BAD", "--set", "case.nothing=1"], "no field"),
     (["eos", "--T", "-1"], "positive"),
+    (["run", "BAD", "--threads", "999", "--steps", "1"], "threads"),
+    (["validate", "conservation", "--threads", "999"], "threads"),
+    (["run", "BAD", "--out", "/proc/no/such/dir/x.h5", "--steps", "1"], "--out"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, args, needle):
     args = [str(CONFIGS / "drop_2d_small.yaml") if a == "BAD" else a for a in args]

@@ -23,6 +23,7 @@ def rates_of(dim, korteweg=0.0, mode="adaptive", seed=1, isothermal=False, grad_
     par[P.P_GRAD_H] = 1.0 if grad_h else 0.0
     par[P.P_LR_LENGTH] = 1.8
     be = CPUBackend(dom, par, dim, 1.8)
+    be.reach_check = False  # tiny box: the identities hold for any box, minimum image or not
     be.sort(st)
     be.density(st, update_h=False)
     st.u[: st.n] = case.cv() * st.T[: st.n] - case.fluid.alpha * st.rho_lr[: st.n]

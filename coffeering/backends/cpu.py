@@ -290,7 +290,7 @@ def _state_update(n, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, updat
 
 
 @njit(parallel=True, cache=False)
-def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, drho_dh, zeta, par, S, C, grad_rho, lap_rho, pairs, dim, lo,
+def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, drho_dh, zeta, chi_out, par, S, C, grad_rho, lap_rho, pairs, dim, lo,
                    length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb, grad_h):
     """Strain rate (short range) -> short stress S = M/rho^2; with Korteweg, grad rho and
     lap rho (long range) -> long stress C = M_H/rho^2."""
@@ -368,6 +368,7 @@ def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, drho_dh, zeta, par, S, C, 
             chi = 0.0
             if grad_h:
                 chi = phys.cohesion_grad_h(alpha, lfac, zeta[a], ha, rhoa, drho_dh[a], dim)
+            chi_out[a] = chi
             s = phys.stress_short(rhoa, T[a], (e0_, e1_, e2_, e3_, e4_, e5_), eta, beta, kbar, chi)
             for k in range(6):
                 S[k, a] = s[k]
@@ -382,8 +383,8 @@ def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, drho_dh, zeta, par, S, C, 
 
 
 @njit(parallel=True, cache=False)
-def _rates_pass(n, nchunk, pos, vel, h, m, rho, T, par, S, C, acc, dedt, dudt, pairs, dim, lo, length,
-                periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb, conduction):
+def _rates_pass(n, nchunk, pos, vel, h, m, rho, T, chi, par, S, C, acc, dedt, dudt, pairs, dim, lo, length,
+                periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb, conduction, grad_h):
     """Accelerations and energy rates: short-range stress and conduction (h_ab), long-range
     cohesion (H_ab), body force."""
     ncells = cell_start.shape[0] - 1
@@ -419,10 +420,8 @@ def _rates_pass(n, nchunk, pos, vel, h, m, rho, T, par, S, C, acc, dedt, dudt, p
             Ta = T[a]
             kappa_a = phys.blend_phase(rhoa, kv, kl, rv, rl)
             Sa = (S[0, a], S[1, a], S[2, a], S[3, a], S[4, a], S[5, a])
-            if korteweg:
-                Ca = (C[0, a], C[1, a], C[2, a], C[3, a], C[4, a], C[5, a])
-            else:
-                Ca = (alpha, alpha, alpha, 0.0, 0.0, 0.0)
+            chia = chi[a] if grad_h else 0.0
+            Ca = (C[0, a], C[1, a], C[2, a], C[3, a], C[4, a], C[5, a]) if korteweg else (0.0,) * 6
             nc = _stencil(xa, ya, za, ha, 1.0, 1.0, 0.0, l1, l2, e0, hmax_all, lo, length, periodic,
                           csize, ncell, cell_start, hmax, axt, axg, nax, cbuf)
             ax = 0.0
@@ -463,7 +462,11 @@ def _rates_pass(n, nchunk, pos, vel, h, m, rho, T, par, S, C, acc, dedt, dudt, p
                         ax += f[0]
                         ay += f[1]
                         az += f[2]
-                        de += f[3]
+                        # the grad-h part (chi) of S_a is cohesive work: it changes -alpha rho~
+                        # through dH/dt, not the thermal energy
+                        gv = mb * chia * (vx * gx + vy * gy + vz * gz)
+                        de += f[3] - gv
+                        dc += gv
                         if conduction:
                             rhob = rho[b]
                             kappa_b = phys.blend_phase(rhob, kv, kl, rv, rl)
@@ -566,6 +569,8 @@ class CPUBackend:
         #: cell size policy: "smallest" support (default) or "largest" (one cell size set by the
         #: largest reach, the textbook choice; kept to measure the difference, scripts/bench_neighbours.py)
         self.cell_policy = "smallest"
+        #: the reach check of every density pass (unit tests of pair sums in tiny boxes turn it off)
+        self.reach_check = True
 
     # ---- bookkeeping -----------------------------------------------------------------
     def _tick(self, stage, t0):
@@ -579,9 +584,10 @@ class CPUBackend:
         k = max(2.0, self.lb[0] + self.lb[1]) * h_max
         return max(k, self.lb[2])
 
-    def check_reach(self, state) -> None:
+    def check_reach(self, state, h_max: float | None = None) -> None:
+        """Error out if a pair could interact through more than one periodic image."""
         n = state.n
-        r = self.reach(float(state.h[:n].max()))
+        r = self.reach(float(state.h[:n].max()) if h_max is None else h_max)
         for d in range(self.dim):
             if self.periodic[d] and r >= 0.5 * self.length[d]:
                 from ..errors import SimulationError
@@ -627,7 +633,7 @@ class CPUBackend:
         return float(hmax.max()) if hmax.size else 0.0
 
     def density(self, state, update_h: bool = True, iterations: int = 1) -> None:
-        """Summation density with the current h, then T (from u) and h (from rho)."""
+        """Summation density with the current h, then T (from e), u and h (a Newton step from rho)."""
         t0 = time.perf_counter()
         n = state.n
         csize, ncell, cell_start, hmax = self._grid
@@ -638,6 +644,8 @@ class CPUBackend:
                           state.pairs, self.dim, self.lo, self.length, self.periodic, csize, ncell, cell_start, hmax,
                           hmax_all, self.lb)
             self._count("density", state.pairs, n)
+            if self.reach_check:
+                self.check_reach(state, hmax_all)  # every pass: the largest h is at hand
             _state_update(n, state.rho, state.rho_lr, state.drho_dh, state.e, state.u, state.T, state.h, state.m,
                           self.par, self.dim, self.eps_k, update_h)
         self._tick("density", t0)
@@ -655,15 +663,16 @@ class CPUBackend:
         hmax_all = self._refresh_hmax(state)
         t0 = time.perf_counter()
         _gradient_pass(n, _chunks(n), state.pos, vel, state.h, state.m, state.rho, state.T, state.drho_dh, state.zeta,
-                       self.par, state.S, state.C, state.grad_rho, state.lap_rho, state.pairs, self.dim, self.lo,
+                       state.chi, self.par, state.S, state.C, state.grad_rho, state.lap_rho, state.pairs, self.dim, self.lo,
                        self.length, self.periodic, csize, ncell, cell_start, hmax, hmax_all, self.korteweg, self.lb,
                        self.grad_h)
         self._count("gradients", state.pairs, n)
         self._tick("gradients", t0)
         t0 = time.perf_counter()
-        _rates_pass(n, _chunks(n), state.pos, vel, state.h, state.m, state.rho, state.T, self.par, state.S, state.C,
+        _rates_pass(n, _chunks(n), state.pos, vel, state.h, state.m, state.rho, state.T, state.chi, self.par, state.S,
+                    state.C,
                     state.acc, state.dedt, state.dudt, state.pairs, self.dim, self.lo, self.length, self.periodic, csize, ncell,
-                    cell_start, hmax, hmax_all, self.korteweg, self.lb, self.conduction)
+                    cell_start, hmax, hmax_all, self.korteweg, self.lb, self.conduction, self.grad_h)
         self._count("rates", state.pairs, n)
         self._tick("rates", t0)
 

@@ -2,8 +2,9 @@
 
 Layout of ``run.h5`` (every array in the dimensionless units of MODEL.md §2)::
 
-    /                      attrs: coffeering_version, backend, precision, numba_version,
-                                  command_line, created, dim, case (resolved YAML), info (JSON)
+    /                      attrs: coffeering_version, backend, precision, threads, numba_version,
+                                  command_line, created, dim, units, case (resolved YAML),
+                                  info (JSON), summary (JSON, at the end)
     /snapshots/NNNNNN/     attrs: time, step, n_particles
         position (N, d)  velocity (N, d)  density  temperature  internal_energy
         smoothing_length  mass  pressure  kind  id
@@ -108,6 +109,7 @@ class RunWriter:
             ds.resize(k + 1, axis=0)
             val = row[name]
             ds[k] = np.asarray(val)[: self.dim] if name == "momentum" else val
+        self.f.flush()
 
     def flush(self) -> None:
         self.f.flush()

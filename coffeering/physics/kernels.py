@@ -48,7 +48,7 @@ def kernel_hyperbolic_dwdr(r, h, dim):
 
 
 def kernel_hyperbolic_w_dwdr(r, h, dim):
-    """(W, dW/dr) together, sharing q and the normalisation (the hot pair loops use this)."""
+    """(W, dW/dr) together, sharing q and the normalisation."""
     q = r / h
     if q >= 2.0:
         return 0.0, 0.0

@@ -17,9 +17,9 @@ P_RHO_L_REF = 8  # density at which the liquid transport values apply
 P_RHO_V_REF = 9  # density at which the vapour transport values apply
 P_KORTEWEG = 10  # Korteweg coefficient K
 P_COND_EPS = 11  # conduction guard: r^2 + COND_EPS h^2 in the Cleary–Monaghan denominator
-P_LR_MODE = 12  # long-range cohesion range: 0 adaptive, 1 fixed
+P_LR_MODE = 12  # long-range cohesion range: 0 adaptive, 1 fixed, 2 hybrid
 P_LR_FACTOR = 13  # H_ab = factor * h_ab (adaptive)
-P_LR_LENGTH = 14  # H for the fixed mode
+P_LR_LENGTH = 14  # H for the fixed mode, the floor of H_ab in the hybrid mode
 P_T_HOLD = 15  # isothermal temperature (used when P_ISOTHERMAL = 1)
 P_ISOTHERMAL = 16  # 1: temperature held at P_T_HOLD
 P_GX = 17  # body acceleration

@@ -31,4 +31,4 @@ def run_validation(name: str, quick: bool, out: Path) -> dict:
     return result
 
 
-from . import fluid  # noqa: E402,F401  (registers coexistence and conservation)
+from . import fluid  # noqa: E402,F401  (registers coexistence, conservation and drop_stability)

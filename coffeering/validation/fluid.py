@@ -22,13 +22,20 @@ def _figure():
     return plt
 
 
+def periodic_mean(x: np.ndarray, L: float) -> float:
+    """Mean position on a periodic axis of length L (circular mean: safe across the boundary)."""
+    ang = 2 * math.pi * x / L
+    return (math.atan2(np.sin(ang).mean(), np.cos(ang).mean()) * L / (2 * math.pi)) % L
+
+
 # ------------------------------------------------------------------------------------------
-def slab_case(T: float, dim: int, dx: float, mode: str = "hybrid", rows: int = 16, steps: int = 2000) -> Case:
+def slab_case(T: float, dim: int, dx: float, mode: str | None = None, rows: int = 16, steps: int = 2000) -> Case:
     """A film of ``rows`` liquid layers held at T, in a box sized by the vapour's reach: the
     box is wider than twice the longest interaction range (adaptive 4 h_v, else 2 h_v, with a
     margin for the vapour's h to grow) and the vapour gap holds a bulk region more than one
     adaptive range from each interface."""
     base = Case(dim=dim)
+    mode = mode or base.numerics.long_range.mode
     f = base.vdw()
     b = f.binodal(T)
     eps = base.numerics.smoothing_factor
@@ -60,9 +67,7 @@ def slab_bulk(sim: Simulation) -> tuple[float, float, np.ndarray, np.ndarray]:
     rho = st.rho[:n]
     mid = 0.5 * (sim.info["rho_l_binodal"] + sim.info["rho_v_binodal"])
     liq = rho > mid
-    # film centre by the circular mean (the film may drift through the periodic boundary)
-    ang = 2 * math.pi * z[liq] / L
-    zc = (math.atan2(np.sin(ang).mean(), np.cos(ang).mean()) * L / (2 * math.pi)) % L
+    zc = periodic_mean(z[liq], L)  # the film may drift through the periodic boundary
     d = np.abs(((z - zc + 0.5 * L) % L) - 0.5 * L)
     thick = liq.sum() * st.m[0] / sim.info["rho_l_binodal"] / np.prod(sim.info["box"][:-1])
     inner = d < 0.25 * thick
@@ -71,7 +76,7 @@ def slab_bulk(sim: Simulation) -> tuple[float, float, np.ndarray, np.ndarray]:
     return float(rho[inner].mean()), float(rho[far].mean()), d, rho
 
 
-def run_slab(T, dim, dx, steps, mode="hybrid", rows=16, samples=20):
+def run_slab(T, dim, dx, steps, mode=None, rows=16, samples=20):
     case = slab_case(T, dim, dx, mode=mode, rows=rows, steps=steps)
     sim = Simulation(case)
     ref = sim.info
@@ -87,7 +92,7 @@ def run_slab(T, dim, dx, steps, mode="hybrid", rows=16, samples=20):
     point = {
         "T": T,
         "dim": dim,
-        "mode": mode,
+        "mode": case.numerics.long_range.mode,
         "rho_l": float(np.mean(rl)),
         "rho_v": float(np.mean(rv)),
         "rho_l_std": float(np.std(rl)),
@@ -205,7 +210,7 @@ def conservation(quick: bool, out: Path) -> dict:
         nonlocal pscale
         if s.step % 10 == 0:
             t = s.state.totals()
-            ps = float(np.sum(s.state.m[: s.state.n] * np.sqrt(np.sum(s.state.vel[:, : s.state.n] ** 2, axis=0))))
+            ps = s.state.momentum_scale()
             pscale = max(pscale, ps)
             rec["step"].append(s.step)
             rec["dE"].append((t["total_energy"] - e0["total_energy"]) / abs(e0["total_energy"]))
@@ -271,8 +276,7 @@ def drop_shape(sim: Simulation) -> dict:
     x = st.pos[:dim, :n][:, liq]
     c = np.empty(dim)
     for d in range(dim):
-        ang = 2 * math.pi * x[d] / L[d]
-        c[d] = (math.atan2(np.sin(ang).mean(), np.cos(ang).mean()) * L[d] / (2 * math.pi)) % L[d]
+        c[d] = periodic_mean(x[d], L[d])
     dx = x - c[:, None]
     dx -= L[:, None] * np.round(dx / L[:, None])
     cov = dx @ dx.T / x.shape[1]
