@@ -15,8 +15,10 @@ import numpy as np
 #: particle kinds
 KIND_FLUID = 0
 
-#: arrays carried from step to step (and reordered with the particles)
-PERSISTENT = ("pos", "vel", "rho", "e", "u", "T", "h", "m", "kind", "pid", "acc", "dedt", "dudt")
+#: arrays carried from step to step (and reordered with the particles).  rho, u and dudt are
+#: not: the density pass, the state update and the rates pass rewrite them after every sort
+#: before anything reads them.  T is (the builder's T sets the initial thermal energy).
+PERSISTENT = ("pos", "vel", "e", "T", "h", "m", "kind", "pid", "acc", "dedt")
 
 
 @dataclass
