@@ -77,6 +77,15 @@ def run(
         f"[bold]done[/]: {summary['steps']} steps to t = {summary['time']:.6g} in {summary['wall_seconds']:.1f} s; "
         f"mass change {summary['mass_change']:.3g}, relative energy change {summary['energy_change_relative']:.3g}, "
         f"momentum change {max(abs(x) for x in summary['momentum_change']):.3g}")
+    b = summary.get("budget")
+    if b is not None:
+        rel = b["energy_closure_relative_to_wall_heat"]
+        console.print(
+            f"budget: mass out {b['mass_out']:.6g} ({b['n_out']} particles), in {b['mass_in']:.6g} ({b['n_in']}); "
+            f"mass closure {b['mass_closure_relative']:.2e} (relative); heat through the wall {b['wall_heat']:.6g}, "
+            f"energy out {b['energy_out']:.6g}, in {b['energy_in']:.6g}, top work {b['top_work']:.6g}, "
+            f"wall work {b['wall_work']:.3g}; energy closure error {b['energy_closure_error']:.4g}"
+            + (f" ({rel:.2%} of the wall heat)" if rel is not None else ""))
     console.print(f"wrote {out} and {out.with_suffix('.xdmf')}")
 
 

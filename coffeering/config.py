@@ -114,6 +114,55 @@ class LongRange(Model):
                              gt=0)
 
 
+#: wall-attraction factors of the named wettability presets: chosen from the contact-angle curve
+#: of `coffeering validate contact_angle` (README, "Wettability"); w = 1 is a neutral wall (90 degrees)
+WETTABILITY_PRESETS = {"hydrophilic": 1.5, "neutral": 1.0, "hydrophobic": 0.6}
+
+
+class Wall(Model):
+    """The heated no-slip wall at the bottom (y = 0 in 2D, z = 0 in 3D; MODEL.md §4)."""
+
+    superheat: float = F(0.1, "wall superheat dT: the wall is held at T_w = T_l + dT (T_l the initial "
+                         "temperature)", "T* = 562 K")
+    wettability: float | Literal["hydrophilic", "neutral", "hydrophobic"] = F(
+        "hydrophilic", "wall-attraction factor w scaling the cohesion between the fluid and its wall images "
+        "(1: a 90 degree wall, above 1 wets, below 1 repels), or a preset: " +
+        ", ".join(f"{k} = {v:g}" for k, v in WETTABILITY_PRESETS.items()), "1")
+
+    repulsion: float = F(0.01, "strength of the wall's short repulsion below half a liquid spacing "
+                         "(physics.boundary.wall_repulsion), in units of the liquid's squared sound speed", "1",
+                         ge=0)
+
+    def factor(self) -> float:
+        w = self.wettability
+        return WETTABILITY_PRESETS[w] if isinstance(w, str) else float(w)
+
+    @model_validator(mode="after")
+    def _check(self):
+        if isinstance(self.wettability, float) and self.wettability < 0:
+            raise ValueError("wettability must be >= 0")
+        return self
+
+
+class OpenTop(Model):
+    """The open top of the box (MODEL.md §4): a buffer layer of zero-gradient particles above the
+    plane (Tafuni et al. 2018); outflow and inflow."""
+
+    buffer_factor: float = F(2.2, "thickness of the buffer layer in initial vapour smoothing lengths (it must "
+                             "cover the reach of the fluid particles below the plane: 2 h)", "1", ge=1.0)
+    pressure: Literal["fixed", "zero_gradient"] = F(
+        "zero_gradient", "fixed: a pressure outlet, the buffer holds the initial vapour pressure (its density from that "
+        "pressure at the temperature it extrapolates), so the box's pressure stays near the vapour pressure while "
+        "the drop fills it with vapour; zero_gradient: the buffer copies the fluid's density too (MODEL.md §4's "
+        "zero normal gradient; the box pressure then rises with the vapour the drop makes)", "1")
+    target_pressure: float | None = F(None, "the outlet pressure of the fixed mode; null: the initial vapour's "
+                                      "pressure p(rho_v, T_l)", "p* = 4438 Pa", gt=0)
+    inflow: bool = F(True, "refill the buffer's outer edge where it thins while the buffer moves inwards (the "
+                     "box's pressure dropped): without it inflow empties the buffer", "1")
+    inflow_gap: float = F(1.5, "an edge point with no buffer particle within this many buffer spacings receives "
+                          "one", "1", gt=0.5)
+
+
 class Numerics(Model):
     """Discretisation and time stepping (MODEL.md §3, §7)."""
 
@@ -128,6 +177,9 @@ class Numerics(Model):
     viscous_safety: float = F(0.125, "viscous limit dt <= C·rho h^2/eta", "1", gt=0, le=1)
     thermal_safety: float = F(0.1, "thermal limit dt <= C·rho c_v h^2/kappa", "1", gt=0, le=1)
     force_safety: float = F(0.25, "force limit dt <= C·sqrt(h/|a|)", "1", gt=0, le=1)
+    cooling_safety: float = F(0.2, "cooling limit dt <= C·e/|de/dt| while a particle cools (e = c_v T): keeps T "
+                              "positive while an evaporating particle expands (physics.pairs.step_limit)", "1",
+                              gt=0, le=1)
     dt_max: float | None = F(None, "upper bound of the step; null: none", "t* = 1 ns", gt=0)
     dt_min: float = F(1e-9, "a step below this stops the run with an error", "t* = 1 ns", gt=0)
     backend: Literal["auto", "cpu"] = F("auto", "compute backend; auto: the best usable one", "1")
@@ -181,7 +233,19 @@ class DropCase(Model):
     box_factor: float = F(7.5, "box side as a multiple of D", "1", gt=1)
 
 
-CaseGeometry = Annotated[Union[SlabCase, DropCase], Field(discriminator="kind")]
+class DropletOnWallCase(Model):
+    """A sessile drop on the heated wall, periodic sides, open top (MODEL.md §6)."""
+
+    kind: Literal["droplet_on_wall"] = "droplet_on_wall"
+    dx: float = F(0.25, "liquid lattice spacing", "L* = 2.81 nm", gt=0)
+    diameter: float = F(8.0, "drop diameter D (of the sphere or disc the drop is cut from)", "L* = 2.81 nm", gt=0)
+    box_factor: float = F(7.5, "box side along the wall as a multiple of D", "1", gt=1)
+    height_factor: float = F(7.5, "box height (wall to open top) as a multiple of D", "1", gt=0.5)
+    initial_contact_angle: float = F(90.0, "contact angle of the initial cap: 90 a hemisphere, 180 a full "
+                                     "disc or sphere touching the wall", "degree", gt=10, le=180)
+
+
+CaseGeometry = Annotated[Union[SlabCase, DropCase, DropletOnWallCase], Field(discriminator="kind")]
 
 
 class Case(Model):
@@ -195,6 +259,8 @@ class Case(Model):
     initial: Initial = Field(default_factory=Initial)
     thermal: Thermal = Field(default_factory=Thermal)
     body: Body = Field(default_factory=Body)
+    wall: Wall = Field(default_factory=Wall, description="the heated wall (cases with a wall)")
+    top: OpenTop = Field(default_factory=OpenTop, description="the open top (cases with one)")
     numerics: Numerics = Field(default_factory=Numerics)
     output: Output = Field(default_factory=Output)
     run: Run = Field(default_factory=Run)
@@ -239,7 +305,7 @@ def _format_loc(loc) -> str:
     # drop pydantic's union-branch tags (e.g. 'float', 'literal['binodal']', 'drop')
     out = []
     for p in parts:
-        if p in ("float", "int", "bool", "str", "VapourRatio", "drop", "slab") or p.startswith("literal[") \
+        if p in ("float", "int", "bool", "str", "VapourRatio", "drop", "slab", "droplet_on_wall") or p.startswith("literal[") \
                 or p.startswith("function-"):
             continue
         out.append(p)

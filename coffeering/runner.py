@@ -57,7 +57,7 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
     sched = Schedule(case.output, steps, t_end)
     every_tot = case.output.totals_every
     writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim))
-    writer.totals(sim.t, sim.step, sim.state.totals())
+    writer.totals(sim.t, sim.step, sim.record(), sim.droplet())
     last_snap = 0
 
     bar = None
@@ -75,7 +75,7 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
     def callback(s, info):
         nonlocal last_snap
         if s.step % every_tot == 0:
-            writer.totals(s.t, s.step, s.state.totals())
+            writer.totals(s.t, s.step, s.record(), s.droplet())
         if sched.due(s.step, s.t):
             writer.snapshot(s.state, s.t, s.step, pressure_of(s))
             last_snap = s.step
@@ -91,7 +91,7 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
         if last_snap != sim.step:
             writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim))
         if sim.step % every_tot != 0:
-            writer.totals(sim.t, sim.step, sim.state.totals())
+            writer.totals(sim.t, sim.step, sim.record(), sim.droplet())
         summary = summarize(sim, time.perf_counter() - t_wall)
         writer.close(summary)
     return summary
@@ -111,5 +111,6 @@ def summarize(sim: Simulation, wall: float) -> dict:
         "momentum_scale": p_scale,
         "energy_change_relative": (e1["total_energy"] - e0["total_energy"]) / abs(e0["total_energy"]),
         "pair_interactions": sim.pair_interactions(),
+        **({"budget": sim.closure()} if (sim.domain.wall or sim.domain.top) else {}),
         "stage_seconds": sim.wall_seconds(),
     }

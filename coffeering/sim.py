@@ -29,7 +29,7 @@ from .errors import SimulationError
 from .physics import params as P
 
 
-def build_params(case, info: dict) -> np.ndarray:
+def build_params(case, info: dict, domain=None) -> np.ndarray:
     """The parameter vector ``par`` of the loop shells (layout in physics/params.py)."""
     f = case.fluid
     par = np.zeros(P.N_PAR)
@@ -54,7 +54,49 @@ def build_params(case, info: dict) -> np.ndarray:
     par[P.P_T_HOLD] = case.thermal.temperature or case.initial.temperature
     g = case.body.value()
     par[P.P_GX + case.dim - 1] = -g
+    par[P.P_NORMAL_AXIS] = case.dim - 1
+    par[P.P_WALL_W] = 1.0
+    if domain is not None and domain.wall:
+        par[P.P_WALL] = 1.0
+        par[P.P_WALL_POS] = domain.wall_pos
+        par[P.P_WALL_T] = case.initial.temperature + case.wall.superheat
+        par[P.P_WALL_W] = case.wall.factor()
+        par[P.P_WALL_R0] = 0.5 * info["dx"]
+        vdw = case.vdw()
+        par[P.P_WALL_D] = case.wall.repulsion * vdw.sound_speed_isothermal(info["rho_l"], case.initial.temperature) ** 2
+    if domain is not None and domain.top:
+        par[P.P_TOP] = 1.0
+        par[P.P_TOP_POS] = domain.top_pos
+        par[P.P_TOP_BUFFER] = domain.buffer
+        if case.top.pressure == "fixed":
+            from .physics.eos import vdw_pressure
+
+            f = case.fluid
+            par[P.P_TOP_PRESSURE] = case.top.target_pressure or vdw_pressure(
+                info["rho_v"], case.initial.temperature, f.alpha, f.beta, f.kbar)
     return par
+
+
+@dataclass
+class Budget:
+    """What has crossed the box's boundaries since t = 0 (MODEL.md §4), in the units of E.
+
+    Closure: E(t) - E(0) = wall_heat + wall_work + top_work + body_work - energy_out + energy_in,
+    and mass(t) + mass_out - mass_in = mass(0)."""
+
+    mass_out: float = 0.0
+    mass_in: float = 0.0
+    energy_out: float = 0.0  # carried by particles that left through the open top
+    energy_in: float = 0.0  # carried by particles that entered through it
+    wall_heat: float = 0.0  # conduction from the wall images
+    wall_work: float = 0.0  # short-range work of the wall images (viscous friction only)
+    top_work: float = 0.0  # work and conduction of the open top's images (flow work of the outside)
+    body_work: float = 0.0  # work of the body force
+    n_out: int = 0
+    n_in: int = 0
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
 
 
 @dataclass
@@ -80,7 +122,7 @@ class Simulation:
         self.state = built.state
         self.domain = built.domain
         self.info = built.info
-        self.par = build_params(case, self.info)
+        self.par = build_params(case, self.info, self.domain)
         self.backend = select_backend(self.backend_name or case.numerics.backend, self.domain, self.par, case.dim,
                                       case.numerics.smoothing_factor,
                                       threads=self.threads if self.threads is not None else case.numerics.threads)
@@ -96,12 +138,16 @@ class Simulation:
         st.T[:] = T0
         st.e[: st.n] = case.cv() * st.T[: st.n]
         be.temperature(st, st.e)
+        be.buffer(st)
         be.check_reach(st)
         be.rates(st, st.vel)
         self._check_finite()
         self.dt = self._next_dt()
+        self.next_pid = int(st.pid[: st.n].max()) + 1
+        self.budget = Budget()
         if case.initial.relax_steps > 0:
             self._relax(case.initial.relax_steps, case.initial.relax_damping)
+        self.budget = Budget()  # the books open at t = 0
         self.e0 = st.totals()
 
     def _relax(self, steps: int, damping: float) -> None:
@@ -162,20 +208,58 @@ class Simulation:
                                       f"(t = {self.t:.6g})")
         raise SimulationError(f"step {self.step}: non-finite values (t = {self.t:.6g})")
 
+    def _book_rates(self, dt_half: float) -> None:
+        """Add half a step of the boundary fluxes of the current rates to the budget (the kicks
+        apply the rates half a step at a time, so this trapezoid is what the kicks integrate)."""
+        st = self.state
+        n = st.n
+        b = self.budget
+        box = st.kind[:n] != P.KIND_BUFFER
+        if self.domain.wall:
+            b.wall_heat += dt_half * float(st.q_wall[:n][box].sum())
+            b.wall_work += dt_half * float(st.p_wall[:n][box].sum())
+        if self.domain.top:
+            b.top_work += dt_half * float(st.p_top[:n][box].sum())
+        g = self.par[P.P_GX: P.P_GX + 3]
+        if g.any():
+            b.body_work += dt_half * float(np.sum((st.m[:n] * (g @ st.vel[:, :n]))[box]))
+
+    def _check_wall(self) -> None:
+        """Impermeability: a particle below the wall plane stops the run (never moved silently)."""
+        st = self.state
+        nax = self.domain.normal_axis
+        y = st.pos[nax, : st.n]
+        i = int(np.argmin(y))
+        if y[i] < self.domain.wall_pos:
+            raise SimulationError(f"step {self.step}: particle id {int(st.pid[i])} crossed the wall "
+                                  f"({'xyz'[nax]} = {y[i]:.6g} < {self.domain.wall_pos:g}) at t = {self.t:.6g}")
+
     def advance(self) -> StepInfo:
         """One kick–drift–kick step (see the module doc)."""
         st = self.state
         be = self.backend
         num = self.case.numerics
+        if self.domain.top:
+            from .boundaries import open_top_exchange
+
+            open_top_exchange(self)
+        if self._vel_pred.shape[1] < st.capacity:
+            self._vel_pred = np.zeros((3, st.capacity))
+            self._e_pred = np.zeros(st.capacity)
         dt = self.dt
+        self._book_rates(0.5 * dt)
         be.kick(st, 0.5 * dt)
         be.drift(st, dt)
+        if self.domain.wall:
+            self._check_wall()
         be.sort(st)
         be.density(st, update_h=True, iterations=num.h_iterations)
+        be.buffer(st)
         be.predict(st, 0.5 * dt, self._vel_pred, self._e_pred)
         be.temperature(st, self._e_pred)
         be.rates(st, self._vel_pred)
         be.kick(st, 0.5 * dt)
+        self._book_rates(0.5 * dt)
         be.temperature(st, st.e)
         self._check_finite()
         self.t += dt
@@ -200,6 +284,39 @@ class Simulation:
                 callback(self, info)
 
     # ------------------------------------------------------------------------------
+    def record(self) -> dict:
+        """Totals of the box and the budget so far (one row of /totals)."""
+        out = self.state.totals()
+        out["n_particles"] = self.state.n
+        out.update(self.budget.as_dict())
+        return out
+
+    def closure(self) -> dict:
+        """Mass and energy closure of the budget (MODEL.md §4) since t = 0."""
+        b = self.budget
+        now = self.state.totals()
+        m0 = self.e0["mass"]
+        mass_err = (now["mass"] + b.mass_out - b.mass_in - m0) / m0
+        booked = b.wall_heat + b.wall_work + b.top_work + b.body_work - b.energy_out + b.energy_in
+        de = now["total_energy"] - self.e0["total_energy"]
+        return {
+            "mass_closure_relative": mass_err,
+            "energy_change": de,
+            "energy_booked": booked,
+            "energy_closure_error": de - booked,
+            "energy_closure_relative_to_wall_heat": (de - booked) / abs(b.wall_heat) if b.wall_heat else None,
+            "energy_closure_relative_to_energy": (de - booked) / abs(self.e0["total_energy"]),
+            **{k: v for k, v in b.as_dict().items()},
+        }
+
+    def droplet(self) -> dict | None:
+        """Droplet measures (measure.py) for cases with a wall, else None."""
+        if not self.domain.wall:
+            return None
+        from .measure import sim_measures
+
+        return sim_measures(self)
+
     def pair_interactions(self) -> int:
         return sum(self.backend.pair_counts.values())
 

@@ -12,13 +12,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-#: particle kinds
-KIND_FLUID = 0
+from .physics.params import KIND_BUFFER, KIND_FLUID  # noqa: E402,F401  (particle kinds)
 
 #: arrays carried from step to step (and reordered with the particles).  rho, u and dudt are
 #: not: the density pass, the state update and the rates pass rewrite them after every sort
 #: before anything reads them.  T is (the builder's T sets the initial thermal energy).
 PERSISTENT = ("pos", "vel", "e", "T", "h", "m", "kind", "pid", "acc", "dedt")
+#: arrays of the last evaluation (compacted with the particles when some leave the box)
+WORK = ("rho", "u", "dudt", "rho_lr", "drho_dh", "zeta", "chi", "S", "C", "grad_rho", "lap_rho", "q_wall", "p_wall",
+        "p_top")
 
 
 @dataclass
@@ -45,6 +47,9 @@ class State:
     drho_dh: np.ndarray = field(default=None)  # d rho_a / d h_a, for the Newton update of h
     zeta: np.ndarray = field(default=None)  # sum_b m_b dW/dH (r_ab, H_ab), for the cohesion grad-h term
     chi: np.ndarray = field(default=None)  # the grad-h term itself (a p/rho^2), per particle
+    q_wall: np.ndarray = field(default=None)  # per particle: heat from the wall images (energy / time)
+    p_wall: np.ndarray = field(default=None)  # per particle: short-range work of the wall images
+    p_top: np.ndarray = field(default=None)  # per particle: work and conduction of the open top's images
     pairs: np.ndarray = field(default=None)
     n: int = 0
 
@@ -88,7 +93,56 @@ class State:
         self.drho_dh = np.zeros(n)
         self.zeta = np.zeros(n)
         self.chi = np.zeros(n)
+        self.q_wall = np.zeros(n)
+        self.p_wall = np.zeros(n)
+        self.p_top = np.zeros(n)
         self.pairs = np.zeros(n, np.int64)
+
+    @property
+    def capacity(self) -> int:
+        return self.pos.shape[1]
+
+    def reserve(self, capacity: int) -> None:
+        """Grow every per-particle array to ``capacity`` particles, the live ones kept."""
+        if capacity <= self.capacity:
+            return
+        for name in PERSISTENT + WORK + ("pairs",):
+            old = getattr(self, name)
+            new = np.zeros(old.shape[:-1] + (capacity,), old.dtype)
+            new[..., : self.n] = old[..., : self.n]
+            setattr(self, name, new)
+
+    def keep(self, mask: np.ndarray) -> None:
+        """Drop the live particles where ``mask`` is False, keeping the order of the rest
+        (compaction: live particles stay in [0, n)).  Every per-particle array is compacted, so
+        quantities of the last evaluation (rho, rho~, the rates) stay with their particles."""
+        n = self.n
+        idx = np.flatnonzero(mask[:n])
+        k = idx.size
+        for name in PERSISTENT + WORK:
+            arr = getattr(self, name)
+            if arr is None:
+                continue
+            if arr.ndim == 1:
+                arr[:k] = arr[:n][idx]
+            else:
+                arr[:, :k] = arr[:, :n][:, idx]
+        self.n = k
+
+    def append(self, src: int, pos: np.ndarray, pid: int) -> None:
+        """Add one particle at ``pos`` with every quantity of live particle ``src`` (the open
+        top's inflow: a zero-gradient copy of the particle below it)."""
+        if self.n >= self.capacity:
+            self.reserve(max(self.capacity + 16, int(1.25 * self.capacity)))
+        k = self.n
+        for name in PERSISTENT + WORK:
+            arr = getattr(self, name)
+            if arr is None:
+                continue
+            arr[..., k] = arr[..., src]
+        self.pos[:, k] = pos
+        self.pid[k] = pid
+        self.n = k + 1
 
     def momentum_scale(self) -> float:
         """sum m |v|: the scale against which a change of total momentum is judged."""
@@ -107,11 +161,13 @@ class State:
 
     # ---- totals ----------------------------------------------------------------------
     def totals(self) -> dict:
+        """Mass, momentum and energy of the box (buffer particles above an open top are outside)."""
         n = self.n
-        m = self.m[:n]
-        v = self.vel[:, :n]
+        box = self.kind[:n] != KIND_BUFFER
+        m = self.m[:n][box]
+        v = self.vel[:, :n][:, box]
         ke = 0.5 * float(np.sum(m * np.sum(v * v, axis=0)))
-        ie = float(np.sum(m * self.u[:n]))
+        ie = float(np.sum(m * self.u[:n][box]))
         return {
             "mass": float(m.sum()),
             "momentum": (v * m).sum(axis=1),

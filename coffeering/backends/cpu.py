@@ -212,51 +212,90 @@ def _chunks(n: int) -> int:
 # --------------------------------------------------------------------------------------
 # passes
 # --------------------------------------------------------------------------------------
+@njit(inline="always")
+def _image_query(img, xa, ya, za, nax, par, reach):
+    """The point whose ordinary neighbours are a's wall images (physics.boundary): a reflected
+    through the wall plane; ok = False when there is no wall or it is out of reach."""
+    if img == P.IMG_NONE:
+        return True, xa, ya, za
+    yp = par[P.P_WALL_POS]
+    xs = (xa, ya, za)
+    dist = abs(xs[nax] - yp)
+    if par[P.P_WALL] < 0.5 or dist >= reach:
+        return False, xa, ya, za
+    if nax == 0:
+        return True, phys.mirror_coordinate(xa, yp), ya, za
+    if nax == 1:
+        return True, xa, phys.mirror_coordinate(ya, yp), za
+    return True, xa, ya, phys.mirror_coordinate(za, yp)
+
+
+@njit(inline="always")
+def _flip(img, nax, dx, dy, dz):
+    """Separation from a query point to b -> separation x_a - R x_b (normal component reversed)."""
+    if img == P.IMG_NONE:
+        return dx, dy, dz
+    if nax == 0:
+        return -dx, dy, dz
+    if nax == 1:
+        return dx, -dy, dz
+    return dx, dy, -dz
+
+
 @njit(parallel=True, cache=False)
-def _density_pass(n, nchunk, pos, h, m, rho, rho_lr, drho_dh, zeta, par, pairs, dim, lo, length, periodic, csize, ncell,
-                  cell_start, hmax, hmax_all, lb):
+def _density_pass(n, nchunk, pos, h, m, kind, rho, rho_lr, drho_dh, zeta, par, pairs, dim, lo, length, periodic, csize,
+                  ncell, cell_start, hmax, hmax_all, lb):
     """rho_a = sum_b m_b W(r_ab, h_ab) (self included), and the long-range density
     rho~_a = sum_b m_b W(r_ab, H_ab) seen by the cohesive interaction; and d rho_a / d h_a
-    (with h_ab = (h_a + h_b)/2, d h_ab / d h_a = 1/2) for the Newton update of h."""
+    (with h_ab = (h_a + h_b)/2, d h_ab / d h_a = 1/2) for the Newton update of h.
+    The wall's images count like any neighbour (their cohesive share scaled by the wall-attraction
+    factor w).  rho~ counts the box only: buffer particles above the open top are outside, and
+    their cohesion on the fluid is booked as work (see _rates_pass)."""
     ncells = cell_start.shape[0] - 1
     per = n // nchunk + 1
     mode = int(par[P.P_LR_MODE])
     lfac = par[P.P_LR_FACTOR]
     llen = par[P.P_LR_LENGTH]
+    nax = int(par[P.P_NORMAL_AXIS])
+    wfac = par[P.P_WALL_W]
     for ch in prange(nchunk):
-        axt, axg, nax, cbuf = _search_buffers(ncells)
+        axt, axg, nax_, cbuf = _search_buffers(ncells)
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
-            xa = pos[0, a]
-            ya = pos[1, a]
-            za = pos[2, a]
             ha = h[a]
-            nc = _stencil(xa, ya, za, ha, 1.0, 1.0, 0.0, lb[0], lb[1], lb[2], hmax_all, lo, length, periodic,
-                          csize, ncell, cell_start, hmax, axt, axg, nax, cbuf)
+            reach = _bound(ha, hmax_all, 1.0, 1.0, 0.0, lb[0], lb[1], lb[2])
             s = 0.0
             sl = 0.0
             sh = 0.0
             sz = 0.0
             cnt = 0
-            for ic in range(nc):
-                cell = cbuf[ic]
-                for b in range(cell_start[cell], cell_start[cell + 1]):
-                    dx, dy, dz, r2 = _separation(xa, ya, za, pos, b, length, periodic)
-                    hb = h[b]
-                    sup = ha + hb
-                    Hab = phys.long_range_pair(ha, hb, mode, lfac, llen)
-                    in_short = r2 < sup * sup
-                    in_long = r2 < 4.0 * Hab * Hab
-                    if in_short or in_long:
-                        r = math.sqrt(r2)
-                        cnt += 1
-                        if in_short:
-                            s += m[b] * phys.kernel_hyperbolic_w(r, 0.5 * sup, dim)
-                            sh += 0.5 * m[b] * phys.kernel_hyperbolic_dwdh(r, 0.5 * sup, dim)
-                        if in_long:
-                            sl += m[b] * phys.kernel_hyperbolic_w(r, Hab, dim)
-                            sz += m[b] * phys.kernel_hyperbolic_dwdh(r, Hab, dim)
+            for img in range(2):
+                ok, xq, yq, zq = _image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
+                if not ok:
+                    continue
+                cf = wfac if img == P.IMG_WALL else 1.0
+                nc = _stencil(xq, yq, zq, ha, 1.0, 1.0, 0.0, lb[0], lb[1], lb[2], hmax_all, lo, length, periodic,
+                              csize, ncell, cell_start, hmax, axt, axg, nax_, cbuf)
+                for ic in range(nc):
+                    cell = cbuf[ic]
+                    for b in range(cell_start[cell], cell_start[cell + 1]):
+                        dx, dy, dz, r2 = _separation(xq, yq, zq, pos, b, length, periodic)
+                        hb = h[b]
+                        sup = ha + hb
+                        Hab = phys.long_range_pair(ha, hb, mode, lfac, llen)
+                        in_short = r2 < sup * sup
+                        in_long = r2 < 4.0 * Hab * Hab
+                        if in_short or in_long:
+                            r = math.sqrt(r2)
+                            cnt += 1
+                            if in_short:
+                                s += m[b] * phys.kernel_hyperbolic_w(r, 0.5 * sup, dim)
+                                sh += 0.5 * m[b] * phys.kernel_hyperbolic_dwdh(r, 0.5 * sup, dim)
+                            if in_long:
+                                if kind[b] != P.KIND_BUFFER or b == a:
+                                    sl += cf * m[b] * phys.kernel_hyperbolic_w(r, Hab, dim)
+                                sz += cf * m[b] * phys.kernel_hyperbolic_dwdh(r, Hab, dim)
             rho[a] = s
             rho_lr[a] = sl
             drho_dh[a] = sh
@@ -293,7 +332,7 @@ def _state_update(n, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, updat
 def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, drho_dh, zeta, chi_out, par, S, C, grad_rho, lap_rho, pairs, dim, lo,
                    length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb, grad_h):
     """Strain rate (short range) -> short stress S = M/rho^2; with Korteweg, grad rho and
-    lap rho (long range) -> long stress C = M_H/rho^2."""
+    lap rho (long range) -> long stress C = M_H/rho^2.  Wall images carry -v_b (no slip)."""
     ncells = cell_start.shape[0] - 1
     per = n // nchunk + 1
     alpha = par[P.P_ALPHA]
@@ -304,19 +343,16 @@ def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, drho_dh, zeta, chi_out, pa
     mode = int(par[P.P_LR_MODE])
     lfac = par[P.P_LR_FACTOR]
     llen = par[P.P_LR_LENGTH]
+    nax = int(par[P.P_NORMAL_AXIS])
     l1, l2, e0 = (lb[0], lb[1], lb[2]) if korteweg else (0.0, 0.0, 0.0)
     for ch in prange(nchunk):
-        axt, axg, nax, cbuf = _search_buffers(ncells)
+        axt, axg, nax_, cbuf = _search_buffers(ncells)
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
-            xa = pos[0, a]
-            ya = pos[1, a]
-            za = pos[2, a]
             ha = h[a]
             rhoa = rho[a]
-            nc = _stencil(xa, ya, za, ha, 1.0, 1.0, 0.0, l1, l2, e0, hmax_all, lo, length, periodic,
-                          csize, ncell, cell_start, hmax, axt, axg, nax, cbuf)
+            reach = _bound(ha, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
             e0_ = 0.0
             e1_ = 0.0
             e2_ = 0.0
@@ -328,41 +364,50 @@ def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, drho_dh, zeta, chi_out, pa
             gr2 = 0.0
             lap = 0.0
             cnt = 0
-            for ic in range(nc):
-                cell = cbuf[ic]
-                for b in range(cell_start[cell], cell_start[cell + 1]):
-                    if b == a:
-                        continue
-                    dx, dy, dz, r2 = _separation(xa, ya, za, pos, b, length, periodic)
-                    hb = h[b]
-                    sup = ha + hb
-                    vol_b = m[b] / rho[b]
-                    counted = False
-                    if r2 < sup * sup and r2 > 0.0:
-                        r = math.sqrt(r2)
-                        fr = phys.kernel_hyperbolic_dwdr(r, 0.5 * sup, dim) / r
-                        e = phys.velocity_gradient_pair(vol_b, vel[0, b] - vel[0, a], vel[1, b] - vel[1, a],
-                                                        vel[2, b] - vel[2, a], fr * dx, fr * dy, fr * dz)
-                        e0_ += e[0]
-                        e1_ += e[1]
-                        e2_ += e[2]
-                        e3_ += e[3]
-                        e4_ += e[4]
-                        e5_ += e[5]
-                        counted = True
-                    if korteweg:
-                        Hab = phys.long_range_pair(ha, hb, mode, lfac, llen)
-                        if r2 < 4.0 * Hab * Hab and r2 > 0.0:
+            for img in range(2):
+                ok, xq, yq, zq = _image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
+                if not ok:
+                    continue
+                vs = -1.0 if img == P.IMG_WALL else 1.0  # no-slip images move against their particle
+                nc = _stencil(xq, yq, zq, ha, 1.0, 1.0, 0.0, l1, l2, e0, hmax_all, lo, length, periodic,
+                              csize, ncell, cell_start, hmax, axt, axg, nax_, cbuf)
+                for ic in range(nc):
+                    cell = cbuf[ic]
+                    for b in range(cell_start[cell], cell_start[cell + 1]):
+                        if img == P.IMG_NONE and b == a:
+                            continue
+                        dx, dy, dz, r2 = _separation(xq, yq, zq, pos, b, length, periodic)
+                        dx, dy, dz = _flip(img, nax, dx, dy, dz)
+                        hb = h[b]
+                        sup = ha + hb
+                        vol_b = m[b] / rho[b]
+                        counted = False
+                        if r2 < sup * sup and r2 > 0.0:
                             r = math.sqrt(r2)
-                            fr = phys.kernel_hyperbolic_dwdr(r, Hab, dim) / r
-                            g = phys.density_gradient_pair(vol_b, rho[b] - rhoa, fr * dx, fr * dy, fr * dz)
-                            gr0 += g[0]
-                            gr1 += g[1]
-                            gr2 += g[2]
-                            lap += phys.laplacian_pair(vol_b, rhoa, rho[b], fr * r2, r2, Hab * Hab, eps)
+                            fr = phys.kernel_hyperbolic_dwdr(r, 0.5 * sup, dim) / r
+                            e = phys.velocity_gradient_pair(m[b] / rhoa, vs * vel[0, b] - vel[0, a],
+                                                            vs * vel[1, b] - vel[1, a],
+                                                            vs * vel[2, b] - vel[2, a], fr * dx, fr * dy, fr * dz)
+                            e0_ += e[0]
+                            e1_ += e[1]
+                            e2_ += e[2]
+                            e3_ += e[3]
+                            e4_ += e[4]
+                            e5_ += e[5]
                             counted = True
-                    if counted:
-                        cnt += 1
+                        if korteweg:
+                            Hab = phys.long_range_pair(ha, hb, mode, lfac, llen)
+                            if r2 < 4.0 * Hab * Hab and r2 > 0.0:
+                                r = math.sqrt(r2)
+                                fr = phys.kernel_hyperbolic_dwdr(r, Hab, dim) / r
+                                g = phys.density_gradient_pair(vol_b, rho[b] - rhoa, fr * dx, fr * dy, fr * dz)
+                                gr0 += g[0]
+                                gr1 += g[1]
+                                gr2 += g[2]
+                                lap += phys.laplacian_pair(vol_b, rhoa, rho[b], fr * r2, r2, Hab * Hab, eps)
+                                counted = True
+                        if counted:
+                            cnt += 1
             pairs[a] = cnt
             eta = phys.blend_phase(rhoa, par[P.P_ETA_V], par[P.P_ETA_L], par[P.P_RHO_V_REF], par[P.P_RHO_L_REF])
             chi = 0.0
@@ -383,13 +428,21 @@ def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, drho_dh, zeta, chi_out, pa
 
 
 @njit(parallel=True, cache=False)
-def _rates_pass(n, nchunk, pos, vel, h, m, rho, T, chi, par, S, C, acc, dedt, dudt, pairs, dim, lo, length,
-                periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb, conduction, grad_h):
+def _rates_pass(n, nchunk, pos, vel, h, m, kind, rho, T, chi, par, S, C, acc, dedt, dudt, q_wall, p_wall, p_top, pairs,
+                dim, lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb, conduction, grad_h):
     """Accelerations and energy rates: short-range stress and conduction (h_ab), long-range
-    cohesion (H_ab), body force."""
+    cohesion (H_ab), body force; the wall's images as in physics.boundary.
+
+    Per particle it also reports what crosses the boundaries (energy per unit time): q_wall, the
+    conduction from the wall images (the heat through the wall); p_wall, the work of the wall
+    images and of the wall's repulsion (zero but for viscous friction and the repulsion);
+    p_top, the work (short and long range) and conduction of the buffer particles above the open
+    top on this particle (the outside's flow work on the box)."""
     ncells = cell_start.shape[0] - 1
     per = n // nchunk + 1
     alpha = par[P.P_ALPHA]
+    beta = par[P.P_BETA]
+    kbar = par[P.P_KBAR]
     eps = par[P.P_COND_EPS]
     mode = int(par[P.P_LR_MODE])
     lfac = par[P.P_LR_FACTOR]
@@ -401,17 +454,17 @@ def _rates_pass(n, nchunk, pos, vel, h, m, rho, T, chi, par, S, C, acc, dedt, du
     gxb = par[P.P_GX]
     gyb = par[P.P_GY]
     gzb = par[P.P_GZ]
+    nax = int(par[P.P_NORMAL_AXIS])
+    wfac = par[P.P_WALL_W]
+    T_wall = par[P.P_WALL_T]
     l1 = lb[0]
     l2 = lb[1]
     e0 = lb[2]
     for ch in prange(nchunk):
-        axt, axg, nax, cbuf = _search_buffers(ncells)
+        axt, axg, nax_, cbuf = _search_buffers(ncells)
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
-            xa = pos[0, a]
-            ya = pos[1, a]
-            za = pos[2, a]
             vxa = vel[0, a]
             vya = vel[1, a]
             vza = vel[2, a]
@@ -422,76 +475,211 @@ def _rates_pass(n, nchunk, pos, vel, h, m, rho, T, chi, par, S, C, acc, dedt, du
             Sa = (S[0, a], S[1, a], S[2, a], S[3, a], S[4, a], S[5, a])
             chia = chi[a] if grad_h else 0.0
             Ca = (C[0, a], C[1, a], C[2, a], C[3, a], C[4, a], C[5, a]) if korteweg else (0.0,) * 6
-            nc = _stencil(xa, ya, za, ha, 1.0, 1.0, 0.0, l1, l2, e0, hmax_all, lo, length, periodic,
-                          csize, ncell, cell_start, hmax, axt, axg, nax, cbuf)
+            reach = _bound(ha, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
             ax = 0.0
             ay = 0.0
             az = 0.0
             de = 0.0  # thermal: short-range work and conduction
             dc = 0.0  # cohesive work (goes into -alpha rho~)
+            qw = 0.0
+            pw = 0.0
+            pt = 0.0
             cnt = 0
-            for ic in range(nc):
-                cell = cbuf[ic]
-                for b in range(cell_start[cell], cell_start[cell + 1]):
-                    if b == a:
-                        continue
-                    dx, dy, dz, r2 = _separation(xa, ya, za, pos, b, length, periodic)
-                    if r2 == 0.0:
-                        continue  # coincident particles exert no central force (direction undefined)
-                    hb = h[b]
-                    sup = ha + hb
-                    Hab = phys.long_range_pair(ha, hb, mode, lfac, llen)
-                    in_short = r2 < sup * sup
-                    in_long = r2 < 4.0 * Hab * Hab
-                    if not (in_short or in_long):
-                        continue
-                    cnt += 1
-                    r = math.sqrt(r2)
-                    mb = m[b]
-                    vx = vxa - vel[0, b]
-                    vy = vya - vel[1, b]
-                    vz = vza - vel[2, b]
-                    if in_short:
-                        hab = 0.5 * sup
-                        fr = phys.kernel_hyperbolic_dwdr(r, hab, dim) / r
-                        gx = fr * dx
-                        gy = fr * dy
-                        gz = fr * dz
-                        Sb = (S[0, b], S[1, b], S[2, b], S[3, b], S[4, b], S[5, b])
-                        f = phys.pair_stress_rate(Sa, Sb, mb, vx, vy, vz, gx, gy, gz)
-                        ax += f[0]
-                        ay += f[1]
-                        az += f[2]
-                        # the grad-h part (chi) of S_a is cohesive work: it changes -alpha rho~
-                        # through dH/dt, not the thermal energy
-                        gv = mb * chia * (vx * gx + vy * gy + vz * gz)
-                        de += f[3] - gv
-                        dc += gv
-                        if conduction:
-                            rhob = rho[b]
-                            kappa_b = phys.blend_phase(rhob, kv, kl, rv, rl)
-                            de += phys.heat_flux_cleary(kappa_a, kappa_b, mb, rhoa, rhob, Ta, T[b], fr * r2, r2,
-                                                        hab, eps)
-                    if in_long:
-                        fr = phys.kernel_hyperbolic_dwdr(r, Hab, dim) / r
-                        gx = fr * dx
-                        gy = fr * dy
-                        gz = fr * dz
-                        if korteweg:
-                            Cb = (C[0, b], C[1, b], C[2, b], C[3, b], C[4, b], C[5, b])
-                            f = phys.pair_stress_rate(Ca, Cb, mb, vx, vy, vz, gx, gy, gz)
-                        else:
-                            f = phys.pair_cohesion_rate(alpha, mb, vx, vy, vz, gx, gy, gz)
-                        ax += f[0]
-                        ay += f[1]
-                        az += f[2]
-                        dc += f[3]
+            for img in range(2):
+                ok, xq, yq, zq = _image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
+                if not ok:
+                    continue
+                cf = wfac if img == P.IMG_WALL else 1.0
+                nc = _stencil(xq, yq, zq, ha, 1.0, 1.0, 0.0, l1, l2, e0, hmax_all, lo, length, periodic,
+                              csize, ncell, cell_start, hmax, axt, axg, nax_, cbuf)
+                for ic in range(nc):
+                    cell = cbuf[ic]
+                    for b in range(cell_start[cell], cell_start[cell + 1]):
+                        if img == P.IMG_NONE and b == a:
+                            continue
+                        dx, dy, dz, r2 = _separation(xq, yq, zq, pos, b, length, periodic)
+                        if r2 == 0.0:
+                            continue  # coincident particles exert no central force (direction undefined)
+                        dx, dy, dz = _flip(img, nax, dx, dy, dz)
+                        hb = h[b]
+                        sup = ha + hb
+                        Hab = phys.long_range_pair(ha, hb, mode, lfac, llen)
+                        in_short = r2 < sup * sup
+                        in_long = r2 < 4.0 * Hab * Hab
+                        if not (in_short or in_long):
+                            continue
+                        cnt += 1
+                        r = math.sqrt(r2)
+                        mb = m[b]
+                        # relative velocity in the work terms: the rate at which x_a - x_b' changes
+                        # (the geometric image velocity R v_b for a wall image, physics.boundary)
+                        vbx, vby, vbz = _flip(img, nax, vel[0, b], vel[1, b], vel[2, b])
+                        vx = vxa - vbx
+                        vy = vya - vby
+                        vz = vza - vbz
+                        outside = kind[b] == P.KIND_BUFFER and kind[a] != P.KIND_BUFFER
+                        if in_short:
+                            hab = 0.5 * sup
+                            fr = phys.kernel_hyperbolic_dwdr(r, hab, dim) / r
+                            gx = fr * dx
+                            gy = fr * dy
+                            gz = fr * dz
+                            Sb = (S[0, b], S[1, b], S[2, b], S[3, b], S[4, b], S[5, b])
+                            if img == P.IMG_WALL:
+                                rb = rho[b]
+                                s_iso = -phys.vdw_pressure_repulsive(rb, T[b], beta, kbar) / (rb * rb)
+                                if grad_h:
+                                    s_iso -= chi[b]
+                                Sb = phys.image_stress(Sb, s_iso, nax, img)
+                            f = phys.pair_stress_rate(Sa, Sb, mb, vx, vy, vz, gx, gy, gz)
+                            ax += f[0]
+                            ay += f[1]
+                            az += f[2]
+                            # the grad-h part (chi) of S_a is cohesive work: it changes -alpha rho~
+                            # through dH/dt, not the thermal energy
+                            gv = mb * chia * (vx * gx + vy * gy + vz * gz)
+                            de += f[3] - gv
+                            dc += gv
+                            if img == P.IMG_WALL:
+                                pw += vxa * f[0] + vya * f[1] + vza * f[2] + f[3] - gv
+                            elif outside:
+                                pt += vxa * f[0] + vya * f[1] + vza * f[2] + f[3] - gv
+                            if conduction:
+                                rhob = rho[b]
+                                kappa_b = phys.blend_phase(rhob, kv, kl, rv, rl)
+                                Tb = T[b]
+                                if img == P.IMG_WALL:
+                                    Tb = phys.wall_image_temperature(T_wall, Tb)
+                                q = phys.heat_flux_cleary(kappa_a, kappa_b, mb, rhoa, rhob, Ta, Tb, fr * r2, r2,
+                                                          hab, eps)
+                                de += q
+                                if img == P.IMG_WALL:
+                                    qw += q
+                                elif outside:
+                                    pt += q
+                        if in_long:
+                            fr = phys.kernel_hyperbolic_dwdr(r, Hab, dim) / r
+                            gx = fr * dx
+                            gy = fr * dy
+                            gz = fr * dz
+                            if korteweg:
+                                Cb = (C[0, b], C[1, b], C[2, b], C[3, b], C[4, b], C[5, b])
+                                if img == P.IMG_WALL:
+                                    Cb = phys.mirror_tensor(Cb, nax)
+                                f = phys.pair_stress_rate(Ca, Cb, mb, vx, vy, vz, gx, gy, gz)
+                            else:
+                                f = phys.pair_cohesion_rate(alpha, mb, vx, vy, vz, gx, gy, gz)
+                            ax += cf * f[0]
+                            ay += cf * f[1]
+                            az += cf * f[2]
+                            dc += cf * f[3]
+                            if outside:
+                                # rho~ of the box leaves the buffer out: this force is external
+                                pt += cf * (vxa * f[0] + vya * f[1] + vza * f[2])
+            if par[P.P_WALL] > 0.5:
+                aw = phys.wall_repulsion(pos[nax, a] - par[P.P_WALL_POS], par[P.P_WALL_R0], par[P.P_WALL_D])
+                if aw != 0.0:
+                    if nax == 0:
+                        ax += aw
+                        pw += vxa * aw
+                    elif nax == 1:
+                        ay += aw
+                        pw += vya * aw
+                    else:
+                        az += aw
+                        pw += vza * aw
             acc[0, a] = ax + gxb
             acc[1, a] = ay + gyb
             acc[2, a] = az + gzb
             dedt[a] = de
             dudt[a] = de + dc
+            ma = m[a]
+            q_wall[a] = ma * qw
+            p_wall[a] = ma * pw
+            p_top[a] = ma * pt
             pairs[a] = cnt
+
+
+@njit(parallel=True, cache=False)
+def _buffer_state(n, nchunk, pos, vel, h, m, kind, rho, T, e, acc, dedt, par, dim, lo, length, periodic, csize, ncell,
+                  cell_start, hmax, hmax_all, eps_k):
+    """Open top (physics.boundary): every buffer particle takes the fluid's density, temperature
+    and velocity at the plane below it (Shepard interpolation over the fluid particles around
+    the point of the plane under it, each with its pair's kernel: zero normal gradient), its h
+    from that density, and no rates of its own.  With a pressure outlet (P_TOP_PRESSURE > 0)
+    the density is instead the vapour density of that pressure at the interpolated temperature."""
+    ncells = cell_start.shape[0] - 1
+    per = n // nchunk + 1
+    nax = int(par[P.P_NORMAL_AXIS])
+    top = par[P.P_TOP_POS]
+    cv = par[P.P_CV]
+    p_out = par[P.P_TOP_PRESSURE]
+    for ch in prange(nchunk):
+        axt, axg, nax_, cbuf = _search_buffers(ncells)
+        a0 = ch * per
+        a1 = min(n, a0 + per)
+        for a in range(a0, a1):
+            if kind[a] != P.KIND_BUFFER:
+                continue
+            xq = pos[0, a]
+            yq = pos[1, a]
+            zq = pos[2, a]
+            if nax == 0:
+                xq = top
+            elif nax == 1:
+                yq = top
+            else:
+                zq = top
+            ha = h[a]
+            nc = _stencil(xq, yq, zq, ha, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, hmax_all, lo, length, periodic,
+                          csize, ncell, cell_start, hmax, axt, axg, nax_, cbuf)
+            sw = 0.0
+            sr = 0.0
+            sT = 0.0
+            s0 = 0.0
+            s1 = 0.0
+            s2 = 0.0
+            for ic in range(nc):
+                cell = cbuf[ic]
+                for b in range(cell_start[cell], cell_start[cell + 1]):
+                    if kind[b] == P.KIND_BUFFER:
+                        continue
+                    dx, dy, dz, r2 = _separation(xq, yq, zq, pos, b, length, periodic)
+                    sup = ha + h[b]
+                    if r2 < sup * sup:
+                        w = m[b] / rho[b] * phys.kernel_hyperbolic_w(math.sqrt(r2), 0.5 * sup, dim)
+                        sw += w
+                        sr += w * rho[b]
+                        sT += w * T[b]
+                        s0 += w * vel[0, b]
+                        s1 += w * vel[1, b]
+                        s2 += w * vel[2, b]
+            if sw > 0.0:
+                rho[a] = sr / sw
+                T[a] = sT / sw
+                if p_out > 0.0:  # pressure outlet: the density that gives p_out at this temperature
+                    rho[a] = phys.vdw_vapour_density(p_out, T[a], par[P.P_ALPHA], par[P.P_BETA], par[P.P_KBAR])
+                e[a] = cv * T[a]
+                vel[0, a] = s0 / sw
+                vel[1, a] = s1 / sw
+                vel[2, a] = s2 / sw
+                h[a] = phys.smoothing_length_from_density(m[a], rho[a], eps_k, dim)
+            for d in range(3):
+                acc[d, a] = 0.0
+            dedt[a] = 0.0
+
+
+@njit(parallel=True, cache=True)
+def _freeze_buffer(n, kind, acc, dedt, q_wall, p_wall, p_top, kbuf):
+    for a in prange(n):
+        if kind[a] == kbuf:
+            acc[0, a] = 0.0
+            acc[1, a] = 0.0
+            acc[2, a] = 0.0
+            dedt[a] = 0.0
+            q_wall[a] = 0.0
+            p_wall[a] = 0.0
+            p_top[a] = 0.0
 
 
 @njit(parallel=True, cache=True)
@@ -526,17 +714,36 @@ def _drift(n, pos, vel, dt, dim, lo, length, periodic):
 
 
 @njit(parallel=True, cache=False)
-def _step_limit(n, h, rho, T, vel, acc, par, cfl, visc, therm, force, dt_out):
+def _step_limit(n, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, therm, force, cool, dt_out):
     beta = par[P.P_BETA]
     kbar = par[P.P_KBAR]
     cv = par[P.P_CV]
+    wall = par[P.P_WALL] > 0.5
+    nax = int(par[P.P_NORMAL_AXIS])
+    r0 = par[P.P_WALL_R0]
     for a in prange(n):
         c = phys.vdw_sound_speed_bound(rho[a], T[a], beta, kbar, cv)
         vmag = math.sqrt(vel[0, a] ** 2 + vel[1, a] ** 2 + vel[2, a] ** 2)
         eta = phys.blend_phase(rho[a], par[P.P_ETA_V], par[P.P_ETA_L], par[P.P_RHO_V_REF], par[P.P_RHO_L_REF])
         kap = phys.blend_phase(rho[a], par[P.P_KAPPA_V], par[P.P_KAPPA_L], par[P.P_RHO_V_REF], par[P.P_RHO_L_REF])
         amag = math.sqrt(acc[0, a] ** 2 + acc[1, a] ** 2 + acc[2, a] ** 2)
-        dt_out[a] = phys.step_limit(h[a], rho[a], c + vmag, eta, kap, cv, amag, cfl, visc, therm, force)
+        dt_out[a] = phys.step_limit(h[a], rho[a], c + vmag, eta, kap, cv, amag, cfl, visc, therm, force, e[a], dedt[a],
+                                    cool)
+        if wall:
+            y = pos[nax, a] - par[P.P_WALL_POS]
+            if y < r0 and amag > 0.0:
+                # inside the wall's short repulsion the length that matters is its range, not h (a
+                # vapour particle's h is many times r0): the force limit on r0
+                df = force * math.sqrt(r0 / amag)
+                if df < dt_out[a]:
+                    dt_out[a] = df
+            vn = vel[nax, a]
+            if y < 2.0 * r0 and vn < 0.0 and y > 0.0:
+                # approaching the wall: never cover more than a quarter of the gap in one step, so
+                # the repulsion is always felt before the plane is reached (fast hot vapour)
+                dg = 0.25 * y / (-vn)
+                if dg < dt_out[a]:
+                    dt_out[a] = dg
 
 
 # --------------------------------------------------------------------------------------
@@ -562,6 +769,7 @@ class CPUBackend:
         self.korteweg = bool(self.par[P.P_KORTEWEG] != 0.0)
         self.conduction = not (self.par[P.P_ISOTHERMAL] > 0.5)
         self.grad_h = bool(self.par[P.P_GRAD_H] > 0.5 and int(self.par[P.P_LR_MODE]) == P.LR_ADAPTIVE)
+        self.open_top = bool(self.par[P.P_TOP] > 0.5)
         self.lb = np.array(long_bound(int(self.par[P.P_LR_MODE]), self.par[P.P_LR_FACTOR], self.par[P.P_LR_LENGTH]))
         self.stage_seconds: dict[str, float] = {}
         self.pair_counts: dict[str, int] = {}
@@ -639,7 +847,7 @@ class CPUBackend:
         csize, ncell, cell_start, hmax = self._grid
         for _ in range(max(1, iterations)):
             hmax_all = self._refresh_hmax(state)
-            _density_pass(n, _chunks(n), state.pos, state.h, state.m, state.rho, state.rho_lr, state.drho_dh,
+            _density_pass(n, _chunks(n), state.pos, state.h, state.m, state.kind, state.rho, state.rho_lr, state.drho_dh,
                           state.zeta, self.par,
                           state.pairs, self.dim, self.lo, self.length, self.periodic, csize, ncell, cell_start, hmax,
                           hmax_all, self.lb)
@@ -669,12 +877,26 @@ class CPUBackend:
         self._count("gradients", state.pairs, n)
         self._tick("gradients", t0)
         t0 = time.perf_counter()
-        _rates_pass(n, _chunks(n), state.pos, vel, state.h, state.m, state.rho, state.T, state.chi, self.par, state.S,
-                    state.C,
-                    state.acc, state.dedt, state.dudt, state.pairs, self.dim, self.lo, self.length, self.periodic, csize, ncell,
+        _rates_pass(n, _chunks(n), state.pos, vel, state.h, state.m, state.kind, state.rho, state.T, state.chi, self.par, state.S,
+                    state.C, state.acc, state.dedt, state.dudt, state.q_wall, state.p_wall, state.p_top, state.pairs, self.dim, self.lo, self.length, self.periodic, csize, ncell,
                     cell_start, hmax, hmax_all, self.korteweg, self.lb, self.conduction, self.grad_h)
         self._count("rates", state.pairs, n)
+        if self.open_top:
+            _freeze_buffer(n, state.kind, state.acc, state.dedt, state.q_wall, state.p_wall, state.p_top, P.KIND_BUFFER)
         self._tick("rates", t0)
+
+    def buffer(self, state) -> None:
+        """The open top's buffer particles take the fluid's state at the plane (after the density
+        pass, before the rates)."""
+        if not self.open_top:
+            return
+        t0 = time.perf_counter()
+        n = state.n
+        csize, ncell, cell_start, hmax = self._grid
+        _buffer_state(n, _chunks(n), state.pos, state.vel, state.h, state.m, state.kind, state.rho, state.T, state.e,
+                      state.acc, state.dedt, self.par, self.dim, self.lo, self.length, self.periodic, csize, ncell,
+                      cell_start, hmax, self._refresh_hmax(state), self.eps_k)
+        self._tick("boundaries", t0)
 
     def kick(self, state, dt: float) -> None:
         t0 = time.perf_counter()
@@ -693,6 +915,7 @@ class CPUBackend:
         n = state.n
         out = np.empty(n)
         therm = numerics.thermal_safety if self.conduction else 0.0
-        _step_limit(n, state.h, state.rho, state.T, state.vel, state.acc, self.par, numerics.cfl,
-                    numerics.viscous_safety, therm, numerics.force_safety, out)
+        cool = numerics.cooling_safety if self.conduction else 0.0
+        _step_limit(n, state.h, state.rho, state.T, state.vel, state.acc, state.pos, state.e, state.dedt, self.par,
+                    numerics.cfl, numerics.viscous_safety, therm, numerics.force_safety, cool, out)
         return float(out.min())

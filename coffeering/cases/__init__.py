@@ -3,5 +3,6 @@ State, its Domain and a dictionary of derived facts (actual densities, spacings,
 
 from .base import CASES, Built, Domain, build_case, register_case
 from . import fluid_cases  # noqa: F401  (registers slab and drop)
+from . import wall_cases  # noqa: F401  (registers droplet_on_wall)
 
 __all__ = ["CASES", "Built", "Domain", "build_case", "register_case"]

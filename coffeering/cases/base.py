@@ -19,6 +19,24 @@ class Domain:
     length: np.ndarray
     periodic: np.ndarray
     dim: int
+    #: a heated no-slip wall at the bottom of the last axis (lo); an open top at ``top_height``
+    #: above it with a buffer layer of ``buffer`` above that (the box's last length spans both)
+    wall: bool = False
+    top: bool = False
+    top_height: float = 0.0
+    buffer: float = 0.0
+
+    @property
+    def normal_axis(self) -> int:
+        return self.dim - 1
+
+    @property
+    def wall_pos(self) -> float:
+        return float(self.lo[self.dim - 1])
+
+    @property
+    def top_pos(self) -> float:
+        return float(self.lo[self.dim - 1] + self.top_height)
 
     @classmethod
     def periodic_box(cls, lengths, dim: int) -> "Domain":
@@ -27,6 +45,22 @@ class Domain:
         per = np.zeros(3, bool)
         per[:dim] = True
         return cls(lo=np.zeros(3), length=L, periodic=per, dim=dim)
+
+
+    @classmethod
+    def wall_box(cls, lengths, dim: int, buffer: float) -> "Domain":
+        """Periodic along the wall, a wall at 0, an open top at the last length and a buffer
+        layer of thickness ``buffer`` above it."""
+        L = list(lengths)
+        top = float(L[-1])
+        L[-1] = top + buffer
+        d = cls.periodic_box(L, dim)
+        d.periodic[dim - 1] = False
+        d.wall = True
+        d.top = True
+        d.top_height = top
+        d.buffer = float(buffer)
+        return d
 
 
 @dataclass

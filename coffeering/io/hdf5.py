@@ -8,8 +8,13 @@ Layout of ``run.h5`` (every array in the dimensionless units of MODEL.md §2)::
     /snapshots/NNNNNN/     attrs: time, step, n_particles
         position (N, d)  velocity (N, d)  density  temperature  internal_energy
         smoothing_length  mass  pressure  kind  id
-    /totals/               one row per record: time, step, mass, momentum (d),
-                           kinetic_energy, internal_energy, total_energy
+    /totals/               one row per record: time, step, n_particles, mass, momentum (d),
+                           kinetic_energy, internal_energy, total_energy, and the budget
+                           (sim.Budget): mass_out, mass_in, energy_out, energy_in, wall_heat,
+                           wall_work, top_work, body_work (cumulative since t = 0)
+    /droplet/              cases with a wall, one row per totals record (measure.py): time,
+                           liquid_mass, volume, contact_radius, contact_angle, centroid (d),
+                           mean_temperature, wall_layer_temperature, vapour_pressure
 
 Snapshot arrays are written in particle-id order.  Each snapshot and each batch of totals is
 flushed when written, so a run that stops keeps what it wrote; the XDMF file beside it is
@@ -41,7 +46,12 @@ SNAPSHOT_FIELDS = {
     "id": ("pid", False),
 }
 
-TOTAL_FIELDS = ("time", "step", "mass", "momentum", "kinetic_energy", "internal_energy", "total_energy")
+TOTAL_FIELDS = ("time", "step", "n_particles", "mass", "momentum", "kinetic_energy", "internal_energy",
+                "total_energy", "mass_out", "mass_in", "energy_out", "energy_in", "wall_heat", "wall_work",
+                "top_work", "body_work")
+DROPLET_FIELDS = ("time", "liquid_mass", "volume", "contact_radius", "contact_angle", "centroid",
+                  "mean_temperature", "wall_layer_temperature", "vapour_pressure")
+INT_FIELDS = ("step", "n_particles")
 
 
 class RunWriter:
@@ -71,12 +81,8 @@ class RunWriter:
         a["info"] = json.dumps(info, default=float)
         a["units"] = "dimensionless: length 2.81e-9 m, time 1e-9 s, mass 1.247e-23 kg, temperature 562 K"
         self.snaps = self.f.create_group("snapshots")
-        tg = self.f.create_group("totals")
-        for name in TOTAL_FIELDS:
-            shape = (0, dim) if name == "momentum" else (0,)
-            maxshape = (None, dim) if name == "momentum" else (None,)
-            tg.create_dataset(name, shape=shape, maxshape=maxshape, dtype="i8" if name == "step" else "f8",
-                              chunks=True)
+        self._series("totals", TOTAL_FIELDS, ("momentum",))
+        self._droplet = False
         self._snap_meta: list[tuple[str, float, int]] = []
         self.f.flush()
 
@@ -100,15 +106,30 @@ class RunWriter:
         if self.xdmf:
             write_xdmf(self.path, self._snap_meta, self.dim)
 
-    def totals(self, time: float, step: int, totals: dict) -> None:
-        tg = self.f["totals"]
-        row = {"time": time, "step": step, **totals}
-        for name in TOTAL_FIELDS:
-            ds = tg[name]
+    def _series(self, group: str, fields, vectors) -> None:
+        g = self.f.create_group(group)
+        for name in fields:
+            vec = name in vectors
+            g.create_dataset(name, shape=(0, self.dim) if vec else (0,), maxshape=(None, self.dim) if vec else (None,),
+                             dtype="i8" if name in INT_FIELDS else "f8", chunks=True)
+
+    def _append(self, group: str, fields, vectors, row: dict) -> None:
+        g = self.f[group]
+        for name in fields:
+            ds = g[name]
             k = ds.shape[0]
             ds.resize(k + 1, axis=0)
-            val = row[name]
-            ds[k] = np.asarray(val)[: self.dim] if name == "momentum" else val
+            val = row.get(name, np.nan)
+            ds[k] = np.asarray(val, float)[: self.dim] if name in vectors else val
+
+    def totals(self, time: float, step: int, totals: dict, droplet: dict | None = None) -> None:
+        """One row of the totals (and, for cases with a wall, the droplet measures)."""
+        self._append("totals", TOTAL_FIELDS, ("momentum",), {"time": time, "step": step, **totals})
+        if droplet is not None:
+            if not self._droplet:
+                self._series("droplet", DROPLET_FIELDS, ("centroid",))
+                self._droplet = True
+            self._append("droplet", DROPLET_FIELDS, ("centroid",), {"time": time, **droplet})
         self.f.flush()
 
     def flush(self) -> None:
@@ -178,3 +199,11 @@ def read_snapshot(path, index: int = -1) -> dict:
 def read_totals(path) -> dict:
     with h5py.File(path, "r") as f:
         return {k: f["totals"][k][()] for k in f["totals"].keys()}
+
+
+def read_droplet(path) -> dict:
+    """The droplet-measure time series (empty for cases without a wall)."""
+    with h5py.File(path, "r") as f:
+        if "droplet" not in f:
+            return {}
+        return {k: f["droplet"][k][()] for k in f["droplet"].keys()}

@@ -37,3 +37,33 @@ def vdw_sound_speed_bound(rho, T, beta, kbar, cv):
     """
     x = 1.0 - beta * rho
     return (kbar * T * (1.0 + kbar / cv)) ** 0.5 / x
+
+
+def vdw_vapour_density(p, T, alpha, beta, kbar):
+    """The vapour-branch density at pressure p and temperature T: the root of p(rho, T) = p below
+    the vapour spinodal, by bisection (60 halvings: round-off).
+
+    The spinodal is the smaller root of dp/drho = 0, i.e. of g(rho) = 2 alpha rho (1 - beta rho)^2
+    = kbar T; g rises on [0, rho_c = 1/(3 beta)] to g(rho_c) = kbar T_c, so it is bracketed
+    there.  At or above T_c the whole (0, 1/beta) is one branch.  A p above the branch's largest
+    pressure returns the spinodal density."""
+    rho_c = 1.0 / (3.0 * beta)
+    top = 0.999999 / beta
+    if 2.0 * alpha * rho_c * (1.0 - beta * rho_c) ** 2 > kbar * T:
+        a = 0.0
+        b = rho_c
+        for _ in range(60):
+            mid = 0.5 * (a + b)
+            if 2.0 * alpha * mid * (1.0 - beta * mid) ** 2 < kbar * T:
+                a = mid
+            else:
+                b = mid
+        top = a
+    lo = 0.0
+    for _ in range(60):
+        mid = 0.5 * (lo + top)
+        if vdw_pressure(mid, T, alpha, beta, kbar) < p:
+            lo = mid
+        else:
+            top = mid
+    return 0.5 * (lo + top)

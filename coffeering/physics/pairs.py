@@ -100,7 +100,14 @@ def cohesion_grad_h(alpha, factor, zeta, h, rho, drho_dh, dim):
 def velocity_gradient_pair(vol_b, dvx, dvy, dvz, gx, gy, gz):
     """One neighbour's share of the strain rate grad v + grad v^T, as a 6-tuple.
 
-    (grad v)_a = sum_b (m_b / rho_b) (v_b - v_a) (x) grad_a W_ab; dv = v_b - v_a.
+    (grad v)_a = (1/rho_a) sum_b m_b (v_b - v_a) (x) grad_a W_ab; vol_b = m_b / rho_a, dv = v_b - v_a.
+
+    The weight m_b / rho_a (Monaghan 1992; the form consistent with the continuity equation),
+    not m_b / rho_b, is what makes the own-stress energy equation (pair_stress_rate) give every
+    particle a viscous heating (eta / 2 rho_a) E_a : E_a >= 0: the energy sum over b is then
+    exactly rho_a S_a : grad v_a.  With m_b / rho_b a vapour particle beside the much denser
+    liquid weighs its liquid neighbours differently in the two sums, its "viscous heating"
+    turns negative, and an evaporating particle is cooled through T = 0.
     """
     return (
         2.0 * vol_b * dvx * gx,
@@ -200,9 +207,16 @@ def heat_flux_cleary(kappa_a, kappa_b, m_b, rho_a, rho_b, T_a, T_b, x_dot_grad, 
     return 2.0 * k_ab * m_b * x_dot_grad * (T_a - T_b) / (rho_a * rho_b * (r2 + eps * h_ab * h_ab))
 
 
-def step_limit(h, rho, c, eta, kappa, cv, acc, cfl, visc, therm, force):
+def step_limit(h, rho, c, eta, kappa, cv, acc, cfl, visc, therm, force, e, dedt, cool):
     """Largest stable step for one particle (MODEL.md §7): acoustic C h/c, viscous
-    C rho h^2/eta, thermal C rho c_v h^2/kappa (skipped when therm <= 0), force C sqrt(h/|a|)."""
+    C rho h^2/eta, thermal C rho c_v h^2/kappa (skipped when therm <= 0), force C sqrt(h/|a|),
+    and cooling C e/|de/dt| while de/dt < 0 (skipped when cool <= 0).
+
+    The cooling limit is coffeering's: a liquid particle that leaves the surface expands to
+    vapour and, adiabatically, would lose about five times its thermal energy e = c_v T (the
+    latent heat of the vdW fluid); conduction must supply it while it expands.  Bounding the
+    fraction of e a step may remove keeps T positive through that expansion instead of
+    stepping across zero."""
     dt = cfl * h / c
     dv = visc * rho * h * h / eta
     if dv < dt:
@@ -215,4 +229,8 @@ def step_limit(h, rho, c, eta, kappa, cv, acc, cfl, visc, therm, force):
         df = force * math.sqrt(h / acc)
         if df < dt:
             dt = df
+    if cool > 0.0 and dedt < 0.0:
+        dc = cool * e / (-dedt)
+        if dc < dt:
+            dt = dc
     return dt

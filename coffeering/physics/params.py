@@ -26,8 +26,28 @@ P_GX = 17  # body acceleration
 P_GY = 18
 P_GZ = 19
 P_GRAD_H = 20  # 1: include the grad-h term of the adaptive cohesion
-N_PAR = 21
+P_NORMAL_AXIS = 21  # the wall-normal axis (dim - 1): the axis of the wall and the open top
+P_WALL = 22  # 1: a heated no-slip wall at P_WALL_POS (mirror images, MODEL.md §4)
+P_WALL_POS = 23  # position of the wall plane on the normal axis
+P_WALL_T = 24  # wall temperature T_w
+P_WALL_W = 25  # wall-attraction (wettability) factor w: scales the fluid-image cohesion
+P_TOP = 26  # 1: an open top at P_TOP_POS with a buffer layer above it (MODEL.md §4)
+P_TOP_POS = 27  # position of the open-top plane on the normal axis
+P_WALL_R0 = 28  # range of the wall's short repulsion (half the liquid lattice spacing)
+P_WALL_D = 29  # its strength D (a squared velocity)
+P_TOP_BUFFER = 30  # thickness of the open top's buffer layer
+P_TOP_PRESSURE = 31  # > 0: the buffer's density gives this pressure (pressure outlet); 0: zero gradient
+N_PAR = 32
 
 LR_ADAPTIVE = 0
 LR_FIXED = 1
 LR_HYBRID = 2
+
+#: image kinds of a pair loop: the particle's own neighbours, the wall's mirror images
+IMG_NONE = 0
+IMG_WALL = 1
+
+#: particle kinds (state.kind): the fluid of the box; buffer particles above the open top, whose
+#: state is the fluid's at the plane (zero normal gradient) and which are outside the box
+KIND_FLUID = 0
+KIND_BUFFER = 2

@@ -1,0 +1,146 @@
+"""The open top's particle exchange (MODEL.md §4; physics.boundary for the buffer layer).
+
+Called at the start of every step, while the state is consistent (densities, long-range
+densities and rates all belong to the current positions):
+
+* a fluid particle at or above the top plane leaves the box: it becomes a buffer particle;
+* a buffer particle below the plane enters the box: it becomes a fluid particle;
+* a buffer particle beyond the buffer layer is deleted;
+* where the outer edge of the buffer has thinned while the buffer moves inwards (inflow), a
+  zero-gradient copy of the nearest buffer particle is added at the edge.
+
+Mass and energy that cross the plane are booked exactly.  The box's energy is
+E = sum_box m (e + |v|^2/2) + Phi with the cohesive pair potential
+Phi = -alpha sum_{a,b in box} m_a m_b K_ab, K_ab = W(r_ab, H_ab) + w W(|x_a - R x_b|, H_ab)
+(pairs ordered, self pairs included, R the wall mirror).  With the long-range densities
+rho~_a = sum_{b in box} m_b K_ab the change of Phi when the set L leaves and the set A enters
+needs, besides rho~ of each, only the pairs inside L and A (brute force: a handful per step);
+exact for a fixed cohesive range H.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .physics import params as P
+from .physics.kernels import kernel_hyperbolic_w
+from .physics.pairs import long_range_pair
+
+
+def _pair_K(sim, i: int, j: int) -> float:
+    """K_ij of the cohesive potential (module doc), periodic along the wall."""
+    st = sim.state
+    dom = sim.domain
+    par = sim.par
+    dim = dom.dim
+    nax = dom.normal_axis
+    H = long_range_pair(float(st.h[i]), float(st.h[j]), int(par[P.P_LR_MODE]), par[P.P_LR_FACTOR],
+                        par[P.P_LR_LENGTH])
+    d = st.pos[:dim, i] - st.pos[:dim, j]
+    for k in range(dim):
+        if dom.periodic[k]:
+            d[k] -= dom.length[k] * np.round(d[k] / dom.length[k])
+    K = kernel_hyperbolic_w(float(np.sqrt(d @ d)), H, dim)
+    if dom.wall:
+        d[nax] = (st.pos[nax, i] - dom.wall_pos) + (st.pos[nax, j] - dom.wall_pos)
+        K += par[P.P_WALL_W] * kernel_hyperbolic_w(float(np.sqrt(d @ d)), H, dim)
+    return K
+
+
+def _set_sum(sim, idx_a, idx_b) -> float:
+    st = sim.state
+    return sum(float(st.m[i] * st.m[j]) * _pair_K(sim, i, j) for i in idx_a for j in idx_b)
+
+
+def exchange_energies(sim, leaving: np.ndarray, entering: np.ndarray) -> tuple[float, float]:
+    """(energy out, energy in) when ``leaving`` (fluid) leave the box and ``entering`` (buffer)
+    enter it at once; exact for a fixed H (module doc)."""
+    st = sim.state
+    alpha = sim.par[P.P_ALPHA]
+    m = st.m
+    kin = lambda i: float(m[i] * (st.e[i] + 0.5 * np.sum(st.vel[:, i] ** 2)))  # noqa: E731
+    LL = _set_sum(sim, leaving, leaving)
+    AA = _set_sum(sim, entering, entering)
+    # pairs (box without L) x L and (box without L) x A, from rho~ (which counts the box)
+    BL = sum(float(m[c] * st.rho_lr[c]) for c in leaving) - LL
+    BA = sum(float(m[k] * (st.rho_lr[k] - m[k] * _pair_K(sim, k, k))) for k in entering) - _set_sum(sim, entering,
+                                                                                                     leaving)
+    out = sum(kin(c) for c in leaving) - alpha * (2.0 * BL + LL)
+    inn = sum(kin(k) for k in entering) - alpha * (2.0 * BA + AA)
+    return out, inn
+
+
+def refill_sites(sim) -> list[tuple[int, np.ndarray]]:
+    """(donor, position) of each buffer particle to add at the buffer's outer edge: candidate
+    points on a lattice of the buffer's spacing s, s/2 inside the edge, with no buffer particle
+    within top.inflow_gap * s, whose nearest buffer particle moves inwards."""
+    st = sim.state
+    dom = sim.domain
+    dim = dom.dim
+    nax = dom.normal_axis
+    n = st.n
+    buf = np.flatnonzero(st.kind[:n] == P.KIND_BUFFER)
+    if buf.size == 0:
+        return []
+    edge = dom.top_pos + dom.buffer
+    spacing = (st.m[buf] / st.rho[buf]) ** (1.0 / dim)
+    s = float(np.median(spacing))
+    gap = sim.case.top.inflow_gap * s
+    L = dom.length[: dim - 1]
+    counts = [max(1, int(L[d] / s)) for d in range(dim - 1)]
+    axes = [dom.lo[d] + (np.arange(counts[d]) + 0.5) * L[d] / counts[d] for d in range(dim - 1)]
+    mesh = np.meshgrid(*axes, indexing="ij")
+    cand = np.zeros((mesh[0].size, dim))
+    for d in range(dim - 1):
+        cand[:, d] = mesh[d].ravel()
+    cand[:, nax] = edge - 0.5 * s
+    pts = st.pos[:dim, buf].T.copy()
+    owner = list(buf)
+    sites = []
+    for c in cand:
+        d = pts - c
+        for k in range(dim - 1):  # periodic along the wall
+            d[:, k] -= L[k] * np.round(d[:, k] / L[k])
+        r = np.sqrt(np.sum(d * d, axis=1))
+        j = int(np.argmin(r))
+        if r[j] < gap:
+            continue
+        donor = int(owner[j])
+        if st.vel[nax, donor] >= 0.0:
+            continue  # outflow or rest: the edge thins by leaving, nothing comes in
+        sites.append((donor, c.copy()))
+        pts = np.vstack([pts, c[None, :]])
+        owner.append(donor)
+    return sites
+
+
+def open_top_exchange(sim) -> None:
+    st = sim.state
+    dom = sim.domain
+    nax = dom.normal_axis
+    n = st.n
+    y = st.pos[nax, :n]
+    kind = st.kind[:n]
+    top = dom.top_pos
+    leaving = np.flatnonzero((kind != P.KIND_BUFFER) & (y >= top))
+    entering = np.flatnonzero((kind == P.KIND_BUFFER) & (y < top))
+    b = sim.budget
+    if leaving.size or entering.size:
+        out, inn = exchange_energies(sim, leaving, entering)
+        b.energy_out += out
+        b.energy_in += inn
+        b.mass_out += float(st.m[leaving].sum())
+        b.mass_in += float(st.m[entering].sum())
+        b.n_out += int(leaving.size)
+        b.n_in += int(entering.size)
+        st.kind[leaving] = P.KIND_BUFFER
+        st.kind[entering] = P.KIND_FLUID
+    gone = (st.kind[:n] == P.KIND_BUFFER) & (y >= top + dom.buffer)
+    if gone.any():
+        st.keep(~gone)
+    if sim.case.top.inflow:
+        for donor, p in refill_sites(sim):
+            full = np.zeros(3)
+            full[: len(p)] = p
+            st.append(donor, full, sim.next_pid)
+            sim.next_pid += 1
