@@ -16,7 +16,10 @@ mean of the binodal densities at the initial temperature (the middle of the diff
   the wall (90 degrees when the centre sits on the wall);
 * ``mean_temperature`` of the liquid (mass-weighted) and ``wall_layer_temperature`` (its wall
   layer);
-* ``vapour_pressure``: the volume-weighted mean vdW pressure of the vapour, the box pressure.
+* ``vapour_pressure``: the volume-weighted mean vdW pressure of all the vapour in the box (it
+  includes the vapour the hot wall heats and the drop's fresh vapour); ``ambient_pressure``: the
+  same over the upper half of the box (between half the height and the open top), the box
+  pressure away from the wall and the drop.
 """
 
 from __future__ import annotations
@@ -107,12 +110,15 @@ def droplet_measures(pos: np.ndarray, rho: np.ndarray, m: np.ndarray, T: np.ndar
     return out
 
 
-def vapour_pressure(rho: np.ndarray, T: np.ndarray, m: np.ndarray, threshold: float, fluid) -> float:
-    """Volume-weighted mean vdW pressure of the vapour (the particles below the threshold): the
-    box pressure."""
+def vapour_pressure(rho: np.ndarray, T: np.ndarray, m: np.ndarray, threshold: float, fluid,
+                    where: np.ndarray | None = None) -> float:
+    """Volume-weighted mean vdW pressure of the vapour (the particles below the threshold), of
+    those selected by ``where`` if given."""
     from .physics.eos import vdw_pressure
 
     vap = rho <= threshold
+    if where is not None:
+        vap &= where
     if not vap.any():
         return float("nan")
     vol = m[vap] / rho[vap]
@@ -126,5 +132,11 @@ def sim_measures(sim) -> dict:
     info = sim.info
     out = droplet_measures(st.pos[:, :n], st.rho[:n], st.m[:n], st.T[:n], sim.domain, info["dx"],
                            info["rho_l_binodal"], info["rho_v_binodal"], info["rho_l"])
-    out["vapour_pressure"] = vapour_pressure(st.rho[:n], st.T[:n], st.m[:n], out["threshold"], sim.case.fluid)
+    box = st.kind[:n] == 0
+    out["vapour_pressure"] = vapour_pressure(st.rho[:n], st.T[:n], st.m[:n], out["threshold"], sim.case.fluid, box)
+    if sim.domain.top:
+        nax = sim.domain.normal_axis
+        upper = box & (st.pos[nax, :n] > sim.domain.wall_pos + 0.5 * sim.domain.top_height)
+        out["ambient_pressure"] = vapour_pressure(st.rho[:n], st.T[:n], st.m[:n], out["threshold"],
+                                                  sim.case.fluid, upper)
     return out

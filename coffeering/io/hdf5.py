@@ -14,7 +14,8 @@ Layout of ``run.h5`` (every array in the dimensionless units of MODEL.md §2)::
                            wall_work, top_work, body_work (cumulative since t = 0)
     /droplet/              cases with a wall, one row per totals record (measure.py): time,
                            liquid_mass, volume, contact_radius, contact_angle, centroid (d),
-                           mean_temperature, wall_layer_temperature, vapour_pressure
+                           mean_temperature, wall_layer_temperature, vapour_pressure,
+                           ambient_pressure
 
 Snapshot arrays are written in particle-id order.  Each snapshot and each batch of totals is
 flushed when written, so a run that stops keeps what it wrote; the XDMF file beside it is
@@ -50,7 +51,7 @@ TOTAL_FIELDS = ("time", "step", "n_particles", "mass", "momentum", "kinetic_ener
                 "total_energy", "mass_out", "mass_in", "energy_out", "energy_in", "wall_heat", "wall_work",
                 "top_work", "body_work")
 DROPLET_FIELDS = ("time", "liquid_mass", "volume", "contact_radius", "contact_angle", "centroid",
-                  "mean_temperature", "wall_layer_temperature", "vapour_pressure")
+                  "mean_temperature", "wall_layer_temperature", "vapour_pressure", "ambient_pressure")
 INT_FIELDS = ("step", "n_particles")
 
 

@@ -1,0 +1,26 @@
+# The sessile-evaporation validation's full case at one superheat (coffeering validate
+# sessile_evaporation runs 0.2 and 0.3): the study's 100 x 100 liquid spacings in a 7.5 D box,
+# h = 2.0 dx, open top, periodic sides.
+name: sessile_evaporation_2d
+dim: 2
+case:
+  kind: droplet_on_wall
+  dx: 0.6
+  diameter: 8.0
+  box_factor: 7.5
+  height_factor: 7.5
+initial:
+  temperature: 0.6
+  vapour_density: {ratio: 0.008}
+  relax_steps: 500
+wall:
+  superheat: 0.2
+  wettability: hydrophilic
+numerics:
+  smoothing_factor: 2.0
+body:
+  gravity: 0.0
+run:
+  t_end: 2.0
+output:
+  every_time: 0.05

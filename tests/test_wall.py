@@ -1,0 +1,178 @@
+"""The heated wall, the open top and the books, on small 2D drops (MODEL.md §4, §6)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from coffeering.boundaries import exchange_energies
+from coffeering.errors import SimulationError
+from coffeering.measure import droplet_measures, fit_sphere
+from coffeering.physics.params import KIND_BUFFER, KIND_FLUID
+from coffeering.sim import Simulation
+from coffeering.validation.wall import sessile_case
+
+
+def test_images_continue_the_lattice_through_the_wall():
+    """A lattice film whose first layer sits dx/2 above the wall is continued exactly by its
+    mirror images: its wall layer has the density of the bulk layers above it (to round-off),
+    and the cohesive density with w = 1 likewise; with w = 0.5 only the cohesive one changes."""
+    from coffeering.backends.cpu import CPUBackend
+    from coffeering.cases.base import Domain
+    from coffeering.cases.lattice import lattice_points
+    from coffeering.config import Case
+    from coffeering.sim import build_params
+    from coffeering.state import State
+
+    dx = 0.5
+    pts = lattice_points(np.zeros(2), np.array([12.0, 6.0]), [24, 12])
+    out = {}
+    for w in (1.0, 0.5):
+        case = Case.model_validate({"dim": 2, "wall": {"wettability": w}, "body": {"gravity": 0.0}})
+        dom = Domain.wall_box([12.0, 20.0], 2, 0.0)
+        dom.top = False
+        st = State.from_arrays(pts, m=0.25, rho=1.0, T=0.6, h=1.8 * dx)
+        par = build_params(case, {"rho_l_binodal": 1.39, "rho_v_binodal": 0.016, "dx": dx, "rho_l": 1.39, "rho_v": 0.016}, dom)
+        be = CPUBackend(dom, par, 2, 1.8)
+        be.sort(st)
+        be.density(st, update_h=False)
+        y = st.pos[1, : st.n]
+        out[w] = {k: (st.rho[: st.n][np.abs(y - yy) < 1e-9], st.rho_lr[: st.n][np.abs(y - yy) < 1e-9])
+                  for k, yy in (("wall", 0.25), ("bulk", 1.75))}
+    for k in (0, 1):
+        np.testing.assert_allclose(out[1.0]["wall"][k], out[1.0]["bulk"][k].mean(), rtol=1e-12)
+    np.testing.assert_allclose(out[0.5]["wall"][0], out[1.0]["wall"][0], rtol=1e-14)  # density: kinematic
+    assert np.all(out[0.5]["wall"][1] < 0.9 * out[1.0]["wall"][1])  # cohesion: scaled by w
+
+
+@pytest.fixture(scope="module")
+def evaporating():
+    """A 2D drop on a wall 0.3 above it: heats, evaporates, vapour leaves through the top."""
+    case = sessile_case(0.5, 8.0, 0.3, 1.0, vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=300)
+    sim = Simulation(case)
+    lowest = np.inf
+    v0 = sim.droplet()["volume"]
+
+    def cb(s, info):
+        nonlocal lowest
+        lowest = min(lowest, float(s.state.pos[1, : s.state.n].min()))
+
+    sim.run(steps=900, callback=cb)
+    return sim, lowest, v0
+
+
+def test_evaporation_run_keeps_its_books(evaporating):
+    sim, lowest, v0 = evaporating
+    c = sim.closure()
+    b = sim.budget
+    assert lowest > 0.0  # no particle crossed the wall (a crossing would have raised)
+    assert b.wall_heat > 1e5  # heat did flow in ...
+    assert b.n_out > 0  # ... and vapour did leave
+    assert abs(c["mass_closure_relative"]) <= 1e-12
+    assert abs(c["energy_closure_relative_to_wall_heat"]) < 1e-2
+    me = sim.droplet()
+    assert me["volume"] < 0.8 * v0  # the drop evaporates
+
+
+def test_fluid_at_the_wall_reaches_the_wall_temperature():
+    """0.1 above the drop (which does not evaporate at T_w = 0.7 in this model): the wall layer
+    reaches T_w and the drop follows; the heat that came in is what warmed it."""
+    sim = Simulation(sessile_case(0.5, 8.0, 0.1, 1.0, vapour={"ratio": 0.008}, height_factor=3.0,
+                                  relax_steps=300))
+    sim.run(steps=800)
+    me = sim.droplet()
+    Tw = sim.info["wall_temperature"]
+    assert me["wall_layer_temperature"] == pytest.approx(Tw, abs=0.005)
+    assert me["mean_temperature"] > 0.6 + 0.8 * (Tw - 0.6)
+    c = sim.closure()
+    assert c["wall_heat"] > 0
+    assert abs(c["energy_closure_relative_to_wall_heat"]) < 1e-2
+
+
+def test_exchange_energy_is_exact_for_a_fixed_range(evaporating):
+    """The booked energy of particles crossing the top equals the change of the box energy
+    recomputed from scratch (one extra density pass), several particles at once."""
+    sim, _, _ = evaporating
+    st = sim.state
+    be = sim.backend
+    be.sort(st)
+    be.density(st, update_h=False)
+    be.temperature(st, st.e)
+    n = st.n
+    nax = 1
+    fluid = np.flatnonzero(st.kind[:n] == KIND_FLUID)
+    leaving = fluid[np.argsort(st.pos[nax, fluid])[-3:]]  # the three highest fluid particles
+    buffer = np.flatnonzero(st.kind[:n] == KIND_BUFFER)
+    entering = buffer[np.argsort(st.pos[nax, buffer])[:2]]  # the two lowest buffer particles
+    e_before = st.totals()["total_energy"]
+    out, inn = exchange_energies(sim, leaving, entering)
+    st.kind[leaving] = KIND_BUFFER
+    st.kind[entering] = KIND_FLUID
+    be.density(st, update_h=False)
+    be.temperature(st, st.e)
+    e_after = st.totals()["total_energy"]
+    assert e_after - e_before == pytest.approx(inn - out, rel=1e-10, abs=1e-8 * abs(e_before))
+
+
+def test_crossing_the_wall_is_an_error():
+    sim = Simulation(sessile_case(0.5, 8.0, 0.0, 1.0, isothermal=True, relax_steps=0))
+    st = sim.state
+    i = int(np.argmin(st.pos[1, : st.n]))
+    st.vel[1, i] = -1e4  # thrown at the wall far faster than the step can follow
+    sim.dt = 1e-4
+    with pytest.raises(SimulationError, match="crossed the wall"):
+        for _ in range(5):
+            sim.advance()
+            sim.dt = 1e-4
+
+
+@pytest.mark.parametrize("w", [0.75, 1.5])
+def test_wettability_moves_the_contact_angle(w):
+    """w = 1 is a symmetry plane (90 degrees); above 1 the drop spreads, below it beads up."""
+    from coffeering.validation.wall import equilibrium_angle
+
+    r = equilibrium_angle(w, 0.5, 8.0, steps=2000)
+    if w < 1:
+        assert r["angle"] > 100.0
+    else:
+        assert r["angle"] < 80.0
+
+
+def test_circle_fit_and_contact_angle_of_a_synthetic_cap():
+    theta = 60.0
+    R = 4.0
+    yc = -R * math.cos(math.radians(theta))
+    phi = np.linspace(0, math.pi, 200)
+    pts = np.stack([10 + R * np.cos(phi), yc + R * np.sin(phi)], axis=1)
+    pts = pts[pts[:, 1] > 0.5]
+    c, r = fit_sphere(pts)
+    assert r == pytest.approx(R, rel=1e-10)
+    assert math.degrees(math.acos(-c[1] / r)) == pytest.approx(theta, rel=1e-10)
+
+
+def test_droplet_measures_of_a_lattice_cap():
+    from coffeering.cases.base import Domain
+
+    dx = 0.25
+    dom = Domain.wall_box([40.0, 20.0], 2, 2.0)
+    xs = (np.arange(160) + 0.5) * dx
+    ys = (np.arange(80) + 0.5) * dx
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    R, yc = 6.0, -3.0  # cos(theta) = 0.5: 60 degrees
+    inside = (X - 20.0) ** 2 + (Y - yc) ** 2 < R * R
+    rho = np.where(inside, 1.3, 0.02).ravel()
+    # a diffuse band at the edge for the fit
+    r = np.sqrt((X - 20.0) ** 2 + (Y - yc) ** 2).ravel()
+    rho = np.where(np.abs(r - R) < 0.5 * dx, 0.66, rho)
+    pos = np.stack([X.ravel(), Y.ravel()])
+    m = np.full(rho.size, 1.3 * dx * dx)
+    out = droplet_measures(pos, rho, m, np.full(rho.size, 0.6), dom, dx, 1.3, 0.02, 1.3)
+    assert out["contact_angle"] == pytest.approx(60.0, abs=3.0)
+    assert out["contact_radius"] == pytest.approx(R * math.sin(math.radians(60)), abs=dx)
+    assert out["centroid"][0] == pytest.approx(20.0, abs=1e-9)
+    # volume: the liquid mass (above the threshold) over rho_l; the cap's area within its band
+    assert out["volume"] == pytest.approx(float(np.sum(rho > 0.66)) * dx * dx, rel=1e-12)
+    # ... which is the circular segment above the wall, cut at the threshold surface r = R - dx/2
+    Rt = R - 0.5 * dx
+    th = math.acos(-yc / Rt)
+    assert out["volume"] == pytest.approx(Rt * Rt * (th - math.sin(th) * math.cos(th)), rel=0.03)
