@@ -55,7 +55,7 @@ def test_bad_input_exits_2_with_one_line(tmp_path, args, needle):
 def test_run_writes_hdf5_and_xdmf(tmp_path):
     out = tmp_path / "drop.h5"
     r = runner.invoke(app, ["run", str(CONFIGS / "drop_2d_small.yaml"), "--out", str(out), "--steps", "12",
-                            "--set", "output.every_steps=5", "--threads", "2", "--quiet"])
+                            "--set", "output.every_steps=5", "--threads", "1", "--quiet"])
     assert r.exit_code == 0, r.output
     with h5py.File(out) as f:
         for k in ("coffeering_version", "backend", "precision", "numba_version", "command_line", "case"):
@@ -93,3 +93,35 @@ def test_validate_conservation_quick(tmp_path):
     assert data["metrics"]["energy_drift_relative_max"] < 5e-3
     assert data["metrics"]["mass_change"] == 0.0
     assert data["passed"] and r.exit_code == 0, r.output
+
+
+def test_run_droplet_on_wall_writes_budget_and_droplet_series(tmp_path):
+    out = tmp_path / "d.h5"
+    r = runner.invoke(app, ["run", str(CONFIGS / "droplet_2d.yaml"), "--steps", "40", "--out", str(out), "--quiet",
+                            "--set", "initial.relax_steps=50"])
+    assert r.exit_code == 0, r.output
+    assert "mass closure" in r.output and "heat through the wall" in r.output
+    with h5py.File(out, "r") as f:
+        tot = f["totals"]
+        for k in ("mass_out", "mass_in", "energy_out", "energy_in", "wall_heat", "top_work", "n_particles"):
+            assert k in tot
+        assert tot["wall_heat"][-1] > 0  # the wall is hotter than the drop
+        d = f["droplet"]
+        assert d["volume"].shape == tot["time"].shape
+        assert np.all(np.isfinite(d["contact_angle"][()]))
+        summary = json.loads(f.attrs["summary"])
+        assert abs(summary["budget"]["mass_closure_relative"]) <= 1e-12
+        snap = f["snapshots"][sorted(f["snapshots"])[-1]]
+        assert 2 in snap["kind"][()]  # the buffer particles are written, labelled by kind
+
+
+@pytest.mark.parametrize("setting,needle", [
+    ("wall.wettability=-1", "wettability"),
+    ("wall.wettability=sticky", "wettability"),
+    ("case.height_factor=0.4", "height_factor"),
+])
+def test_wall_case_bad_input(setting, needle):
+    r = runner.invoke(app, ["run", str(CONFIGS / "droplet_2d.yaml"), "--set", setting])
+    assert r.exit_code == 2
+    assert needle in r.output
+    assert "Traceback" not in r.output

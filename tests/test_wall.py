@@ -176,3 +176,22 @@ def test_droplet_measures_of_a_lattice_cap():
     Rt = R - 0.5 * dx
     th = math.acos(-yc / Rt)
     assert out["volume"] == pytest.approx(Rt * Rt * (th - math.sin(th) * math.cos(th)), rel=0.03)
+
+
+def test_inflow_through_the_open_top_is_booked_and_refills_the_buffer():
+    """Vapour pushed into the box from above (as when the box's pressure drops): buffer particles
+    enter and are booked in, the buffer's edge is refilled, and the books still close."""
+    sim = Simulation(sessile_case(0.5, 8.0, 0.0, 1.0, isothermal=True, relax_steps=0, height_factor=3.0))
+    st = sim.state
+    n = st.n
+    nbuf0 = int(np.sum(st.kind[:n] == KIND_BUFFER))
+    sel = st.pos[1, :n] > 12.0
+    st.vel[1, :n][sel] = -150.0  # the upper vapour and the buffer move down, near the vapour's sound speed
+    sim.run(steps=300)
+    c = sim.closure()
+    nbuf = int(np.sum(st.kind[: st.n] == KIND_BUFFER))
+    assert sim.budget.n_in > 0 and sim.budget.mass_in > 0
+    assert nbuf >= 0.8 * nbuf0  # the edge was refilled as the buffer moved in
+    assert abs(c["mass_closure_relative"]) <= 1e-12
+    ids = st.pid[: st.n]
+    assert len(np.unique(ids)) == st.n  # new particles got new ids
