@@ -14,7 +14,7 @@ initial:
   relax_steps: 500
 wall:
   superheat: 0.2
-  wettability: hydrophilic
+  wettability: neutral      # w = 1: the initial hemisphere is the equilibrium shape
 numerics:
   smoothing_factor: 2.0
 body:

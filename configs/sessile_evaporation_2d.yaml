@@ -1,13 +1,14 @@
 # The sessile-evaporation validation's full case at one superheat (coffeering validate
-# sessile_evaporation runs 0.2 and 0.3): the study's 100 x 100 liquid spacings in a 7.5 D box,
-# h = 2.0 dx, open top, periodic sides.
+# sessile_evaporation runs 0.2 and 0.3): the study's resolution (dx = D/13.3, 100 spacings across
+# 7.5 D) and h = 2.0 dx, open top, periodic sides.  10 D wide: with h = 2.0 dx the vapour's reach
+# outgrows half of a 7.5 D box.
 name: sessile_evaporation_2d
 dim: 2
 case:
   kind: droplet_on_wall
   dx: 0.6
   diameter: 8.0
-  box_factor: 7.5
+  box_factor: 10.0
   height_factor: 7.5
 initial:
   temperature: 0.6
@@ -15,12 +16,12 @@ initial:
   relax_steps: 500
 wall:
   superheat: 0.2
-  wettability: hydrophilic
+  wettability: neutral      # w = 1: the initial hemisphere is the equilibrium shape
 numerics:
   smoothing_factor: 2.0
 body:
   gravity: 0.0
 run:
-  t_end: 2.0
+  t_end: 1.5
 output:
   every_time: 0.05

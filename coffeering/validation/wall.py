@@ -148,17 +148,24 @@ def evaporation_rate(rec: dict) -> float:
 @register("sessile_evaporation")
 def sessile_evaporation(quick: bool, out: Path) -> dict:
     """Volume against time of a 2D sessile drop at two superheats (study: 100 x 100 particles,
-    h = 2.0 dx, open top, periodic sides)."""
+    h = 2.0 dx, open top, periodic sides).  The wall is neutral (w = 1), so the initial
+    hemisphere is already the equilibrium shape and the volume change is evaporation alone, not
+    spreading."""
     superheats = (0.2, 0.3)
     if quick:
-        setup = {"dx": 0.5, "diameter": 8.0, "height_factor": 3.0, "smoothing_factor": 1.8, "t_end": 0.9}
-    else:  # the study's: 100 x 100 liquid spacings in the 7.5 D box, h = 2.0 dx
-        setup = {"dx": 0.6, "diameter": 8.0, "height_factor": 7.5, "smoothing_factor": 2.0, "t_end": 2.0}
+        setup = {"dx": 0.5, "diameter": 8.0, "box_factor": 7.5, "height_factor": 3.0, "smoothing_factor": 1.8,
+                 "t_end": 0.9}
+    else:
+        # the study's resolution: dx = D / 13.3 (100 spacings across 7.5 D) and h = 2.0 dx.  The box
+        # is 10 D wide, not 7.5 D: with h = 2.0 dx the vapour at 0.008 rho_l reaches 2 h = 27 and
+        # more as it heats, beyond half of a 7.5 D box (30), which the periodic sides cannot take
+        setup = {"dx": 0.6, "diameter": 8.0, "box_factor": 10.0, "height_factor": 7.5, "smoothing_factor": 2.0,
+                 "t_end": 1.5}
     runs = {}
     for dT in superheats:
-        case = sessile_case(setup["dx"], setup["diameter"], dT, "hydrophilic", vapour={"ratio": 0.008},
+        case = sessile_case(setup["dx"], setup["diameter"], dT, "neutral", vapour={"ratio": 0.008},
                             height_factor=setup["height_factor"], smoothing_factor=setup["smoothing_factor"],
-                            name=f"sessile_dT{dT:g}")
+                            box_factor=setup["box_factor"], name=f"sessile_dT{dT:g}")
         sim = Simulation(case)
         rec = evaporation_series(sim, setup["t_end"])
         rec["rate"] = evaporation_rate(rec)
@@ -185,7 +192,9 @@ def sessile_evaporation(quick: bool, out: Path) -> dict:
     for key, r in runs.items():
         t = np.array(r["time"])
         axs[0].plot(t, np.array(r["volume"]) / r["v0"], label=f"dT = {key} (rate {r['rate']:.3g})")
-        axs[1].plot(t, np.array(r["vapour_pressure"]) / r["p0"], label=f"dT = {key}")
+        line, = axs[1].plot(t, np.array(r["vapour_pressure"]) / r["p0"], label=f"dT = {key}, all vapour")
+        axs[1].plot(t, np.array(r["ambient_pressure"]) / r["pa0"], ls="--", color=line.get_color(),
+                    label=f"dT = {key}, upper half")
     axs[0].axhline(0.5, color="grey", lw=0.8, ls="--")
     axs[0].set_xlabel("t")
     axs[0].set_ylabel("V / V0")
@@ -193,7 +202,8 @@ def sessile_evaporation(quick: bool, out: Path) -> dict:
     axs[1].axhspan(0.75, 1.25, color="0.9")
     axs[1].set_xlabel("t")
     axs[1].set_ylabel("box pressure / initial")
-    fig.suptitle(f"2D sessile drop, D = {setup['diameter']:g}, dx = {setup['dx']:g}, hydrophilic wall")
+    axs[1].legend(fontsize=7)
+    fig.suptitle(f"2D sessile drop, D = {setup['diameter']:g}, dx = {setup['dx']:g}, neutral wall (w = 1)")
     fig.tight_layout()
     fig.savefig(out / "sessile_evaporation.png", dpi=120)
     plt.close(fig)
@@ -273,14 +283,14 @@ def droplet_flow(quick: bool, out: Path) -> dict:
     (study: 200 x 200 particles, h = 2.0 dx)."""
     dT = 0.2
     if quick:
-        setup = {"dx": 0.5, "diameter": 8.0, "height_factor": 3.0, "smoothing_factor": 1.8, "t_start": 0.1,
-                 "t_end": 0.4}
+        setup = {"dx": 0.5, "diameter": 8.0, "box_factor": 7.5, "height_factor": 3.0, "smoothing_factor": 1.8,
+                 "t_start": 0.1, "t_end": 0.4}
     else:  # 200 x 200 liquid spacings in the 7.5 D box, h = 2.0 dx
-        setup = {"dx": 0.3, "diameter": 8.0, "height_factor": 7.5, "smoothing_factor": 2.0, "t_start": 0.1,
-                 "t_end": 0.6}
-    case = sessile_case(setup["dx"], setup["diameter"], dT, "hydrophilic", vapour={"ratio": 0.008},
+        setup = {"dx": 0.3, "diameter": 8.0, "box_factor": 7.5, "height_factor": 7.5, "smoothing_factor": 2.0,
+                 "t_start": 0.1, "t_end": 0.6}
+    case = sessile_case(setup["dx"], setup["diameter"], dT, "neutral", vapour={"ratio": 0.008},
                         height_factor=setup["height_factor"], smoothing_factor=setup["smoothing_factor"],
-                        name="droplet_flow")
+                        box_factor=setup["box_factor"], name="droplet_flow")
     sim = Simulation(case)
     D = setup["diameter"]
     cell = 2.0 * setup["dx"]
