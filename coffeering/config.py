@@ -163,6 +163,21 @@ class OpenTop(Model):
                           "one", "1", gt=0.5)
 
 
+class PointParticlesConfig(Model):
+    """Point particles (nano-particles, one-way coupled by Schiller–Naumann drag; MODEL.md §5),
+    placed at random (seeded) inside the initial drop."""
+
+    count: int = F(0, "number of point particles (0: none)", "1", ge=0)
+    diameter: float = F(0.25, "particle diameter D_p", "L* = 2.81 nm", gt=0)
+    density: float = F(1050.0 / 562.0, "particle material density (default polystyrene, 1050 kg/m^3)",
+                       "rho* = 562 kg/m^3", gt=0)
+    seed: int = F(0, "random seed of the placement (the same seed gives the same run)", "1", ge=0)
+
+
+class Particles(Model):
+    points: PointParticlesConfig = Field(default_factory=PointParticlesConfig)
+
+
 class Numerics(Model):
     """Discretisation and time stepping (MODEL.md §3, §7)."""
 
@@ -261,6 +276,7 @@ class Case(Model):
     body: Body = Field(default_factory=Body)
     wall: Wall = Field(default_factory=Wall, description="the heated wall (cases with a wall)")
     top: OpenTop = Field(default_factory=OpenTop, description="the open top (cases with one)")
+    particles: Particles = Field(default_factory=Particles, description="suspended particles")
     numerics: Numerics = Field(default_factory=Numerics)
     output: Output = Field(default_factory=Output)
     run: Run = Field(default_factory=Run)

@@ -56,7 +56,7 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
                        xdmf=case.output.xdmf)
     sched = Schedule(case.output, steps, t_end)
     every_tot = case.output.totals_every
-    writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim))
+    writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim), sim.points)
     writer.totals(sim.t, sim.step, sim.record(), sim.droplet())
     last_snap = 0
 
@@ -74,10 +74,12 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
 
     def callback(s, info):
         nonlocal last_snap
+        if s.new_events:
+            writer.point_events(s.points, s.new_events)
         if s.step % every_tot == 0:
             writer.totals(s.t, s.step, s.record(), s.droplet())
         if sched.due(s.step, s.t):
-            writer.snapshot(s.state, s.t, s.step, pressure_of(s))
+            writer.snapshot(s.state, s.t, s.step, pressure_of(s), s.points)
             last_snap = s.step
         if bar is not None and (s.step % 10 == 0):
             done = s.t if t_end is not None else s.step
@@ -89,7 +91,7 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
         if bar is not None:
             bar.stop()
         if last_snap != sim.step:
-            writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim))
+            writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim), sim.points)
         if sim.step % every_tot != 0:
             writer.totals(sim.t, sim.step, sim.record(), sim.droplet())
         summary = summarize(sim, time.perf_counter() - t_wall)
@@ -112,5 +114,6 @@ def summarize(sim: Simulation, wall: float) -> dict:
         "energy_change_relative": (e1["total_energy"] - e0["total_energy"]) / abs(e0["total_energy"]),
         "pair_interactions": sim.pair_interactions(),
         **({"budget": sim.closure()} if (sim.domain.wall or sim.domain.top) else {}),
+        **({"points": sim.points.counts()} if sim.points is not None else {}),
         "stage_seconds": sim.wall_seconds(),
     }

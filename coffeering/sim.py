@@ -113,6 +113,8 @@ class Simulation:
     threads: int | None = None
     state: object = field(init=False)
     t: float = field(init=False, default=0.0)
+    _relaxing: bool = field(init=False, default=False)
+    points: object = field(init=False, default=None)
     step: int = field(init=False, default=0)
     dt: float = field(init=False, default=0.0)
 
@@ -149,6 +151,10 @@ class Simulation:
             self._relax(case.initial.relax_steps, case.initial.relax_damping)
         self.budget = Budget()  # the books open at t = 0
         self.e0 = st.totals()
+        from .particles import build_points
+
+        self.points = build_points(case, self.info, self.domain)
+        self.new_events: list = []  # point particles that deposited or escaped in the last step
 
     def _relax(self, steps: int, damping: float) -> None:
         """Isothermal, damped steps before t = 0; then T back to its initial value, u from it,
@@ -160,11 +166,13 @@ class Simulation:
         par[P.P_ISOTHERMAL] = 1.0
         par[P.P_T_HOLD] = self.case.initial.temperature
         be.conduction = False
+        self._relaxing = True
         try:
             for _ in range(steps):
                 self.advance()
                 st.vel[:, : st.n] *= 1.0 - damping
         finally:
+            self._relaxing = False
             par[P.P_ISOTHERMAL], par[P.P_T_HOLD] = held
             be.conduction = not (held[0] > 0.5)
         T_start = self.case.initial.temperature
@@ -262,6 +270,12 @@ class Simulation:
         self._book_rates(0.5 * dt)
         be.temperature(st, st.e)
         self._check_finite()
+        if self.points is not None and self.t >= 0.0 and not self._relaxing:
+            pts = self.points
+            before = pts.state.copy()
+            be.points_sample(st, pts)
+            be.points_update(pts, dt, self.t, self.domain)
+            self.new_events = np.flatnonzero(pts.state != before).tolist()
         self.t += dt
         self.step += 1
         self.dt = self._next_dt()

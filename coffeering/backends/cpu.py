@@ -669,6 +669,138 @@ def _buffer_state(n, nchunk, pos, vel, h, m, kind, rho, T, e, acc, dedt, par, di
             dedt[a] = 0.0
 
 
+@njit(parallel=True, cache=False)
+def _points_sample(npts, ppos, pstate, ph, out_u, out_rho, out_mu, n, pos, vel, h, m, kind, rho, par, dim, lo,
+                   length, periodic, csize, ncell, cell_start, hmax, hmax_all, eps_k):
+    """Fluid velocity, density and viscosity at each suspended point particle: Shepard
+    interpolation sum_b (m_b/rho_b) W(r, h_p) f_b / sum_b (m_b/rho_b) W(r, h_p) over the fluid, a
+    gather with the particle's own sampling length h_p = eps_k (m/rho)^(1/d) of the density it
+    saw last (so a particle in the liquid searches a liquid neighbourhood, not the vapour's reach);
+    h_p doubles until the kernel holds a fluid particle.  Normalised, so no images are needed at
+    the wall."""
+    ncells = cell_start.shape[0] - 1
+    nchunk = max(1, min(npts, 64 * numba.get_num_threads()))
+    per = npts // nchunk + 1
+    for ch in prange(nchunk):
+        axt, axg, nax_, cbuf = _search_buffers(ncells)
+        a0 = ch * per
+        a1 = min(npts, a0 + per)
+        for p in range(a0, a1):
+            if pstate[p] != 0:
+                continue
+            xq = ppos[0, p]
+            yq = ppos[1, p]
+            zq = ppos[2, p]
+            hp = ph[p]
+            sw = 0.0
+            for attempt in range(8):
+                nc = _stencil(xq, yq, zq, hp, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0, hmax_all, lo, length, periodic,
+                              csize, ncell, cell_start, hmax, axt, axg, nax_, cbuf)
+                sw = 0.0
+                sr = 0.0
+                s0 = 0.0
+                s1 = 0.0
+                s2 = 0.0
+                mm = 0.0
+                for ic in range(nc):
+                    cell = cbuf[ic]
+                    for b in range(cell_start[cell], cell_start[cell + 1]):
+                        if kind[b] == P.KIND_BUFFER:
+                            continue
+                        dx, dy, dz, r2 = _separation(xq, yq, zq, pos, b, length, periodic)
+                        if r2 < 4.0 * hp * hp:
+                            w = m[b] / rho[b] * phys.kernel_hyperbolic_w(math.sqrt(r2), hp, dim)
+                            sw += w
+                            sr += w * rho[b]
+                            s0 += w * vel[0, b]
+                            s1 += w * vel[1, b]
+                            s2 += w * vel[2, b]
+                            mm = m[b]
+                if sw > 0.0:
+                    break
+                hp *= 2.0
+            if sw > 0.0:
+                out_rho[p] = sr / sw
+                out_u[0, p] = s0 / sw
+                out_u[1, p] = s1 / sw
+                out_u[2, p] = s2 / sw
+                ph[p] = phys.smoothing_length_from_density(mm, out_rho[p], eps_k, dim)
+            else:  # no fluid within reach (cannot happen inside the box): no drag
+                out_rho[p] = 0.0
+                out_u[0, p] = 0.0
+                out_u[1, p] = 0.0
+                out_u[2, p] = 0.0
+            out_mu[p] = phys.blend_phase(out_rho[p], par[P.P_ETA_V], par[P.P_ETA_L], par[P.P_RHO_V_REF],
+                                         par[P.P_RHO_L_REF])
+
+
+@njit(parallel=True, cache=False)
+def _points_update(npts, ppos, pvel, pstate, pevent_t, u, rho_f, mu_f, d_p, rho_p, g, dt, t0, dim, nax, wall, wall_pos,
+                   top, top_pos, lo, length, periodic):
+    """Advance every suspended point particle over dt by the exact relaxation (physics.particles);
+    a particle that reaches the wall (height <= its radius) deposits there, frozen, at the time it
+    touched; one that crosses the open top escapes.  States: 0 suspended, 1 deposited, 2 escaped."""
+    for p in prange(npts):
+        if pstate[p] != 0:
+            continue
+        r_p = 0.5 * d_p[p]
+        if rho_f[p] > 0.0:
+            sx = u[0, p] - pvel[0, p]
+            sy = u[1, p] - pvel[1, p]
+            sz = u[2, p] - pvel[2, p]
+            slip = math.sqrt(sx * sx + sy * sy + sz * sz)
+            tau = phys.drag_response_time(rho_p[p], d_p[p], rho_f[p], mu_f[p], slip)
+        else:
+            tau = 1e300
+        y_old = ppos[nax, p]
+        d0 = 0.0
+        d1 = 0.0
+        d2 = 0.0
+        for d in range(dim):
+            if tau < 1e299:
+                vn, dd = phys.relax_exact(pvel[d, p], u[d, p], g[d], tau, dt)
+            else:
+                vn = pvel[d, p] + g[d] * dt
+                dd = pvel[d, p] * dt + 0.5 * g[d] * dt * dt
+            pvel[d, p] = vn
+            if d == 0:
+                d0 = dd
+            elif d == 1:
+                d1 = dd
+            else:
+                d2 = dd
+        dn = d0 if nax == 0 else (d1 if nax == 1 else d2)
+        y_new = y_old + dn
+        frac = 1.0
+        event = 0
+        if wall and y_new - wall_pos <= r_p:
+            # touched the wall during the step: stop where the path reaches height r_p
+            if dn < 0.0 and y_old - wall_pos > r_p:
+                frac = (y_old - wall_pos - r_p) / (-dn)
+            else:
+                frac = 0.0
+            event = 1
+        elif top and y_new >= top_pos:
+            frac = (top_pos - y_old) / dn if dn > 0.0 else 0.0
+            event = 2
+        for d in range(dim):
+            x = ppos[d, p] + frac * (d0 if d == 0 else (d1 if d == 1 else d2))
+            if periodic[d]:
+                y = x - lo[d]
+                y -= length[d] * math.floor(y / length[d])
+                if y >= length[d]:
+                    y -= length[d]
+                x = lo[d] + y
+            ppos[d, p] = x
+        if event == 1:
+            ppos[nax, p] = wall_pos + r_p
+            for d in range(3):
+                pvel[d, p] = 0.0
+        if event != 0:
+            pstate[p] = event
+            pevent_t[p] = t0 + frac * dt
+
+
 @njit(parallel=True, cache=True)
 def _freeze_buffer(n, kind, acc, dedt, q_wall, p_wall, p_top, kbuf):
     for a in prange(n):
@@ -897,6 +1029,24 @@ class CPUBackend:
                       state.acc, state.dedt, self.par, self.dim, self.lo, self.length, self.periodic, csize, ncell,
                       cell_start, hmax, self._refresh_hmax(state), self.eps_k)
         self._tick("boundaries", t0)
+
+    def points_sample(self, state, pts) -> None:
+        """Fluid velocity, density and viscosity at the suspended point particles."""
+        t0 = time.perf_counter()
+        csize, ncell, cell_start, hmax = self._grid
+        _points_sample(pts.n, pts.pos, pts.state, pts.h, pts.u, pts.rho_f, pts.mu_f, state.n, state.pos, state.vel,
+                       state.h, state.m, state.kind, state.rho, self.par, self.dim, self.lo, self.length, self.periodic,
+                       csize, ncell, cell_start, hmax, self._refresh_hmax(state), self.eps_k)
+        self._tick("particles", t0)
+
+    def points_update(self, pts, dt: float, t0: float, domain) -> None:
+        """Advance the point particles over dt (drag, gravity, deposition, escape)."""
+        tt = time.perf_counter()
+        g = np.ascontiguousarray(self.par[P.P_GX: P.P_GX + 3])
+        _points_update(pts.n, pts.pos, pts.vel, pts.state, pts.event_time, pts.u, pts.rho_f, pts.mu_f, pts.diameter,
+                       pts.density, g, dt, t0, self.dim, self.dim - 1, bool(domain.wall), domain.wall_pos,
+                       bool(domain.top), domain.top_pos, self.lo, self.length, self.periodic)
+        self._tick("particles", tt)
 
     def kick(self, state, dt: float) -> None:
         t0 = time.perf_counter()

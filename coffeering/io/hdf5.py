@@ -12,6 +12,10 @@ Layout of ``run.h5`` (every array in the dimensionless units of MODEL.md §2)::
                            kinetic_energy, internal_energy, total_energy, and the budget
                            (sim.Budget): mass_out, mass_in, energy_out, energy_in, wall_heat,
                            wall_work, top_work, body_work (cumulative since t = 0)
+    /snapshots/NNNNNN/points/   with point particles: position (Np, d), velocity (Np, d), state
+                           (0 suspended, 1 deposited, 2 escaped), id
+    /deposits/, /escapes/  point particles as they deposit on the wall / escape through the top,
+                           appended (and flushed) when it happens: id, time, position (d)
     /droplet/              cases with a wall, one row per totals record (measure.py): time,
                            liquid_mass, volume, contact_radius, contact_angle, centroid (d),
                            mean_temperature, wall_layer_temperature, vapour_pressure,
@@ -88,7 +92,7 @@ class RunWriter:
         self.f.flush()
 
     # ------------------------------------------------------------------------------
-    def snapshot(self, state, time: float, step: int, pressure: np.ndarray | None = None) -> None:
+    def snapshot(self, state, time: float, step: int, pressure: np.ndarray | None = None, points=None) -> None:
         n = state.n
         order = np.argsort(state.pid[:n], kind="stable")
         name = f"{len(self._snap_meta):06d}"
@@ -102,6 +106,12 @@ class RunWriter:
             g.create_dataset(key, data=np.ascontiguousarray(data))
         if pressure is not None:
             g.create_dataset("pressure", data=pressure[:n][order])
+        if points is not None:
+            pg = g.create_group("points")
+            pg.create_dataset("position", data=np.ascontiguousarray(points.pos[: self.dim].T))
+            pg.create_dataset("velocity", data=np.ascontiguousarray(points.vel[: self.dim].T))
+            pg.create_dataset("state", data=points.state)
+            pg.create_dataset("id", data=points.pid)
         self._snap_meta.append((name, time, n))
         self.f.flush()
         if self.xdmf:
@@ -131,6 +141,27 @@ class RunWriter:
                 self._series("droplet", DROPLET_FIELDS, ("centroid",))
                 self._droplet = True
             self._append("droplet", DROPLET_FIELDS, ("centroid",), {"time": time, **droplet})
+        self.f.flush()
+
+    def point_events(self, points, idx) -> None:
+        """Append the point particles ``idx`` that just deposited or escaped to /deposits or /escapes."""
+        for group, code in (("deposits", 1), ("escapes", 2)):
+            sel = [i for i in idx if points.state[i] == code]
+            if not sel:
+                continue
+            if group not in self.f:
+                g = self.f.create_group(group)
+                g.create_dataset("id", shape=(0,), maxshape=(None,), dtype="i8", chunks=True)
+                g.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=True)
+                g.create_dataset("position", shape=(0, self.dim), maxshape=(None, self.dim), dtype="f8", chunks=True)
+            g = self.f[group]
+            k = g["id"].shape[0]
+            m = len(sel)
+            for name in ("id", "time", "position"):
+                g[name].resize(k + m, axis=0)
+            g["id"][k:] = points.pid[sel]
+            g["time"][k:] = points.event_time[sel]
+            g["position"][k:] = points.pos[: self.dim, sel].T
         self.f.flush()
 
     def flush(self) -> None:

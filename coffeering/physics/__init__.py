@@ -11,8 +11,8 @@ Rules for these modules: only ``math`` and module-level constants, no numpy, no 
 a function may call another physics function by its bare name.
 """
 
-from . import boundary, eos, kernels, pairs, params, transport
+from . import boundary, eos, kernels, pairs, params, particles, transport
 
-PHYSICS_MODULES = (params, kernels, eos, transport, pairs, boundary)
+PHYSICS_MODULES = (params, kernels, eos, transport, pairs, boundary, particles)
 
-__all__ = ["PHYSICS_MODULES", "boundary", "eos", "kernels", "pairs", "params", "transport"]
+__all__ = ["PHYSICS_MODULES", "boundary", "eos", "kernels", "pairs", "params", "particles", "transport"]

@@ -1,0 +1,160 @@
+"""Point particles: the drag law, the exact relaxation, deposition and escape, placement."""
+
+import math
+
+import numpy as np
+import pytest
+
+from coffeering.backends.cpu import CPUBackend
+from coffeering.cases.base import Domain
+from coffeering.cases.lattice import lattice_points
+from coffeering.config import Case
+from coffeering.particles import DEPOSITED, ESCAPED, SUSPENDED, PointParticles, place_in_cap
+from coffeering.physics.particles import drag_coefficient_schiller_naumann, drag_response_time, relax_exact
+from coffeering.sim import build_params
+from coffeering.state import State
+
+
+@pytest.mark.parametrize("re", [1e-3, 0.5, 0.999, 1.0, 10.0, 500.0, 999.0, 1000.0, 5e4])
+def test_schiller_naumann_in_every_regime(re):
+    if re < 1:
+        ref = 24 / re
+    elif re < 1000:
+        ref = 24 / re * (1 + 0.15 * re**0.687)
+    else:
+        ref = 0.44
+    assert drag_coefficient_schiller_naumann(re) == pytest.approx(ref, rel=1e-14)
+
+
+@pytest.mark.parametrize("slip", [0.0, 1e-3, 50.0, 5e3])
+def test_response_time_is_the_drag_law(slip):
+    rho_p, d, rho_f, mu = 1.87, 0.25, 1.39, 101.0
+    tau = drag_response_time(rho_p, d, rho_f, mu, slip)
+    re = rho_f * d * slip / mu
+    if re < 1:
+        assert tau == pytest.approx(rho_p * d * d / (18 * mu), rel=1e-14)  # Stokes
+    else:
+        # (3/8)(rho_f/rho_p)(C_D/r_p)|u| = 1/tau
+        cd = drag_coefficient_schiller_naumann(re)
+        assert 1 / tau == pytest.approx(3 / 8 * rho_f / rho_p * cd / (0.5 * d) * slip, rel=1e-12)
+
+
+def uniform_fluid(u, dx=0.5):
+    """A liquid lattice filling a wall box, every particle moving with velocity u (held fixed)."""
+    case = Case.model_validate({"dim": 2, "body": {"gravity": 0.0}})
+    dom = Domain.wall_box([10.0, 10.0], 2, 0.0)
+    dom.top = True
+    pts = lattice_points(np.zeros(2), np.array([10.0, 10.0]), [20, 20])
+    st = State.from_arrays(pts, m=1.39 * dx * dx, rho=1.39, T=0.6, h=1.8 * dx, vel=np.tile(u, (len(pts), 1)))
+    par = build_params(case, {"rho_l_binodal": 1.39, "rho_v_binodal": 0.016, "dx": dx, "rho_l": 1.39,
+                              "rho_v": 0.016}, dom)
+    be = CPUBackend(dom, par, 2, 1.8)
+    be.sort(st)
+    be.density(st, update_h=False)
+    return st, be, dom
+
+
+def one_particle(x, y, d, rho_p):
+    pos = np.zeros((3, 1))
+    pos[:2, 0] = (x, y)
+    return PointParticles(pos=pos, vel=np.zeros((3, 1)), diameter=np.array([d]), density=np.array([rho_p]),
+                          pid=np.array([0]), h=np.array([0.9]))
+
+
+@pytest.mark.parametrize("ratio", [1e-3, 1e-2, 1.0, 1e2, 1e3])
+def test_stokes_relaxation_is_exact_for_any_tau_over_dt(ratio):
+    """tau / dt from 1e-3 to 1e3: the particle's velocity and position follow the analytic Stokes
+    relaxation v = U (1 - e^(-t/tau)) (from rest) to far better than 0.1 %."""
+    U = np.array([1e-3, -5e-4])  # slow: Re_p << 1, the Stokes regime
+    st, be, dom = uniform_fluid(U)
+    d = 0.25
+    dt = 1e-4
+    tau = ratio * dt
+    mu = 101.0  # the liquid viscosity at rho_l
+    rho_p = tau * 18 * mu / d**2
+    p = one_particle(5.0, 5.0, d, rho_p)
+    x0 = p.pos[:2, 0].copy()
+    t = 0.0
+    for _ in range(50):
+        be.points_sample(st, p)
+        be.points_update(p, dt, t, dom)
+        t += dt
+    assert p.mu_f[0] == pytest.approx(mu, rel=1e-12)
+    assert drag_response_time(rho_p, d, p.rho_f[0], p.mu_f[0], 0.0) == pytest.approx(tau, rel=1e-10)
+    v_ref = U * (1 - math.exp(-t / tau))
+    x_ref = x0 + U * (t - tau * (1 - math.exp(-t / tau)))
+    np.testing.assert_allclose(p.vel[:2, 0], v_ref, rtol=1e-3, atol=1e-3 * np.abs(U).max() * 1e-3)
+    np.testing.assert_allclose(p.pos[:2, 0] - x0, x_ref - x0, rtol=1e-3)
+
+
+def test_relax_exact_limits():
+    v, dxx = relax_exact(0.0, 2.0, 0.0, 1e-9, 1.0)  # tau << dt: at the fluid velocity, no overshoot
+    assert v == pytest.approx(2.0) and dxx == pytest.approx(2.0, rel=1e-8)
+    v, dxx = relax_exact(1.0, 0.0, 0.0, 1e9, 1e-3)  # tau >> dt: ballistic
+    assert v == pytest.approx(1.0, rel=1e-9) and dxx == pytest.approx(1e-3, rel=1e-9)
+
+
+@pytest.mark.parametrize("uy,expect", [(-1.0, DEPOSITED), (1.0, ESCAPED)])
+def test_deposition_and_escape(uy, expect):
+    st, be, dom = uniform_fluid(np.array([0.3, uy]))
+    p = one_particle(5.0, 2.0 if uy < 0 else 8.0, 0.25, 1.87)
+    t = 0.0
+    dt = 1e-3
+    for _ in range(3000):
+        be.points_sample(st, p)
+        be.points_update(p, dt, t, dom)
+        t += dt
+        if p.state[0] != SUSPENDED:
+            break
+    assert p.state[0] == expect
+    if expect == DEPOSITED:
+        assert p.pos[1, 0] == pytest.approx(0.125)  # resting on the wall: height = radius
+        assert p.event_time[0] == pytest.approx((2.0 - 0.125) / 1.0, rel=1e-2)
+        assert np.all(p.vel[:, 0] == 0)
+        frozen = p.pos.copy()
+        be.points_update(p, dt, t, dom)
+        assert np.array_equal(p.pos, frozen)
+    else:
+        assert p.event_time[0] == pytest.approx((10.0 - 8.0) / 1.0, rel=1e-2)
+
+
+def test_placement_is_seeded_inside_the_cap_and_not_overlapping():
+    c = np.array([20.0, 0.0, 0.0])
+    a = place_in_cap(120, 0.25, c, 4.0, 2, 0.0, seed=3, margin=0.5)
+    b = place_in_cap(120, 0.25, c, 4.0, 2, 0.0, seed=3, margin=0.5)
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, place_in_cap(120, 0.25, c, 4.0, 2, 0.0, seed=4, margin=0.5))
+    assert np.all(np.sum((a - c[:2]) ** 2, axis=1) <= 3.5**2)
+    assert np.all(a[:, 1] >= 0.5)
+    d = np.sqrt(np.sum((a[:, None] - a[None]) ** 2, axis=2)) + np.eye(len(a)) * 10
+    assert d.min() >= 0.25
+
+
+def test_run_records_points_deposits_and_states(tmp_path):
+    import h5py
+
+    from coffeering.runner import run_case
+    from coffeering.validation.wall import sessile_case
+
+    case = sessile_case(0.5, 8.0, 0.3, "neutral", vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=100)
+    data = case.model_dump()
+    data["particles"]["points"] = {"count": 60, "diameter": 0.25, "seed": 1}
+    data["run"] = {"steps": 700, "t_end": None}
+    data["output"]["every_steps"] = 100
+    case = Case.model_validate(data)
+    out = tmp_path / "p.h5"
+    summary = run_case(case, out, progress=False)
+    counts = summary["points"]
+    assert sum(counts.values()) == 60
+    assert counts["deposited"] > 0
+    with h5py.File(out, "r") as f:
+        snaps = sorted(f["snapshots"])
+        last = f["snapshots"][snaps[-1]]["points"]
+        state = last["state"][()]
+        assert set(np.unique(state)) <= {0, 1, 2}
+        dep = f["deposits"]
+        assert dep["id"].shape[0] == int(np.sum(state == 1)) == counts["deposited"]
+        assert np.all(np.abs(dep["position"][:, 1] - 0.125) < 1e-12)  # on the wall
+        assert np.all(np.diff(dep["time"][()]) >= 0)  # appended as they happen
+        first = f["snapshots"][snaps[0]]["points"]
+        assert np.all(first["state"][()] == 0)
