@@ -154,6 +154,31 @@ def eos(
 
 
 @app.command()
+@user_errors
+def analyze(
+    runs: List[Path] = typer.Argument(..., help="run files (HDF5) to analyse; several are compared"),
+    out: Path = typer.Option(Path("analysis"), "--out", help="output directory"),
+    bins: int = typer.Option(20, "--bins", min=1, help="radial histogram bins"),
+    windows: int = typer.Option(5, "--windows", min=1, help="time windows of the deposition record"),
+    times: Optional[List[float]] = typer.Option(None, "--time", help="snapshot times of the morphology figures "
+                                                "(repeat the option; default: 4 over the run)"),
+):
+    """Radial deposition histograms, deposits per time window, deposit maps, ring measures,
+    droplet series and morphology figures; DIR/analysis.json (keys in the README)."""
+    from .analyze import analyze as _analyze
+
+    res = _analyze(runs, out, bins=bins, windows=windows, times=times)
+    for r in res["runs"]:
+        c = r["counts"]
+        ring = r["ring"]
+        peak = f"{ring['peak_radius']:.3g}" if ring["peak_radius"] is not None else "-"
+        typer.echo(f"{r['name']}: deposited {c['deposited']}, suspended {c['suspended']}, escaped {c['escaped']}; "
+                   f"ring peak radius {peak}, mean range "
+                   f"{r['mean_range']:.3g}" if r["mean_range"] is not None else f"{r['name']}: no deposit")
+    typer.echo(f"wrote {out}/analysis.json and {sum(len(r['figures']) for r in res['runs'])} figures")
+
+
+@app.command()
 def schema():
     """Print the JSON schema of case files (for editors)."""
     from .config import schema as _schema

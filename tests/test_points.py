@@ -158,3 +158,45 @@ def test_run_records_points_deposits_and_states(tmp_path):
         assert np.all(np.diff(dep["time"][()]) >= 0)  # appended as they happen
         first = f["snapshots"][snaps[0]]["points"]
         assert np.all(first["state"][()] == 0)
+
+
+def test_analyze_writes_every_output(tmp_path):
+    """analyze on a run with deposits (the run above, rebuilt small) and on two runs at once."""
+    import json as _json
+
+    from typer.testing import CliRunner
+
+    from coffeering.cli import app
+    from coffeering.runner import run_case
+    from coffeering.validation.wall import sessile_case
+
+    paths = []
+    for dT in (0.3, 0.25):
+        case = sessile_case(0.5, 8.0, dT, "neutral", vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=50,
+                            name=f"dT{dT}")
+        data = case.model_dump()
+        data["particles"]["points"] = {"count": 40, "seed": 2}
+        data["run"] = {"steps": 600, "t_end": None}
+        data["output"]["every_steps"] = 200
+        p = tmp_path / f"r{dT}.h5"
+        run_case(Case.model_validate(data), p, progress=False)
+        paths.append(str(p))
+    out = tmp_path / "an"
+    r = CliRunner().invoke(app, ["analyze", *paths, "--out", str(out), "--bins", "8", "--windows", "3"])
+    assert r.exit_code == 0, r.output
+    res = _json.loads((out / "analysis.json").read_text())
+    assert len(res["runs"]) == 2 and "comparison" in res
+    for run in res["runs"]:
+        c = run["counts"]
+        assert c["suspended"] + c["deposited"] + c["escaped"] == c["total"] == 40
+        h = run["histogram"]
+        assert sum(h["counts"]) == run["total_deposited"] == c["deposited"]
+        # per unit length in 2D: sum(density * 2 dr) is the number deposited
+        dr = np.diff(h["edges"])
+        assert np.sum(np.array(h["density"]) * 2 * dr) == pytest.approx(c["deposited"])
+        assert sum(w["deposited"] for w in run["windows"]) == c["deposited"]
+        for f in run["figures"]:
+            assert (out / f).stat().st_size > 0
+    assert (out / "compare.png").exists()
+    bad = CliRunner().invoke(app, ["analyze", str(tmp_path / "nope.h5")])
+    assert bad.exit_code == 2 and "no such file" in bad.output

@@ -1,0 +1,284 @@
+"""``coffeering analyze``: what the drops left on the wall (MODEL.md §8).
+
+For each run file: the radial histogram of the deposit about the drop's initial centroid (in the
+wall plane; periodic-aware), normalised per unit length in 2D (both sides of the centre counted
+together, so a uniform deposit of n per unit length reads n) or per unit area in 3D; deposits per
+time window and their mean distance from the centroid; the deposit map coloured by deposition
+time; volume, contact radius and contact angle against time; the ring measures (peak radius,
+ring width as the full width at half maximum around the peak, ring-to-centre ratio: the peak's
+density over the mean density within half the peak radius); counts suspended / deposited /
+escaped; and morphology figures of chosen snapshots (fluid coloured by density, vapour below the
+threshold hidden, point particles drawn; a slice through the centre in 3D).  With several runs:
+total deposited against mean deposition range, and the histograms overlaid, each labelled by
+its case.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from .errors import ConfigError
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def load_run(path: Path) -> dict:
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such file")
+    try:
+        f = h5py.File(path, "r")
+    except OSError:
+        raise ConfigError(f"{path}: not an HDF5 file") from None
+    with f:
+        if "snapshots" not in f or "case" not in f.attrs:
+            raise ConfigError(f"{path}: not a coffeering run file")
+        import yaml
+
+        case = yaml.safe_load(f.attrs["case"])
+        info = json.loads(f.attrs["info"])
+        dim = int(f.attrs["dim"])
+        run = {"path": str(path), "name": case.get("name", path.stem), "dim": dim, "info": info, "case": case,
+               "box": info.get("box")}
+        for group in ("deposits", "escapes", "droplet"):
+            run[group] = {k: f[group][k][()] for k in f[group]} if group in f else {}
+        names = sorted(f["snapshots"])
+        run["snapshot_times"] = [float(f["snapshots"][n].attrs["time"]) for n in names]
+        last = f["snapshots"][names[-1]]
+        run["final_states"] = last["points"]["state"][()] if "points" in last else np.zeros(0, np.int8)
+        run["n_points"] = int(run["final_states"].size)
+    if not run["box"]:
+        raise ConfigError(f"{path}: the run has no box information")
+    return run
+
+
+def _planar_distance(pos: np.ndarray, centre: np.ndarray, box, dim: int) -> np.ndarray:
+    d = pos[:, : dim - 1] - centre[: dim - 1]
+    L = np.asarray(box[: dim - 1], float)
+    d -= L * np.round(d / L)
+    return np.sqrt(np.sum(d * d, axis=1))
+
+
+def analyze_run(run: dict, bins: int = 20, windows: int = 5) -> dict:
+    dim = run["dim"]
+    drop = run["droplet"]
+    if drop and "centroid" in drop and len(drop["centroid"]):
+        centre = np.asarray(drop["centroid"][0], float)
+        r0 = float(drop["contact_radius"][0])
+    else:
+        centre = np.asarray(run["info"].get("centre", [0.0] * dim), float)
+        r0 = 0.5 * float(run["info"].get("diameter", 1.0))
+    dep = run["deposits"]
+    pos = np.asarray(dep.get("position", np.zeros((0, dim))), float).reshape(-1, dim)
+    t_dep = np.asarray(dep.get("time", np.zeros(0)), float)
+    r = _planar_distance(pos, centre, run["box"], dim) if len(pos) else np.zeros(0)
+    r_edge = max(1.5 * r0, float(r.max()) * 1.0001 if r.size else 0.0, 1e-9)
+    edges = np.linspace(0.0, r_edge, bins + 1)
+    counts, _ = np.histogram(r, bins=edges)
+    if dim == 2:
+        measure = 2.0 * np.diff(edges)  # both sides of the centre
+        unit = "per unit length"
+    else:
+        measure = math.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
+        unit = "per unit area"
+    density = counts / measure
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    ring = {"peak_radius": None, "ring_width": None, "ring_to_centre": None}
+    if counts.sum() > 0:
+        k = int(np.argmax(density))
+        half = 0.5 * density[k]
+        lo = k
+        while lo > 0 and density[lo - 1] >= half:
+            lo -= 1
+        hi = k
+        while hi < bins - 1 and density[hi + 1] >= half:
+            hi += 1
+        ring["peak_radius"] = float(centres[k])
+        ring["ring_width"] = float(edges[hi + 1] - edges[lo])
+        inner = centres < 0.5 * centres[k]
+        centre_density = float(np.sum(counts[inner]) / np.sum(measure[inner])) if inner.any() else float("nan")
+        ring["ring_to_centre"] = (float(density[k] / centre_density) if centre_density > 0 else None)
+    t_end = float(max(run["snapshot_times"])) if run["snapshot_times"] else 0.0
+    w_edges = np.linspace(0.0, max(t_end, float(t_dep.max()) if t_dep.size else 0.0, 1e-12), windows + 1)
+    per_window = []
+    for a, b in zip(w_edges[:-1], w_edges[1:]):
+        sel = (t_dep >= a) & ((t_dep < b) | (b == w_edges[-1]) & (t_dep <= b))
+        per_window.append({"t0": float(a), "t1": float(b), "deposited": int(sel.sum()),
+                           "mean_distance": float(r[sel].mean()) if sel.any() else None})
+    states = run["final_states"]
+    counts_state = {"suspended": int(np.sum(states == 0)), "deposited": int(np.sum(states == 1)),
+                    "escaped": int(np.sum(states == 2)), "total": int(states.size)}
+    return {
+        "name": run["name"],
+        "path": run["path"],
+        "dim": dim,
+        "centroid": centre.tolist(),
+        "initial_contact_radius": r0,
+        "counts": counts_state,
+        "total_deposited": int(len(r)),
+        "mean_range": float(r.mean()) if r.size else None,
+        "histogram": {"edges": edges.tolist(), "counts": counts.tolist(), "density": density.tolist(), "unit": unit},
+        "ring": ring,
+        "windows": per_window,
+        "droplet": {k: np.asarray(drop[k]).tolist() for k in ("time", "volume", "contact_radius", "contact_angle")
+                    if k in drop},
+    }
+
+
+def _morphology(run: dict, times, out: Path, stem: str) -> list[str]:
+    """Snapshot figures: the fluid coloured by density (vapour hidden), point particles drawn."""
+    plt = _plt()
+    written = []
+    dim = run["dim"]
+    thr = 0.5 * (run["info"]["rho_l_binodal"] + run["info"]["rho_v_binodal"])
+    with h5py.File(run["path"], "r") as f:
+        names = sorted(f["snapshots"])
+        snap_t = np.array([f["snapshots"][n].attrs["time"] for n in names])
+        for t in times:
+            g = f["snapshots"][names[int(np.argmin(np.abs(snap_t - t)))]]
+            pos = g["position"][()]
+            rho = g["density"][()]
+            kind = g["kind"][()]
+            keep = (rho > thr) & (kind == 0)
+            if dim == 3:  # a slice through the centre, normal to y
+                c = np.asarray(run["info"]["centre"])
+                keep &= np.abs(pos[:, 1] - c[1]) < run["info"]["dx"]
+                xs, ys = pos[:, 0], pos[:, 2]
+            else:
+                xs, ys = pos[:, 0], pos[:, 1]
+            fig, ax = plt.subplots(figsize=(6, 3))
+            sc = ax.scatter(xs[keep], ys[keep], c=rho[keep], s=6, cmap="Blues", vmin=thr)
+            if "points" in g:
+                pp = g["points"]["position"][()]
+                st = g["points"]["state"][()]
+                pk = np.ones(len(pp), bool)
+                if dim == 3:
+                    pk = np.abs(pp[:, 1] - c[1]) < 2 * run["info"]["dx"]
+                py = pp[:, 2] if dim == 3 else pp[:, 1]
+                for code, col, lab in ((0, "orange", "suspended"), (1, "red", "deposited")):
+                    s = pk & (st == code)
+                    ax.scatter(pp[s, 0], py[s], s=4, c=col, label=lab)
+                ax.legend(fontsize=7, loc="upper right")
+            fig.colorbar(sc, ax=ax, label="density")
+            ax.set_aspect("equal")
+            ax.set_title(f"{run['name']}, t = {float(g.attrs['time']):.3g}")
+            fig.tight_layout()
+            name = f"{stem}_morphology_t{float(g.attrs['time']):.3g}.png"
+            fig.savefig(out / name, dpi=110)
+            plt.close(fig)
+            written.append(name)
+    return written
+
+
+def write_figures(run: dict, res: dict, out: Path, stem: str, times) -> list[str]:
+    plt = _plt()
+    files = []
+    h = res["histogram"]
+    e = np.array(h["edges"])
+    fig, ax = plt.subplots(figsize=(5, 3.4))
+    ax.step(e[:-1], h["density"], where="post")
+    ax.set_xlabel("distance from the drop's centroid")
+    ax.set_ylabel(f"deposits {h['unit']}")
+    ax.set_title(f"{res['name']}: radial deposit")
+    fig.tight_layout()
+    fig.savefig(out / f"{stem}_radial.png", dpi=110)
+    plt.close(fig)
+    files.append(f"{stem}_radial.png")
+
+    w = res["windows"]
+    fig, ax = plt.subplots(figsize=(5, 3.4))
+    mid = [0.5 * (x["t0"] + x["t1"]) for x in w]
+    ax.bar(mid, [x["deposited"] for x in w], width=0.8 * (w[0]["t1"] - w[0]["t0"]))
+    ax.set_xlabel("time")
+    ax.set_ylabel("deposited per window")
+    ax2 = ax.twinx()
+    ax2.plot(mid, [x["mean_distance"] if x["mean_distance"] is not None else np.nan for x in w], "ro-")
+    ax2.set_ylabel("mean distance", color="r")
+    fig.tight_layout()
+    fig.savefig(out / f"{stem}_windows.png", dpi=110)
+    plt.close(fig)
+    files.append(f"{stem}_windows.png")
+
+    dep = run["deposits"]
+    fig, ax = plt.subplots(figsize=(5, 3.4))
+    if dep:
+        p = np.asarray(dep["position"])
+        y = p[:, 1] if run["dim"] == 3 else np.zeros(len(p))
+        sc = ax.scatter(p[:, 0], y, c=dep["time"], s=8, cmap="viridis")
+        fig.colorbar(sc, ax=ax, label="deposition time")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y" if run["dim"] == 3 else "(2D: on the wall)")
+    ax.set_title(f"{res['name']}: deposit map")
+    fig.tight_layout()
+    fig.savefig(out / f"{stem}_deposit_map.png", dpi=110)
+    plt.close(fig)
+    files.append(f"{stem}_deposit_map.png")
+
+    d = res["droplet"]
+    if d:
+        fig, axs = plt.subplots(1, 3, figsize=(10, 3))
+        for ax, k in zip(axs, ("volume", "contact_radius", "contact_angle")):
+            ax.plot(d["time"], d[k])
+            ax.set_xlabel("time")
+            ax.set_ylabel(k.replace("_", " "))
+        fig.tight_layout()
+        fig.savefig(out / f"{stem}_droplet.png", dpi=110)
+        plt.close(fig)
+        files.append(f"{stem}_droplet.png")
+    files += _morphology(run, times, out, stem)
+    return files
+
+
+def compare(results: list[dict], out: Path) -> list[str]:
+    plt = _plt()
+    fig, axs = plt.subplots(1, 2, figsize=(10, 3.6))
+    for r in results:
+        axs[0].scatter(r["mean_range"] if r["mean_range"] is not None else np.nan, r["total_deposited"])
+        axs[0].annotate(r["name"], (r["mean_range"] or 0.0, r["total_deposited"]), fontsize=8)
+        e = np.array(r["histogram"]["edges"])
+        axs[1].step(e[:-1], r["histogram"]["density"], where="post", label=r["name"])
+    axs[0].set_xlabel("mean deposition range")
+    axs[0].set_ylabel("total deposited")
+    axs[1].set_xlabel("distance from the centroid")
+    axs[1].set_ylabel("deposit density")
+    axs[1].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "compare.png", dpi=110)
+    plt.close(fig)
+    return ["compare.png"]
+
+
+def analyze(paths, out: Path, bins: int = 20, windows: int = 5, times=None) -> dict:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = [load_run(p) for p in paths]
+    results = []
+    stems = set()
+    for run in runs:
+        res = analyze_run(run, bins, windows)
+        stem = run["name"]
+        while stem in stems:
+            stem += "_"
+        stems.add(stem)
+        ts = times if times else list(np.linspace(0, max(run["snapshot_times"]), 4))
+        res["figures"] = write_figures(run, res, out, stem, ts)
+        results.append(res)
+    summary = {"runs": results, "bins": bins, "windows": windows}
+    if len(results) > 1:
+        summary["comparison"] = {"figures": compare(results, out),
+                                 "total_deposited": {r["name"]: r["total_deposited"] for r in results},
+                                 "mean_range": {r["name"]: r["mean_range"] for r in results}}
+    (out / "analysis.json").write_text(json.dumps(summary, indent=2, default=float))
+    return summary
