@@ -66,6 +66,8 @@ class Initial(Model):
         "binodal", "initial vapour density: a number, {ratio: r} (a fraction of rho_liquid), or 'binodal'",
         "rho* = 562 kg/m^3")
 
+    velocity: list[float] | None = F(None, "uniform initial velocity of the fluid (one entry per dimension); "
+                                     "null: at rest", "v* = 2.81 m/s", min_length=2, max_length=3)
     relax_steps: int = F(1000, "before t = 0: this many isothermal steps at the initial temperature with "
                          "damped velocities, so the lattice's sharp interfaces settle before the energy "
                          "equation starts (otherwise vapour beside the liquid is launched at sonic speed "
@@ -91,6 +93,10 @@ class Body(Model):
     gravity: float | Literal["standard"] = F(
         "standard", "gravitational acceleration along -y (2D) or -z (3D); 'standard' is 9.81 m/s^2 "
         f"= {STANDARD_GRAVITY:.4g} in these units, negligible at this scale", "L*/t*^2 = 2.81e9 m/s^2")
+
+    acceleration: list[float] | None = F(None, "a uniform body acceleration vector (one entry per dimension) "
+                                         "used instead of gravity, e.g. to drive a periodic flow", "L*/t*^2",
+                                         min_length=2, max_length=3)
 
     def value(self) -> float:
         return STANDARD_GRAVITY if self.gravity == "standard" else float(self.gravity)
@@ -174,8 +180,29 @@ class PointParticlesConfig(Model):
     seed: int = F(0, "random seed of the placement (the same seed gives the same run)", "1", ge=0)
 
 
+class RigidGroup(Model):
+    """Rigid particles (micro-particles, two-way coupled; MODEL.md §5): discs (2D) or spheres (3D)
+    made of child particles on the fluid lattice."""
+
+    count: int = F(1, "number of bodies of this group", "1", ge=1)
+    diameter: float = F(1.0, "body diameter D_r", "L* = 2.81 nm", gt=0)
+    density: float = F(1050.0 / 562.0, "material density (default polystyrene, 1050 kg/m^3)", "rho* = 562 kg/m^3",
+                       gt=0)
+    fixed: bool = F(False, "held in place (flow past a body); its force is still recorded", "1")
+    positions: list[list[float]] | None = F(None, "centres, one per body; null: at random (seeded) inside the "
+                                            "drop, not overlapping", "L* = 2.81 nm")
+
+    @model_validator(mode="after")
+    def _n(self):
+        if self.positions is not None and len(self.positions) != self.count:
+            raise ValueError(f"{len(self.positions)} positions for count = {self.count}")
+        return self
+
+
 class Particles(Model):
     points: PointParticlesConfig = Field(default_factory=PointParticlesConfig)
+    rigid: list[RigidGroup] = F([], "groups of rigid bodies", "1")
+    seed: int = F(0, "random seed of the rigid bodies' placement", "1", ge=0)
 
 
 class Numerics(Model):
@@ -212,6 +239,9 @@ class Output(Model):
 class Run(Model):
     steps: int | None = F(None, "number of steps (with t_end: whichever comes first)", "1", ge=0)
     t_end: float | None = F(None, "physical end time", "t* = 1 ns", ge=0)
+    stop_liquid_fraction: float | None = F(None, "cases with a wall: stop when the drop's liquid volume falls "
+                                           "below this fraction of its initial value (the end of evaporation; "
+                                           "checked at every totals row)", "1", gt=0, lt=1)
 
     @model_validator(mode="after")
     def _one(self):
@@ -260,7 +290,16 @@ class DropletOnWallCase(Model):
                                      "disc or sphere touching the wall", "degree", gt=10, le=180)
 
 
-CaseGeometry = Annotated[Union[SlabCase, DropCase, DropletOnWallCase], Field(discriminator="kind")]
+class PeriodicBoxCase(Model):
+    """A periodic box filled with one fluid on a lattice (flows past fixed bodies)."""
+
+    kind: Literal["periodic_box"] = "periodic_box"
+    dx: float = F(0.25, "lattice spacing", "L* = 2.81 nm", gt=0)
+    box: list[float] = F([10.0, 10.0], "box lengths, one per dimension (snapped to the lattice)", "L* = 2.81 nm",
+                         min_length=2, max_length=3)
+
+
+CaseGeometry = Annotated[Union[SlabCase, DropCase, DropletOnWallCase, PeriodicBoxCase], Field(discriminator="kind")]
 
 
 class Case(Model):
@@ -290,7 +329,7 @@ class Case(Model):
 
     @model_validator(mode="after")
     def _consistent(self):
-        if isinstance(self.case, SlabCase) and len(self.case.box) != self.dim:
+        if isinstance(self.case, (SlabCase, PeriodicBoxCase)) and len(self.case.box) != self.dim:
             raise ValueError(f"case.box has {len(self.case.box)} lengths for dim = {self.dim}")
         f = self.vdw()
         if isinstance(self.initial.rho_liquid, float) and self.initial.rho_liquid * f.beta >= 1.0:
@@ -299,7 +338,9 @@ class Case(Model):
         tl, tv = self.fluid.transport_rho_liquid, self.fluid.transport_rho_vapour
         if tl is not None and tv is not None and not tv < tl:
             raise ValueError(f"fluid.transport_rho_vapour {tv:g} must be below fluid.transport_rho_liquid {tl:g}")
-        if self.initial.temperature >= f.T_c:
+        if self.body.acceleration is not None and len(self.body.acceleration) != self.dim:
+            raise ValueError(f"body.acceleration has {len(self.body.acceleration)} entries for dim = {self.dim}")
+        if self.initial.temperature >= f.T_c and not isinstance(self.case, PeriodicBoxCase):
             raise ValueError(
                 f"initial.temperature {self.initial.temperature:g} is not below the critical temperature "
                 f"{f.T_c:.5g} of this fluid: no liquid-vapour case exists there")
@@ -321,7 +362,8 @@ def _format_loc(loc) -> str:
     # drop pydantic's union-branch tags (e.g. 'float', 'literal['binodal']', 'drop')
     out = []
     for p in parts:
-        if p in ("float", "int", "bool", "str", "VapourRatio", "drop", "slab", "droplet_on_wall") or p.startswith("literal[") \
+        if p in ("float", "int", "bool", "str", "VapourRatio", "drop", "slab", "droplet_on_wall",
+                 "periodic_box") or p.startswith("literal[") \
                 or p.startswith("function-"):
             continue
         out.append(p)

@@ -53,10 +53,11 @@ class PointParticles:
 
 
 def place_in_cap(count: int, d_p: float, centre: np.ndarray, R: float, dim: int, wall_pos: float, seed: int,
-                 margin: float) -> np.ndarray:
+                 margin: float, avoid: list | None = None) -> np.ndarray:
     """``count`` points at random (seeded) inside the drop's cap (the ball of radius R about
     ``centre``, above the wall), at least ``margin`` inside its surface and above the wall and at
-    least d_p apart.  Rejection sampling with a cell hash; a clear error if they do not fit."""
+    least d_p apart, and clear of the spheres ``avoid`` [(centre, radius)] (rigid bodies) by d_p.
+    Rejection sampling with a cell hash; a clear error if they do not fit."""
     rng = np.random.default_rng(seed)
     lo = centre - R
     lo[dim - 1] = max(lo[dim - 1], wall_pos)
@@ -74,6 +75,8 @@ def place_in_cap(count: int, d_p: float, centre: np.ndarray, R: float, dim: int,
         p = lo[:dim] + rng.random(dim) * (hi[:dim] - lo[:dim])
         if np.sum((p - centre[:dim]) ** 2) > (R - margin) ** 2 or p[dim - 1] - wall_pos < margin:
             continue
+        if avoid and any(np.sum((p - np.asarray(c)[:dim]) ** 2) < (r + d_p) ** 2 for c, r in avoid):
+            continue
         key = tuple(np.floor(p / cell).astype(int))
         ok = True
         for off in np.ndindex(*([3] * dim)):
@@ -90,7 +93,7 @@ def place_in_cap(count: int, d_p: float, centre: np.ndarray, R: float, dim: int,
     return np.array(out).reshape(count, dim)
 
 
-def build_points(case, info: dict, domain) -> PointParticles | None:
+def build_points(case, info: dict, domain, bodies=None) -> PointParticles | None:
     cfg = case.particles.points
     if cfg.count == 0:
         return None
@@ -99,8 +102,9 @@ def build_points(case, info: dict, domain) -> PointParticles | None:
     dim = case.dim
     centre = np.array(info["centre"], float)
     R = 0.5 * info["diameter"]
+    avoid = [(bodies.X[:dim, k], bodies.radius[k]) for k in range(bodies.n)] if bodies is not None else None
     pts = place_in_cap(cfg.count, cfg.diameter, centre, R, dim, domain.wall_pos, cfg.seed,
-                       margin=max(cfg.diameter, info["dx"]))
+                       margin=max(cfg.diameter, info["dx"]), avoid=avoid)
     pos = np.zeros((3, cfg.count))
     pos[:dim] = pts.T
     return PointParticles(pos=pos, vel=np.zeros((3, cfg.count)), diameter=np.full(cfg.count, cfg.diameter),

@@ -56,7 +56,7 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
                        xdmf=case.output.xdmf)
     sched = Schedule(case.output, steps, t_end)
     every_tot = case.output.totals_every
-    writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim), sim.points)
+    writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim), sim.points, sim.bodies)
     writer.totals(sim.t, sim.step, sim.record(), sim.droplet())
     last_snap = 0
 
@@ -72,14 +72,20 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
         task = bar.add_task("run", total=total, step=0, t=0.0, dt=sim.dt)
         bar.start()
 
+    stop_frac = case.run.stop_liquid_fraction if sim.domain.wall else None
+    v0 = sim.droplet()["volume"] if stop_frac is not None else None
+
     def callback(s, info):
         nonlocal last_snap
         if s.new_events:
             writer.point_events(s.points, s.new_events)
         if s.step % every_tot == 0:
-            writer.totals(s.t, s.step, s.record(), s.droplet())
+            drop = s.droplet()
+            writer.totals(s.t, s.step, s.record(), drop)
+            if stop_frac is not None and drop["volume"] < stop_frac * v0:
+                raise _Evaporated
         if sched.due(s.step, s.t):
-            writer.snapshot(s.state, s.t, s.step, pressure_of(s), s.points)
+            writer.snapshot(s.state, s.t, s.step, pressure_of(s), s.points, s.bodies)
             last_snap = s.step
         if bar is not None and (s.step % 10 == 0):
             done = s.t if t_end is not None else s.step
@@ -87,11 +93,13 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
 
     try:
         sim.run(steps=steps, t_end=t_end, callback=callback)
+    except _Evaporated:
+        pass
     finally:
         if bar is not None:
             bar.stop()
         if last_snap != sim.step:
-            writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim), sim.points)
+            writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim), sim.points, sim.bodies)
         if sim.step % every_tot != 0:
             writer.totals(sim.t, sim.step, sim.record(), sim.droplet())
         summary = summarize(sim, time.perf_counter() - t_wall)
@@ -99,9 +107,13 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
     return summary
 
 
+class _Evaporated(Exception):
+    """The drop's liquid fell below run.stop_liquid_fraction: the run is complete."""
+
+
 def summarize(sim: Simulation, wall: float) -> dict:
     e0 = sim.e0
-    e1 = sim.state.totals()
+    e1 = sim.totals()
     p_scale = sim.state.momentum_scale()
     return {
         "steps": sim.step,

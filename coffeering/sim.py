@@ -54,6 +54,9 @@ def build_params(case, info: dict, domain=None) -> np.ndarray:
     par[P.P_T_HOLD] = case.thermal.temperature or case.initial.temperature
     g = case.body.value()
     par[P.P_GX + case.dim - 1] = -g
+    if case.body.acceleration is not None:
+        par[P.P_GX: P.P_GX + 3] = 0.0
+        par[P.P_GX: P.P_GX + case.dim] = case.body.acceleration
     par[P.P_NORMAL_AXIS] = case.dim - 1
     par[P.P_WALL_W] = 1.0
     if domain is not None and domain.wall:
@@ -115,15 +118,19 @@ class Simulation:
     t: float = field(init=False, default=0.0)
     _relaxing: bool = field(init=False, default=False)
     points: object = field(init=False, default=None)
+    bodies: object = field(init=False, default=None)
     step: int = field(init=False, default=0)
     dt: float = field(init=False, default=0.0)
 
     def __post_init__(self):
         case = self.case
         built = build_case(case)
-        self.state = built.state
         self.domain = built.domain
         self.info = built.info
+        from .rigid import build_bodies
+
+        built.state, self.bodies = build_bodies(case, built, self.info)
+        self.state = built.state
         self.par = build_params(case, self.info, self.domain)
         self.backend = select_backend(self.backend_name or case.numerics.backend, self.domain, self.par, case.dim,
                                       case.numerics.smoothing_factor,
@@ -143,6 +150,8 @@ class Simulation:
         be.buffer(st)
         be.check_reach(st)
         be.rates(st, st.vel)
+        if self.bodies is not None:
+            self.bodies.reduce(st, self.par[P.P_GX: P.P_GX + 3])
         self._check_finite()
         self.dt = self._next_dt()
         self.next_pid = int(st.pid[: st.n].max()) + 1
@@ -150,10 +159,10 @@ class Simulation:
         if case.initial.relax_steps > 0:
             self._relax(case.initial.relax_steps, case.initial.relax_damping)
         self.budget = Budget()  # the books open at t = 0
-        self.e0 = st.totals()
+        self.e0 = self.totals()
         from .particles import build_points
 
-        self.points = build_points(case, self.info, self.domain)
+        self.points = build_points(case, self.info, self.domain, self.bodies)
         self.new_events: list = []  # point particles that deposited or escaped in the last step
 
     def _relax(self, steps: int, damping: float) -> None:
@@ -181,6 +190,8 @@ class Simulation:
         st.e[: st.n] = self.case.cv() * T_start
         be.temperature(st, st.e)
         be.rates(st, st.vel)
+        if self.bodies is not None:
+            self.bodies.reduce(st, self.par[P.P_GX: P.P_GX + 3])
         self.t = 0.0
         self.step = 0
         self.dt = self._next_dt()
@@ -215,6 +226,22 @@ class Simulation:
                 raise SimulationError(f"step {self.step}: non-finite {name} at particle id {int(st.pid[idx])} "
                                       f"(t = {self.t:.6g})")
         raise SimulationError(f"step {self.step}: non-finite values (t = {self.t:.6g})")
+
+    def totals(self) -> dict:
+        """The box's totals with the rigid bodies' momentum and kinetic energy."""
+        out = self.state.totals()
+        if self.bodies is not None:
+            ke = self.bodies.kinetic_energy()
+            out["momentum"] = out["momentum"] + self.bodies.momentum()
+            out["kinetic_energy"] += ke
+            out["total_energy"] += ke
+        return out
+
+    def _bodies_velocity(self, target=None, V=None, omega=None) -> None:
+        b = self.bodies
+        st = self.state
+        b.rigid_velocity(st, st.vel if target is None else target, b.V if V is None else V,
+                         b.omega if omega is None else omega)
 
     def _book_rates(self, dt_half: float) -> None:
         """Add half a step of the boundary fluxes of the current rates to the budget (the kicks
@@ -255,18 +282,41 @@ class Simulation:
             self._vel_pred = np.zeros((3, st.capacity))
             self._e_pred = np.zeros(st.capacity)
         dt = self.dt
+        bodies = self.bodies
+        g = self.par[P.P_GX: P.P_GX + 3]
         self._book_rates(0.5 * dt)
         be.kick(st, 0.5 * dt)
+        if bodies is not None:
+            if not self._relaxing:
+                bodies.kick(0.5 * dt, g)
+            self._bodies_velocity()
         be.drift(st, dt)
+        if bodies is not None:
+            if not self._relaxing:
+                bodies.drift(dt, self.domain)
+            bodies.place_children(st, self.domain)
         if self.domain.wall:
             self._check_wall()
         be.sort(st)
         be.density(st, update_h=True, iterations=num.h_iterations)
         be.buffer(st)
         be.predict(st, 0.5 * dt, self._vel_pred, self._e_pred)
+        if bodies is not None:
+            if self._relaxing:
+                self._bodies_velocity(self._vel_pred)
+            else:
+                Vp, Wp = bodies.predicted(0.5 * dt, g)
+                self._bodies_velocity(self._vel_pred, Vp, Wp)
         be.temperature(st, self._e_pred)
         be.rates(st, self._vel_pred)
+        if bodies is not None:
+            bodies.reduce(st, g)
         be.kick(st, 0.5 * dt)
+        if bodies is not None:
+            if not self._relaxing:
+                bodies.kick(0.5 * dt, g)
+                bodies.contacts(self.domain, self.info["dx"])
+            self._bodies_velocity()
         self._book_rates(0.5 * dt)
         be.temperature(st, st.e)
         self._check_finite()
@@ -300,7 +350,7 @@ class Simulation:
     # ------------------------------------------------------------------------------
     def record(self) -> dict:
         """Totals of the box and the budget so far (one row of /totals)."""
-        out = self.state.totals()
+        out = self.totals()
         out["n_particles"] = self.state.n
         out.update(self.budget.as_dict())
         return out
@@ -308,7 +358,7 @@ class Simulation:
     def closure(self) -> dict:
         """Mass and energy closure of the budget (MODEL.md §4) since t = 0."""
         b = self.budget
-        now = self.state.totals()
+        now = self.totals()
         m0 = self.e0["mass"]
         mass_err = (now["mass"] + b.mass_out - b.mass_in - m0) / m0
         booked = b.wall_heat + b.wall_work + b.top_work + b.body_work - b.energy_out + b.energy_in

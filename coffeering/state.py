@@ -12,12 +12,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .physics.params import KIND_BUFFER, KIND_FLUID  # noqa: E402,F401  (particle kinds)
+from .physics.params import KIND_BUFFER, KIND_FLUID, KIND_RIGID  # noqa: E402,F401  (particle kinds)
 
 #: arrays carried from step to step (and reordered with the particles).  rho, u and dudt are
 #: not: the density pass, the state update and the rates pass rewrite them after every sort
 #: before anything reads them.  T is (the builder's T sets the initial thermal energy).
-PERSISTENT = ("pos", "vel", "e", "T", "h", "m", "kind", "pid", "acc", "dedt")
+PERSISTENT = ("pos", "vel", "e", "T", "h", "m", "kind", "pid", "acc", "dedt", "body", "ref")
 #: arrays of the last evaluation (compacted with the particles when some leave the box)
 WORK = ("rho", "u", "dudt", "rho_lr", "drho_dh", "zeta", "chi", "S", "C", "grad_rho", "lap_rho", "q_wall", "p_wall",
         "p_top")
@@ -51,6 +51,8 @@ class State:
     p_wall: np.ndarray = field(default=None)  # per particle: short-range work of the wall images
     p_top: np.ndarray = field(default=None)  # per particle: work and conduction of the open top's images
     pairs: np.ndarray = field(default=None)
+    body: np.ndarray = field(default=None)  # rigid body of a child particle (-1: not a child)
+    ref: np.ndarray = field(default=None)  # (3, N) a child's offset from its body's centre in the body frame
     n: int = 0
 
     @classmethod
@@ -82,6 +84,8 @@ class State:
     def allocate_work(self) -> None:
         n = self.pos.shape[1]
         self.acc = np.zeros((3, n)) if self.acc is None else self.acc
+        self.body = np.full(n, -1, np.int64) if self.body is None else self.body
+        self.ref = np.zeros((3, n)) if self.ref is None else self.ref
         self.dudt = np.zeros(n) if self.dudt is None else self.dudt
         self.e = np.zeros(n) if self.e is None else self.e
         self.dedt = np.zeros(n) if self.dedt is None else self.dedt
@@ -164,13 +168,15 @@ class State:
         """Mass, momentum and energy of the box (buffer particles above an open top are outside)."""
         n = self.n
         box = self.kind[:n] != KIND_BUFFER
+        fluid = self.kind[:n] == KIND_FLUID  # the kinetic energy of rigid children is their body's
         m = self.m[:n][box]
-        v = self.vel[:, :n][:, box]
-        ke = 0.5 * float(np.sum(m * np.sum(v * v, axis=0)))
+        mf = self.m[:n][fluid]
+        v = self.vel[:, :n][:, fluid]
+        ke = 0.5 * float(np.sum(mf * np.sum(v * v, axis=0)))
         ie = float(np.sum(m * self.u[:n][box]))
         return {
             "mass": float(m.sum()),
-            "momentum": (v * m).sum(axis=1),
+            "momentum": (v * mf).sum(axis=1),
             "kinetic_energy": ke,
             "internal_energy": ie,
             "total_energy": ke + ie,

@@ -135,3 +135,29 @@ def build_drop(case) -> Built:
     v_vap = Lb**dim - unit_ball * R**dim
     return _finish(case, liquid, vapour, m, dens, domain, sv, v_vap,
                    {"centre": centre.tolist(), "diameter": c.diameter})
+
+
+@register_case("periodic_box")
+def build_periodic_box(case) -> Built:
+    """A periodic box of one fluid on a square/cubic lattice at initial.rho_liquid (any
+    temperature: above T_c it is a single-phase gas)."""
+    c = case.case
+    dim = case.dim
+    rho = float(case.initial.rho_liquid) if case.initial.rho_liquid != "binodal" else None
+    if rho is None:
+        raise ConfigError("initial.rho_liquid: give a number for a periodic box")
+    counts = [max(2, round(L / c.dx)) for L in c.box]
+    box = np.array([k * c.dx for k in counts], float)
+    domain = Domain.periodic_box(box, dim)
+    pts = lattice_points(np.zeros(dim), box, counts)
+    m = particle_mass(case, rho)
+    eps = case.numerics.smoothing_factor
+    vel = None
+    if case.initial.velocity is not None:
+        vel = np.tile(np.asarray(case.initial.velocity, float)[:dim], (len(pts), 1))
+    state = State.from_arrays(pts, m=m, rho=rho, T=case.initial.temperature, h=eps * c.dx, vel=vel)
+    info = {"n_particles": int(len(pts)), "n_liquid": int(len(pts)), "n_vapour": 0, "mass": m, "dx": c.dx,
+            # one phase: the transport blend sits at its liquid end (set eta/kappa of both phases alike)
+            "rho_l": rho, "rho_v": rho, "T": case.initial.temperature, "rho_l_binodal": rho, "rho_v_binodal": 0.0,
+            "box": [float(x) for x in box]}
+    return Built(state=state, domain=domain, info=info)

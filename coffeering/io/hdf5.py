@@ -14,6 +14,9 @@ Layout of ``run.h5`` (every array in the dimensionless units of MODEL.md §2)::
                            wall_work, top_work, body_work (cumulative since t = 0)
     /snapshots/NNNNNN/points/   with point particles: position (Np, d), velocity (Np, d), state
                            (0 suspended, 1 deposited, 2 escaped), id
+    /snapshots/NNNNNN/bodies/   with rigid bodies: centre (B, d), velocity (B, d), orientation
+                           (2D: angle (B, 1); 3D: rotation matrix (B, 3, 3)), angular_velocity
+                           (2D (B, 1), 3D (B, 3)), force (B, d) of the fluid, radius, on_wall
     /deposits/, /escapes/  point particles as they deposit on the wall / escape through the top,
                            appended (and flushed) when it happens: id, time, position (d)
     /droplet/              cases with a wall, one row per totals record (measure.py): time,
@@ -92,7 +95,8 @@ class RunWriter:
         self.f.flush()
 
     # ------------------------------------------------------------------------------
-    def snapshot(self, state, time: float, step: int, pressure: np.ndarray | None = None, points=None) -> None:
+    def snapshot(self, state, time: float, step: int, pressure: np.ndarray | None = None, points=None,
+                 bodies=None) -> None:
         n = state.n
         order = np.argsort(state.pid[:n], kind="stable")
         name = f"{len(self._snap_meta):06d}"
@@ -112,6 +116,16 @@ class RunWriter:
             pg.create_dataset("velocity", data=np.ascontiguousarray(points.vel[: self.dim].T))
             pg.create_dataset("state", data=points.state)
             pg.create_dataset("id", data=points.pid)
+        if bodies is not None:
+            bg = g.create_group("bodies")
+            d = self.dim
+            bg.create_dataset("centre", data=np.ascontiguousarray(bodies.X[:d].T))
+            bg.create_dataset("velocity", data=np.ascontiguousarray(bodies.V[:d].T))
+            bg.create_dataset("orientation", data=bodies.orientation())
+            bg.create_dataset("angular_velocity", data=bodies.omega[2:3].T.copy() if d == 2 else bodies.omega.T.copy())
+            bg.create_dataset("force", data=np.ascontiguousarray(bodies.force[:d].T))
+            bg.create_dataset("radius", data=bodies.radius)
+            bg.create_dataset("on_wall", data=bodies.on_wall)
         self._snap_meta.append((name, time, n))
         self.f.flush()
         if self.xdmf:

@@ -50,4 +50,5 @@ IMG_WALL = 1
 #: particle kinds (state.kind): the fluid of the box; buffer particles above the open top, whose
 #: state is the fluid's at the plane (zero normal gradient) and which are outside the box
 KIND_FLUID = 0
+KIND_RIGID = 1  # a child particle of a rigid body (coffeering.rigid)
 KIND_BUFFER = 2

@@ -33,3 +33,4 @@ def run_validation(name: str, quick: bool, out: Path) -> dict:
 
 from . import fluid  # noqa: E402,F401  (registers coexistence, conservation and drop_stability)
 from . import wall  # noqa: E402,F401  (registers contact_angle, sessile_evaporation and droplet_flow)
+from . import particles  # noqa: E402,F401  (registers flow_past_sphere)

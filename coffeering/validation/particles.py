@@ -1,0 +1,126 @@
+"""Suspended-particle validations: the drag on a fixed sphere (3D) and disc (2D) in a periodic
+array at Re = 1 (MODEL.md §8, case 1)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..config import Case
+from ..sim import Simulation
+from . import register
+from .fluid import _figure
+
+D_P, RHO_F, V_INF, RE = 2.5, 1.0, 0.2, 1.0
+ETA = RHO_F * V_INF * D_P / RE  # 0.5
+
+
+def hasimoto_factor(c: float, dim: int) -> float:
+    """Drag of a periodic (simple cubic / square) array over the isolated body's Stokes drag.
+
+    3D: Hasimoto (1959), F = 6 pi mu a U / (1 - 1.7601 c^(1/3) + c - 1.5593 c^2) with c the volume
+    fraction.  2D: Hasimoto (1959) for a square array of cylinders, F = 4 pi mu U /
+    (-ln(c)/2 - 0.738 + c - 0.887 c^2) per unit length (this is the whole drag: an isolated
+    cylinder has none in Stokes flow); returned as that drag over 4 pi mu U."""
+    if dim == 3:
+        return 1.0 / (1.0 - 1.7601 * c ** (1.0 / 3.0) + c - 1.5593 * c * c)
+    return 1.0 / (-0.5 * math.log(c) - 0.738 + c - 0.887 * c * c)
+
+
+def reference_cd(U: float, L: float, dim: int) -> dict:
+    """C_d of the periodic array at mean velocity U (Re = rho U D / mu)."""
+    re = RHO_F * U * D_P / ETA
+    if dim == 3:
+        c = (math.pi / 6.0) * D_P**3 / L**3
+        stokes = 24.0 / re  # C_d of an isolated sphere in Stokes flow: F = 3 pi mu D U
+        oseen = stokes * (1.0 + 3.0 / 16.0 * re)
+        k = hasimoto_factor(c, 3)
+        return {"re": re, "c": c, "stokes": stokes, "oseen": oseen, "hasimoto": k, "reference": oseen * k}
+    c = math.pi * (0.5 * D_P) ** 2 / L**2
+    F = 4.0 * math.pi * ETA * U * hasimoto_factor(c, 2)  # per unit length
+    cd = F / (0.5 * RHO_F * U * U * D_P)
+    return {"re": re, "c": c, "hasimoto": hasimoto_factor(c, 2), "reference": cd}
+
+
+def flow_case(dim: int, dx: float, L: float, g: float) -> Case:
+    """A periodic box of a single-phase, weakly compressible vdW gas at rho = 1 (T far above its
+    critical point, isothermal, sound speed ~1.4 = 7 v_inf), mu = 0.5, driven by a uniform
+    acceleration g along x past a fixed body of diameter 2.5 at the centre."""
+    return Case.model_validate({
+        "name": f"flow_past_{'sphere' if dim == 3 else 'disc'}",
+        "dim": dim,
+        "case": {"kind": "periodic_box", "dx": dx, "box": [L] * dim},
+        "fluid": {"alpha": 1e-3, "beta": 0.01, "kbar": 2.0, "eta_liquid": ETA, "eta_vapour": ETA,
+                  "kappa_liquid": 1.0, "kappa_vapour": 1.0},
+        "initial": {"temperature": 1.0, "rho_liquid": RHO_F, "relax_steps": 0, "velocity": [V_INF] + [0.0] * (dim - 1)},
+        "thermal": {"isothermal": True},
+        "body": {"acceleration": [g] + [0.0] * (dim - 1)},
+        "particles": {"rigid": [{"count": 1, "diameter": D_P, "fixed": True, "positions": [[0.5 * L] * dim]}]},
+    })
+
+
+def run_flow(dim: int, dx: float, L: float, t_end: float) -> dict:
+    # the driving acceleration that balances the periodic-array drag at U = v_inf: F = g M_fluid
+    ref0 = reference_cd(V_INF, L, dim)
+    area = math.pi / 8.0 * D_P**2 if dim == 3 else 0.5 * D_P
+    F0 = ref0["reference"] * area * RHO_F * V_INF**2
+    vol_body = math.pi / 6 * D_P**3 if dim == 3 else math.pi / 4 * D_P**2
+    g = F0 / (RHO_F * (L**dim - vol_body))
+    sim = Simulation(flow_case(dim, dx, L, g))
+    st = sim.state
+    t, cd, U = [], [], []
+    area_cd = area
+    while sim.t < t_end:
+        sim.run(steps=20)
+        n = st.n
+        fl = st.kind[:n] == 0
+        u = float(np.sum(st.m[:n][fl] * st.vel[0, :n][fl]) / np.sum(st.m[:n][fl]))
+        F = float(sim.bodies.force[0, 0])
+        t.append(sim.t)
+        U.append(u)
+        cd.append(F / (area_cd * RHO_F * u * u) if u > 0 else float("nan"))
+    k = max(1, len(t) // 5)
+    U_end = float(np.mean(U[-k:]))
+    cd_end = float(np.mean(cd[-k:]))
+    ref = reference_cd(U_end, L, dim)
+    return {"dim": dim, "dx": dx, "L": L, "g": g, "time": t, "U": U, "cd": cd, "U_end": U_end, "cd_end": cd_end,
+            "reference": ref, "error": cd_end / ref["reference"] - 1.0, "n_particles": int(st.n),
+            "cd_spread_last_fifth": float(np.std(cd[-k:]))}
+
+
+@register("flow_past_sphere")
+def flow_past_sphere(quick: bool, out: Path) -> dict:
+    """Drag of a fixed disc (2D) and sphere (3D) at Re = 1 (D_p = 2.5, rho_f = 1, v_inf = 0.2),
+    against Hasimoto's (1959) periodic-array drag (with Oseen's inertia factor in 3D)."""
+    if quick:
+        runs = [run_flow(2, 0.25, 10.0, 20.0), run_flow(3, 0.5, 10.0, 10.0)]
+    else:
+        runs = [run_flow(2, 0.125, 10.0, 30.0), run_flow(3, 0.25, 10.0, 20.0)]
+    plt = _figure()
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    for r in runs:
+        line, = ax.plot(r["time"], r["cd"], label=f"{r['dim']}D, dx = {r['dx']:g}")
+        ax.axhline(r["reference"]["reference"], color=line.get_color(), ls="--", lw=0.8)
+    ax.set_xlabel("t")
+    ax.set_ylabel("C_d")
+    ax.set_ylim(0, 3 * max(r["reference"]["reference"] for r in runs))
+    ax.legend(fontsize=8)
+    ax.set_title("fixed body at Re = 1 (dashed: periodic-array reference)")
+    fig.tight_layout()
+    fig.savefig(out / "flow_past_sphere.png", dpi=120)
+    plt.close(fig)
+    passed = all(abs(r["error"]) <= 0.05 for r in runs)
+    return {
+        "passed": bool(passed),
+        "metrics": {f"{r['dim']}d": {k: r[k] for k in ("cd_end", "U_end", "error", "dx", "n_particles",
+                                                        "cd_spread_last_fifth")} | {"reference": r["reference"]}
+                    for r in runs},
+        "reference": "Hasimoto (1959) periodic-array drag; x (1 + 3 Re/16) (Oseen) for the sphere",
+        "tolerance": "5 %",
+        "table": {f"C_d {r['dim']}D": {"value": r["cd_end"], "reference": r["reference"]["reference"],
+                                       "tolerance": "5 %"} for r in runs},
+        "figure": "flow_past_sphere.png",
+        "series": runs,
+    }

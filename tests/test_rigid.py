@@ -1,0 +1,111 @@
+"""Rigid bodies: exact momentum exchange, the rigid motion, contacts, fixed bodies, output."""
+
+import numpy as np
+import pytest
+
+from coffeering.config import Case
+from coffeering.sim import Simulation
+
+
+def drop_with_bodies(bodies, **over):
+    data = {"dim": 2, "case": {"kind": "drop", "dx": 0.25, "diameter": 8.0, "box_factor": 7.5},
+            "initial": {"rho_liquid": "binodal", "relax_steps": 100}, "body": {"gravity": 0.0},
+            "particles": {"rigid": bodies}}
+    data.update(over)
+    return Case.model_validate(data)
+
+
+def test_momentum_is_exchanged_exactly_between_fluid_and_bodies():
+    """A periodic box without a wall: two free bodies thrown through the drop; the total momentum
+    of fluid and bodies is conserved to round-off while each changes by orders of magnitude more."""
+    sim = Simulation(drop_with_bodies([{"count": 2, "diameter": 2.0, "positions": [[30.0, 30.5], [33.0, 30.0]]}]))
+    b = sim.bodies
+    b.V[:, 0] = (2.0, 0.5, 0.0)
+    b.omega[2, 1] = 3.0
+    sim._bodies_velocity()
+    p0 = sim.totals()["momentum"].copy()
+    scale = sim.state.momentum_scale() + float(np.sum(b.mass * np.linalg.norm(b.V, axis=0)))
+    body0 = b.momentum().copy()
+    worst = 0.0
+    for _ in range(4):
+        sim.run(steps=50)
+        worst = max(worst, float(np.abs(sim.totals()["momentum"] - p0).max()))
+    assert np.abs(b.momentum() - body0).max() > 1e-3 * scale  # the bodies did exchange momentum
+    assert worst < 1e-10 * scale
+
+
+def test_children_move_rigidly():
+    sim = Simulation(drop_with_bodies([{"count": 1, "diameter": 2.0, "positions": [[30.0, 30.0]]}]))
+    b = sim.bodies
+    b.omega[2, 0] = 2.0
+    sim._bodies_velocity()
+    sim.run(steps=40)
+    st = sim.state
+    kids = np.flatnonzero(st.body[: st.n] == 0)
+    r = st.pos[:2, kids] - b.X[:2, [0]]
+    # children keep their distance from the centre and move as V + omega x r
+    np.testing.assert_allclose(np.linalg.norm(r, axis=0), np.linalg.norm(st.ref[:2, kids], axis=0), atol=1e-12)
+    v = b.V[:2, [0]] + b.omega[2, 0] * np.array([-r[1], r[0]])
+    np.testing.assert_allclose(st.vel[:2, kids], v, atol=1e-12)
+
+
+def test_bodies_do_not_overlap():
+    sim = Simulation(drop_with_bodies([{"count": 2, "diameter": 2.0, "positions": [[28.5, 30.0], [31.5, 30.0]]}]))
+    b = sim.bodies
+    b.V[0] = (20.0, -20.0)  # head on, fast
+    sim._bodies_velocity()
+    closest = np.inf
+    for _ in range(60):
+        sim.run(steps=5)
+        closest = min(closest, float(np.linalg.norm(b.X[:, 1] - b.X[:, 0])))
+    assert closest >= 2.0  # the sum of the radii
+
+
+def test_body_reaching_the_wall_stays():
+    """The contact rule: a body whose surface comes within dx of the wall is stopped there and
+    never moves again, whatever the fluid does (a body pushed at the wall through the liquid
+    meets a lubrication film first; in a 2D drop at -5 it bounced back at a gap of 0.31)."""
+    from coffeering.validation.wall import sessile_case
+
+    case = sessile_case(0.5, 8.0, 0.0, 1.0, isothermal=True, relax_steps=50)
+    data = case.model_dump()
+    data["particles"]["rigid"] = [{"count": 1, "diameter": 1.0, "positions": [[30.0, 0.95]]}]
+    sim = Simulation(Case.model_validate(data))
+    b = sim.bodies
+    assert not b.on_wall[0]  # placed with its surface 0.45 above the wall: within dx = 0.5
+    b.V[:, 0] = (3.0, -5.0, 0.0)
+    sim._bodies_velocity()
+    sim.advance()
+    assert b.on_wall[0] and np.all(b.V[:, 0] == 0)
+    x = b.X.copy()
+    sim.run(steps=50)
+    np.testing.assert_array_equal(b.X, x)
+    assert b.X[1, 0] - b.radius[0] >= 0.0
+
+
+def test_fixed_body_feels_the_flow(tmp_path):
+    import h5py
+
+    from coffeering.runner import run_case
+    from coffeering.validation.particles import flow_case
+
+    case = flow_case(2, 0.5, 10.0, 0.01)
+    data = case.model_dump()
+    data["run"] = {"steps": 60, "t_end": None}
+    data["output"]["every_steps"] = 30
+    out = tmp_path / "f.h5"
+    run_case(Case.model_validate(data), out, progress=False)
+    with h5py.File(out, "r") as f:
+        g = f["snapshots"][sorted(f["snapshots"])[-1]]["bodies"]
+        assert np.allclose(g["centre"][()], 5.0)  # did not move
+        assert g["force"][0, 0] > 0  # dragged downstream
+        assert g["orientation"].shape == (1, 1)
+
+
+def test_rigid_config_errors():
+    from coffeering.errors import ConfigError
+
+    with pytest.raises(Exception, match="positions"):
+        drop_with_bodies([{"count": 2, "diameter": 2.0, "positions": [[30.0, 30.0]]}])
+    with pytest.raises(ConfigError, match="placed in a drop on a wall"):
+        Simulation(drop_with_bodies([{"count": 1, "diameter": 2.0}]))
