@@ -1,0 +1,39 @@
+# The study's 3D deposition case at superheat 0.3 (MODEL.md §6): a drop of D = 8 (a hemisphere)
+# on a hydrophilic wall 0.3 hotter than the liquid at T_l = 0.6, vapour at 0.008 rho_l, a 7.5 D box
+# with an open top; 8000 point particles of diameter 0.25 and 14 rigid particles (7 of diameter
+# 1, 7 of 0.5) of polystyrene, placed at random inside the drop.  ~130,000 particles at dx = 0.25:
+# a GPU case (issue 5); on a CPU use it to check a setup (--steps 10).
+# The cohesive range is the study's adaptive H = 2 h (with the fixed one a drop does not evaporate at
+# superheat 0.1; README, "Evaporation in this model").
+name: superheat_0.3
+dim: 3
+case:
+  kind: droplet_on_wall
+  dx: 0.25
+  diameter: 8.0
+  box_factor: 7.5
+  height_factor: 7.5
+  initial_contact_angle: 180   # a whole sphere resting on the wall (MODEL.md §6): 8000 particles fit in it
+initial:
+  temperature: 0.6
+  rho_liquid: 1.3875
+  vapour_density: {ratio: 0.008}
+  relax_steps: 500
+wall:
+  superheat: 0.3
+  wettability: hydrophilic
+numerics:
+  long_range: {mode: adaptive}
+particles:
+  points: {count: 8000, diameter: 0.25, seed: 0}
+  rigid:
+    - {count: 7, diameter: 1.0}
+    - {count: 7, diameter: 0.5}
+  seed: 0
+body:
+  gravity: standard
+run:
+  t_end: 20.0
+  stop_liquid_fraction: 0.05
+output:
+  every_time: 0.1
