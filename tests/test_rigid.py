@@ -91,15 +91,17 @@ def test_fixed_body_feels_the_flow(tmp_path):
 
     case = flow_case(2, 0.5, 10.0, 0.01)
     data = case.model_dump()
-    data["run"] = {"steps": 60, "t_end": None}
+    data["run"] = {"steps": 300, "t_end": None}
     data["output"]["every_steps"] = 30
     out = tmp_path / "f.h5"
     run_case(Case.model_validate(data), out, progress=False)
     with h5py.File(out, "r") as f:
-        g = f["snapshots"][sorted(f["snapshots"])[-1]]["bodies"]
+        names = sorted(f["snapshots"])
+        g = f["snapshots"][names[-1]]["bodies"]
         assert np.allclose(g["centre"][()], 5.0)  # did not move
-        assert g["force"][0, 0] > 0  # dragged downstream
         assert g["orientation"].shape == (1, 1)
+        fx = [f["snapshots"][k]["bodies"]["force"][0, 0] for k in names[len(names) // 2:]]
+        assert np.mean(fx) > 0  # dragged downstream (on average: the impulsive start rings)
 
 
 def test_rigid_config_errors():
@@ -109,3 +111,29 @@ def test_rigid_config_errors():
         drop_with_bodies([{"count": 2, "diameter": 2.0, "positions": [[30.0, 30.0]]}])
     with pytest.raises(ConfigError, match="placed in a drop on a wall"):
         Simulation(drop_with_bodies([{"count": 1, "diameter": 2.0}]))
+
+
+def test_shear_wave_decays_at_the_viscous_rate():
+    """v_x = A sin(k y) in a periodic box decays as exp(-nu k^2 t) (analytic), here within 10 %,
+    for the low-background-pressure fluid of the flow validation (with an ideal gas's p = rho c^2
+    the lattice's pressure noise halves the decay: see validation/particles.flow_case)."""
+    import math
+
+    from coffeering.validation.particles import flow_case
+
+    L = 10.0
+    data = flow_case(2, 0.5, L, 0.0).model_dump()
+    data["particles"]["rigid"] = []
+    data["initial"]["velocity"] = None
+    sim = Simulation(Case.model_validate(data))
+    st = sim.state
+    n = st.n
+    k = 2 * math.pi / L
+    st.vel[:, :n] = 0.0
+    st.vel[0, :n] = 0.02 * np.sin(k * st.pos[1, :n])
+    sim.backend.rates(st, st.vel)
+    amp0 = 2 * np.mean(st.vel[0, :n] * np.sin(k * st.pos[1, :n]))
+    sim.run(t_end=3.0)
+    amp = 2 * np.mean(st.vel[0, : st.n] * np.sin(k * st.pos[1, : st.n]))
+    nu = 0.5
+    assert amp / amp0 == pytest.approx(math.exp(-nu * k * k * sim.t), rel=0.1)

@@ -45,16 +45,26 @@ def reference_cd(U: float, L: float, dim: int) -> dict:
 
 
 def flow_case(dim: int, dx: float, L: float, g: float) -> Case:
-    """A periodic box of a single-phase, weakly compressible vdW gas at rho = 1 (T far above its
-    critical point, isothermal, sound speed ~1.4 = 7 v_inf), mu = 0.5, driven by a uniform
-    acceleration g along x past a fixed body of diameter 2.5 at the centre."""
+    """A periodic box of a weakly compressible vdW fluid at rho = 1 (isothermal, mu = 0.5), driven
+    by a uniform acceleration g along x past a fixed body of diameter 2.5 at the centre.
+
+    The fluid is tuned so that its pressure at rest nearly vanishes: p = rho k T / (1 - beta rho)
+    - alpha rho^2 with beta = 0.6, k T = 3.2, alpha = 0.98 k T / (1 - beta), and the cohesion on the
+    short-range kernel itself (fixed H = h), so p = 0.16 while c = 2.1 (about 10 v_inf).  With a
+    large background pressure (an ideal gas, p = rho c^2) the SPH pressure forces of a slightly
+    sheared lattice swamp the viscous stress, which is ~300 times smaller: a shear wave then decays
+    at a quarter to three quarters of its viscous rate (measured), and the drag on the body is 30 to
+    75 % low.  With this fluid a shear wave decays within 5-10 % of exp(-nu k^2 t) (dx = 0.5, 0.25)."""
+    kT = 3.2
     return Case.model_validate({
         "name": f"flow_past_{'sphere' if dim == 3 else 'disc'}",
         "dim": dim,
         "case": {"kind": "periodic_box", "dx": dx, "box": [L] * dim},
-        "fluid": {"alpha": 1e-3, "beta": 0.01, "kbar": 2.0, "eta_liquid": ETA, "eta_vapour": ETA,
+        "fluid": {"alpha": 0.98 * kT / 0.4, "beta": 0.6, "kbar": 2.0, "eta_liquid": ETA, "eta_vapour": ETA,
                   "kappa_liquid": 1.0, "kappa_vapour": 1.0},
-        "initial": {"temperature": 1.0, "rho_liquid": RHO_F, "relax_steps": 0, "velocity": [V_INF] + [0.0] * (dim - 1)},
+        "initial": {"temperature": kT / 2.0, "rho_liquid": RHO_F, "relax_steps": 0,
+                    "velocity": [V_INF] + [0.0] * (dim - 1)},
+        "numerics": {"long_range": {"mode": "fixed", "length": 1.8 * dx}},
         "thermal": {"isothermal": True},
         "body": {"acceleration": [g] + [0.0] * (dim - 1)},
         "particles": {"rigid": [{"count": 1, "diameter": D_P, "fixed": True, "positions": [[0.5 * L] * dim]}]},
