@@ -137,6 +137,7 @@ class Simulation:
                                       threads=self.threads if self.threads is not None else case.numerics.threads)
         st = self.state
         n = st.pos.shape[1]
+        self.backend.rigid = self.bodies is not None
         self._vel_pred = np.zeros((3, n))
         self._e_pred = np.zeros(n)
         # initial density, h and internal energy: the particles start at the initial temperature

@@ -329,10 +329,11 @@ def _state_update(n, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, updat
 
 
 @njit(parallel=True, cache=False)
-def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, drho_dh, zeta, chi_out, par, S, C, grad_rho, lap_rho, pairs, dim, lo,
-                   length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb, grad_h):
+def _gradient_pass(n, nchunk, pos, vel, vsolid, kind, h, m, rho, T, drho_dh, zeta, chi_out, par, S, C, grad_rho, lap_rho,
+                   pairs, dim, lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb, grad_h):
     """Strain rate (short range) -> short stress S = M/rho^2; with Korteweg, grad rho and
-    lap rho (long range) -> long stress C = M_H/rho^2.  Wall images carry -v_b (no slip)."""
+    lap rho (long range) -> long stress C = M_H/rho^2.  Wall images carry -v_b (no slip); a fluid
+    particle sees a rigid child b with the no-slip velocity vsolid_b (Adami et al. 2012)."""
     ncells = cell_start.shape[0] - 1
     per = n // nchunk + 1
     alpha = par[P.P_ALPHA]
@@ -385,9 +386,16 @@ def _gradient_pass(n, nchunk, pos, vel, h, m, rho, T, drho_dh, zeta, chi_out, pa
                         if r2 < sup * sup and r2 > 0.0:
                             r = math.sqrt(r2)
                             fr = phys.kernel_hyperbolic_dwdr(r, 0.5 * sup, dim) / r
-                            e = phys.velocity_gradient_pair(m[b] / rhoa, vs * vel[0, b] - vel[0, a],
-                                                            vs * vel[1, b] - vel[1, a],
-                                                            vs * vel[2, b] - vel[2, a], fr * dx, fr * dy, fr * dz)
+                            if kind[b] == P.KIND_RIGID and kind[a] != P.KIND_RIGID:
+                                vbx = vsolid[0, b]
+                                vby = vsolid[1, b]
+                                vbz = vsolid[2, b]
+                            else:
+                                vbx = vel[0, b]
+                                vby = vel[1, b]
+                                vbz = vel[2, b]
+                            e = phys.velocity_gradient_pair(m[b] / rhoa, vs * vbx - vel[0, a], vs * vby - vel[1, a],
+                                                            vs * vbz - vel[2, a], fr * dx, fr * dy, fr * dz)
                             e0_ += e[0]
                             e1_ += e[1]
                             e2_ += e[2]
@@ -801,6 +809,53 @@ def _points_update(npts, ppos, pvel, pstate, pevent_t, u, rho_f, mu_f, d_p, rho_
             pevent_t[p] = t0 + frac * dt
 
 
+@njit(parallel=True, cache=False)
+def _solid_velocity(n, nchunk, pos, vel, vsolid, kind, h, m, rho, dim, lo, length, periodic, csize, ncell, cell_start,
+                    hmax, hmax_all):
+    """No-slip velocity of the rigid children as the fluid sees them (Adami, Hu & Adams 2012):
+    vsolid_c = 2 v_c - v~_c, with v~_c the Shepard average of the fluid's velocity around child c,
+    so the velocity the fluid's strain sees vanishes relative to the body at its surface, not half
+    a kernel inside it.  Other particles: vsolid = v."""
+    ncells = cell_start.shape[0] - 1
+    per = n // nchunk + 1
+    for ch in prange(nchunk):
+        axt, axg, nax_, cbuf = _search_buffers(ncells)
+        a0 = ch * per
+        a1 = min(n, a0 + per)
+        for a in range(a0, a1):
+            for d in range(3):
+                vsolid[d, a] = vel[d, a]
+            if kind[a] != P.KIND_RIGID:
+                continue
+            xa = pos[0, a]
+            ya = pos[1, a]
+            za = pos[2, a]
+            ha = h[a]
+            nc = _stencil(xa, ya, za, ha, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, hmax_all, lo, length, periodic,
+                          csize, ncell, cell_start, hmax, axt, axg, nax_, cbuf)
+            sw = 0.0
+            s0 = 0.0
+            s1 = 0.0
+            s2 = 0.0
+            for ic in range(nc):
+                cell = cbuf[ic]
+                for b in range(cell_start[cell], cell_start[cell + 1]):
+                    if kind[b] != P.KIND_FLUID:
+                        continue
+                    dx, dy, dz, r2 = _separation(xa, ya, za, pos, b, length, periodic)
+                    sup = ha + h[b]
+                    if r2 < sup * sup:
+                        w = m[b] / rho[b] * phys.kernel_hyperbolic_w(math.sqrt(r2), 0.5 * sup, dim)
+                        sw += w
+                        s0 += w * vel[0, b]
+                        s1 += w * vel[1, b]
+                        s2 += w * vel[2, b]
+            if sw > 0.0:
+                vsolid[0, a] = 2.0 * vel[0, a] - s0 / sw
+                vsolid[1, a] = 2.0 * vel[1, a] - s1 / sw
+                vsolid[2, a] = 2.0 * vel[2, a] - s2 / sw
+
+
 @njit(parallel=True, cache=True)
 def _freeze_buffer(n, kind, acc, dedt, q_wall, p_wall, p_top, kbuf):
     for a in prange(n):
@@ -902,6 +957,8 @@ class CPUBackend:
         self.conduction = not (self.par[P.P_ISOTHERMAL] > 0.5)
         self.grad_h = bool(self.par[P.P_GRAD_H] > 0.5 and int(self.par[P.P_LR_MODE]) == P.LR_ADAPTIVE)
         self.open_top = bool(self.par[P.P_TOP] > 0.5)
+        #: rigid children present: the fluid's strain sees them with the no-slip velocity (set by the sim)
+        self.rigid = False
         self.lb = np.array(long_bound(int(self.par[P.P_LR_MODE]), self.par[P.P_LR_FACTOR], self.par[P.P_LR_LENGTH]))
         self.stage_seconds: dict[str, float] = {}
         self.pair_counts: dict[str, int] = {}
@@ -1002,7 +1059,13 @@ class CPUBackend:
         csize, ncell, cell_start, hmax = self._grid
         hmax_all = self._refresh_hmax(state)
         t0 = time.perf_counter()
-        _gradient_pass(n, _chunks(n), state.pos, vel, state.h, state.m, state.rho, state.T, state.drho_dh, state.zeta,
+        vsolid = vel
+        if self.rigid:
+            vsolid = np.empty_like(vel)
+            _solid_velocity(n, _chunks(n), state.pos, vel, vsolid, state.kind, state.h, state.m, state.rho, self.dim,
+                            self.lo, self.length, self.periodic, csize, ncell, cell_start, hmax, hmax_all)
+        _gradient_pass(n, _chunks(n), state.pos, vel, vsolid, state.kind, state.h, state.m, state.rho, state.T,
+                       state.drho_dh, state.zeta,
                        state.chi, self.par, state.S, state.C, state.grad_rho, state.lap_rho, state.pairs, self.dim, self.lo,
                        self.length, self.periodic, csize, ncell, cell_start, hmax, hmax_all, self.korteweg, self.lb,
                        self.grad_h)
