@@ -856,6 +856,61 @@ def _solid_velocity(n, nchunk, pos, vel, vsolid, kind, h, m, rho, dim, lo, lengt
                 vsolid[2, a] = 2.0 * vel[2, a] - s2 / sw
 
 
+@njit(parallel=True, cache=False)
+def _solid_stress(n, nchunk, pos, kind, h, m, rho, S, dim, lo, length, periodic, csize, ncell, cell_start, hmax,
+                  hmax_all):
+    """The stress a rigid child carries in the pair terms: the Shepard average of the fluid's
+    stress S = M/rho^2 around it (Adami, Hu & Adams 2012 extrapolate the pressure into the solid
+    likewise).  A rigid body's own strain is zero, so with its own stress its interior would carry
+    no shear: the body would act as a traction-free surface to the fluid's shear and the drag would
+    be far too low (2D disc at Re = 1: -30 %).  Children with no fluid in reach keep their own."""
+    ncells = cell_start.shape[0] - 1
+    per = n // nchunk + 1
+    for ch in prange(nchunk):
+        axt, axg, nax_, cbuf = _search_buffers(ncells)
+        a0 = ch * per
+        a1 = min(n, a0 + per)
+        for a in range(a0, a1):
+            if kind[a] != P.KIND_RIGID:
+                continue
+            xa = pos[0, a]
+            ya = pos[1, a]
+            za = pos[2, a]
+            ha = h[a]
+            nc = _stencil(xa, ya, za, ha, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, hmax_all, lo, length, periodic,
+                          csize, ncell, cell_start, hmax, axt, axg, nax_, cbuf)
+            sw = 0.0
+            acc0 = 0.0
+            acc1 = 0.0
+            acc2 = 0.0
+            acc3 = 0.0
+            acc4 = 0.0
+            acc5 = 0.0
+            for ic in range(nc):
+                cell = cbuf[ic]
+                for b in range(cell_start[cell], cell_start[cell + 1]):
+                    if kind[b] != P.KIND_FLUID:
+                        continue
+                    dx, dy, dz, r2 = _separation(xa, ya, za, pos, b, length, periodic)
+                    sup = ha + h[b]
+                    if r2 < sup * sup:
+                        w = m[b] / rho[b] * phys.kernel_hyperbolic_w(math.sqrt(r2), 0.5 * sup, dim)
+                        sw += w
+                        acc0 += w * S[0, b]
+                        acc1 += w * S[1, b]
+                        acc2 += w * S[2, b]
+                        acc3 += w * S[3, b]
+                        acc4 += w * S[4, b]
+                        acc5 += w * S[5, b]
+            if sw > 0.0:
+                S[0, a] = acc0 / sw
+                S[1, a] = acc1 / sw
+                S[2, a] = acc2 / sw
+                S[3, a] = acc3 / sw
+                S[4, a] = acc4 / sw
+                S[5, a] = acc5 / sw
+
+
 @njit(parallel=True, cache=True)
 def _freeze_buffer(n, kind, acc, dedt, q_wall, p_wall, p_top, kbuf):
     for a in prange(n):
@@ -1070,6 +1125,9 @@ class CPUBackend:
                        self.length, self.periodic, csize, ncell, cell_start, hmax, hmax_all, self.korteweg, self.lb,
                        self.grad_h)
         self._count("gradients", state.pairs, n)
+        if self.rigid:
+            _solid_stress(n, _chunks(n), state.pos, state.kind, state.h, state.m, state.rho, state.S, self.dim, self.lo,
+                          self.length, self.periodic, csize, ncell, cell_start, hmax, hmax_all)
         self._tick("gradients", t0)
         t0 = time.perf_counter()
         _rates_pass(n, _chunks(n), state.pos, vel, state.h, state.m, state.kind, state.rho, state.T, state.chi, self.par, state.S,

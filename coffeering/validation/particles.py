@@ -80,24 +80,30 @@ def run_flow(dim: int, dx: float, L: float, t_end: float) -> dict:
     g = F0 / (RHO_F * (L**dim - vol_body))
     sim = Simulation(flow_case(dim, dx, L, g))
     st = sim.state
-    t, cd, U = [], [], []
-    area_cd = area
+    t, cd, U, P = [], [], [], []
+    fl = st.kind[: st.n] == 0
+    M = float(np.sum(st.m[: st.n][fl]))
     while sim.t < t_end:
         sim.run(steps=20)
         n = st.n
-        fl = st.kind[:n] == 0
-        u = float(np.sum(st.m[:n][fl] * st.vel[0, :n][fl]) / np.sum(st.m[:n][fl]))
-        F = float(sim.bodies.force[0, 0])
+        p = float(np.sum(st.m[:n][fl] * st.vel[0, :n][fl]))
+        u = p / M
         t.append(sim.t)
         U.append(u)
-        cd.append(F / (area_cd * RHO_F * u * u) if u > 0 else float("nan"))
-    k = max(1, len(t) // 5)
+        P.append(p)
+        cd.append(float(sim.bodies.force[0, 0]) / (area * RHO_F * u * u) if u > 0 else float("nan"))
+    # the drag from the fluid's momentum balance over the last 40 % (exact, and free of the
+    # aliasing of sampling a force that rings with the sound waves): F = g M - dP/dt
+    k = max(2, (2 * len(t)) // 5)
+    t_w, P_w = np.array(t[-k:]), np.array(P[-k:])
+    dPdt = float(np.polyfit(t_w, P_w, 1)[0])
+    F_end = g * M - dPdt
     U_end = float(np.mean(U[-k:]))
-    cd_end = float(np.mean(cd[-k:]))
+    cd_end = F_end / (area * RHO_F * U_end * U_end)
     ref = reference_cd(U_end, L, dim)
     return {"dim": dim, "dx": dx, "L": L, "g": g, "time": t, "U": U, "cd": cd, "U_end": U_end, "cd_end": cd_end,
-            "reference": ref, "error": cd_end / ref["reference"] - 1.0, "n_particles": int(st.n),
-            "cd_spread_last_fifth": float(np.std(cd[-k:]))}
+            "drag_end": F_end, "reference": ref, "error": cd_end / ref["reference"] - 1.0, "n_particles": int(st.n),
+            "dUdt_end": dPdt / M}
 
 
 @register("flow_past_sphere")
@@ -125,7 +131,7 @@ def flow_past_sphere(quick: bool, out: Path) -> dict:
     return {
         "passed": bool(passed),
         "metrics": {f"{r['dim']}d": {k: r[k] for k in ("cd_end", "U_end", "error", "dx", "n_particles",
-                                                        "cd_spread_last_fifth")} | {"reference": r["reference"]}
+                                                        "drag_end", "dUdt_end")} | {"reference": r["reference"]}
                     for r in runs},
         "reference": "Hasimoto (1959) periodic-array drag; x (1 + 3 Re/16) (Oseen) for the sphere",
         "tolerance": "5 %",
