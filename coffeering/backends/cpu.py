@@ -546,8 +546,11 @@ def _rates_pass(n, nchunk, pos, vel, h, m, kind, rho, T, chi, par, S, C, acc, de
                             # the grad-h part (chi) of S_a is cohesive work: it changes -alpha rho~
                             # through dH/dt, not the thermal energy
                             gv = mb * chia * (vx * gx + vy * gy + vz * gz)
-                            de += f[3] - gv
-                            dc += gv
+                            if kind[a] != P.KIND_RIGID:
+                                # a rigid child is not compressed: the work on it goes to its body's
+                                # motion, its thermal energy changes by conduction alone
+                                de += f[3] - gv
+                                dc += gv
                             if img == P.IMG_WALL:
                                 pw += vxa * f[0] + vya * f[1] + vza * f[2] + f[3] - gv
                             elif outside:

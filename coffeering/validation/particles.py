@@ -140,3 +140,40 @@ def flow_past_sphere(quick: bool, out: Path) -> dict:
         "figure": "flow_past_sphere.png",
         "series": runs,
     }
+
+
+@register("deposition_pattern")
+def deposition_pattern(quick: bool, out: Path) -> dict:
+    """A 2D drop with both particle classes on a heated wall, run to the end of evaporation (or a
+    time limit): the radial deposit histogram and the deposit map (coffeering analyze's)."""
+    from ..analyze import analyze
+    from ..runner import run_case
+    from .wall import sessile_case
+
+    dT = 0.3 if quick else 0.2
+    case = sessile_case(0.5, 8.0, dT, "hydrophilic", vapour={"ratio": 0.008}, height_factor=3.0, box_factor=16.0,
+                        name="deposition_pattern")
+    data = case.model_dump()
+    data["numerics"]["long_range"]["mode"] = "adaptive"
+    data["particles"] = {"points": {"count": 60, "diameter": 0.25, "seed": 0},
+                         "rigid": [{"count": 2, "diameter": 1.5}, {"count": 2, "diameter": 1.0}], "seed": 0}
+    data["run"] = {"steps": None, "t_end": 0.6 if quick else 2.0, "stop_liquid_fraction": 0.05}
+    data["output"] = {**data["output"], "every_time": 0.05}
+    path = out / "deposition_pattern.h5"
+    summary = run_case(Case.model_validate(data), path, progress=False)
+    res = analyze([path], out / "deposition_pattern_analysis", bins=10, windows=4)
+    r = res["runs"][0]
+    c = r["counts"]
+    one_state = c["suspended"] + c["deposited"] + c["escaped"] == c["total"] == 60
+    return {
+        "passed": bool(one_state and r["histogram"]["counts"] is not None),
+        "metrics": {"counts": c, "ring": r["ring"], "mean_range": r["mean_range"],
+                    "initial_contact_radius": r["initial_contact_radius"], "time": summary["time"],
+                    "steps": summary["steps"], "figures": r["figures"]},
+        "reference": "every point particle in exactly one state; histogram and map written",
+        "tolerance": "exact counts",
+        "table": {"deposited": {"value": c["deposited"], "reference": 60, "tolerance": "reported"},
+                  "suspended + deposited + escaped": {"value": c["suspended"] + c["deposited"] + c["escaped"],
+                                                      "reference": 60, "tolerance": "exact"}},
+        "figure": "deposition_pattern_analysis/deposition_pattern_radial.png",
+    }
