@@ -612,13 +612,13 @@ def _rates_pass(n, nchunk, pos, vel, h, m, kind, rho, T, chi, par, S, C, acc, de
 
 
 @njit(parallel=True, cache=False)
-def _buffer_state(n, nchunk, pos, vel, h, m, kind, rho, T, e, acc, dedt, par, dim, lo, length, periodic, csize, ncell,
-                  cell_start, hmax, hmax_all, eps_k):
+def _buffer_state(n, nchunk, pos, vel, h, m, kind, rho, T, e, acc, dedt, fields, par, dim, lo, length, periodic, csize,
+                  ncell, cell_start, hmax, hmax_all, eps_k):
     """Open top (physics.boundary): every buffer particle takes the fluid's density, temperature
     and velocity at the plane below it (Shepard interpolation over the fluid particles around
-    the point of the plane under it, each with its pair's kernel: zero normal gradient), its h
-    from that density, and no rates of its own.  With a pressure outlet (P_TOP_PRESSURE > 0)
-    the density is instead the vapour density of that pressure at the interpolated temperature."""
+    the point of the plane under it: zero normal gradient), its h from that density, and no rates
+    of its own.  With a pressure outlet (P_TOP_PRESSURE > 0) the density is instead the vapour
+    density of that pressure at the interpolated temperature.  ``fields`` is (rho, T, v) stacked."""
     ncells = cell_start.shape[0] - 1
     per = n // nchunk + 1
     nax = int(par[P.P_NORMAL_AXIS])
@@ -627,6 +627,7 @@ def _buffer_state(n, nchunk, pos, vel, h, m, kind, rho, T, e, acc, dedt, par, di
     p_out = par[P.P_TOP_PRESSURE]
     for ch in prange(nchunk):
         axt, axg, nax_, cbuf = _search_buffers(ncells)
+        out = np.empty(5)
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
@@ -641,39 +642,17 @@ def _buffer_state(n, nchunk, pos, vel, h, m, kind, rho, T, e, acc, dedt, par, di
                 yq = top
             else:
                 zq = top
-            ha = h[a]
-            nc = _stencil(xq, yq, zq, ha, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, hmax_all, lo, length, periodic,
-                          csize, ncell, cell_start, hmax, axt, axg, nax_, cbuf)
-            sw = 0.0
-            sr = 0.0
-            sT = 0.0
-            s0 = 0.0
-            s1 = 0.0
-            s2 = 0.0
-            for ic in range(nc):
-                cell = cbuf[ic]
-                for b in range(cell_start[cell], cell_start[cell + 1]):
-                    if kind[b] == P.KIND_BUFFER:
-                        continue
-                    dx, dy, dz, r2 = _separation(xq, yq, zq, pos, b, length, periodic)
-                    sup = ha + h[b]
-                    if r2 < sup * sup:
-                        w = m[b] / rho[b] * phys.kernel_hyperbolic_w(math.sqrt(r2), 0.5 * sup, dim)
-                        sw += w
-                        sr += w * rho[b]
-                        sT += w * T[b]
-                        s0 += w * vel[0, b]
-                        s1 += w * vel[1, b]
-                        s2 += w * vel[2, b]
+            sw = _fluid_shepard(xq, yq, zq, h[a], fields, out, pos, h, m, rho, kind, dim, lo, length, periodic, csize,
+                                ncell, cell_start, hmax, hmax_all, axt, axg, nax_, cbuf)
             if sw > 0.0:
-                rho[a] = sr / sw
-                T[a] = sT / sw
+                rho[a] = out[0]
+                T[a] = out[1]
                 if p_out > 0.0:  # pressure outlet: the density that gives p_out at this temperature
                     rho[a] = phys.vdw_vapour_density(p_out, T[a], par[P.P_ALPHA], par[P.P_BETA], par[P.P_KBAR])
                 e[a] = cv * T[a]
-                vel[0, a] = s0 / sw
-                vel[1, a] = s1 / sw
-                vel[2, a] = s2 / sw
+                vel[0, a] = out[2]
+                vel[1, a] = out[3]
+                vel[2, a] = out[4]
                 h[a] = phys.smoothing_length_from_density(m[a], rho[a], eps_k, dim)
             for d in range(3):
                 acc[d, a] = 0.0
@@ -812,6 +791,36 @@ def _points_update(npts, ppos, pvel, pstate, pevent_t, u, rho_f, mu_f, d_p, rho_
             pevent_t[p] = t0 + frac * dt
 
 
+@njit(inline="always")
+def _fluid_shepard(xq, yq, zq, hq, F, out, pos, h, m, rho, kind, dim, lo, length, periodic, csize, ncell, cell_start,
+                   hmax, hmax_all, axt, axg, nax_, cbuf):
+    """Shepard average over the fluid particles around a point, each with its pair's kernel
+    W(r, (h_q + h_b)/2): out[k] = sum_b V_b W F[k, b] / sum_b V_b W (V_b = m_b/rho_b).  Returns
+    the weight sum (0: no fluid in reach, out untouched).  Used wherever the fluid's state is
+    carried somewhere else: to the buffer above the open top, into rigid bodies."""
+    nf = F.shape[0]
+    nc = _stencil(xq, yq, zq, hq, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, hmax_all, lo, length, periodic,
+                  csize, ncell, cell_start, hmax, axt, axg, nax_, cbuf)
+    sw = 0.0
+    acc = np.zeros(nf)
+    for ic in range(nc):
+        cell = cbuf[ic]
+        for b in range(cell_start[cell], cell_start[cell + 1]):
+            if kind[b] != P.KIND_FLUID:
+                continue
+            dx, dy, dz, r2 = _separation(xq, yq, zq, pos, b, length, periodic)
+            sup = hq + h[b]
+            if r2 < sup * sup:
+                w = m[b] / rho[b] * phys.kernel_hyperbolic_w(math.sqrt(r2), 0.5 * sup, dim)
+                sw += w
+                for k in range(nf):
+                    acc[k] += w * F[k, b]
+    if sw > 0.0:
+        for k in range(nf):
+            out[k] = acc[k] / sw
+    return sw
+
+
 @njit(parallel=True, cache=False)
 def _solid_velocity(n, nchunk, pos, vel, vsolid, kind, h, m, rho, dim, lo, length, periodic, csize, ncell, cell_start,
                     hmax, hmax_all):
@@ -823,6 +832,7 @@ def _solid_velocity(n, nchunk, pos, vel, vsolid, kind, h, m, rho, dim, lo, lengt
     per = n // nchunk + 1
     for ch in prange(nchunk):
         axt, axg, nax_, cbuf = _search_buffers(ncells)
+        out = np.empty(3)
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
@@ -830,33 +840,11 @@ def _solid_velocity(n, nchunk, pos, vel, vsolid, kind, h, m, rho, dim, lo, lengt
                 vsolid[d, a] = vel[d, a]
             if kind[a] != P.KIND_RIGID:
                 continue
-            xa = pos[0, a]
-            ya = pos[1, a]
-            za = pos[2, a]
-            ha = h[a]
-            nc = _stencil(xa, ya, za, ha, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, hmax_all, lo, length, periodic,
-                          csize, ncell, cell_start, hmax, axt, axg, nax_, cbuf)
-            sw = 0.0
-            s0 = 0.0
-            s1 = 0.0
-            s2 = 0.0
-            for ic in range(nc):
-                cell = cbuf[ic]
-                for b in range(cell_start[cell], cell_start[cell + 1]):
-                    if kind[b] != P.KIND_FLUID:
-                        continue
-                    dx, dy, dz, r2 = _separation(xa, ya, za, pos, b, length, periodic)
-                    sup = ha + h[b]
-                    if r2 < sup * sup:
-                        w = m[b] / rho[b] * phys.kernel_hyperbolic_w(math.sqrt(r2), 0.5 * sup, dim)
-                        sw += w
-                        s0 += w * vel[0, b]
-                        s1 += w * vel[1, b]
-                        s2 += w * vel[2, b]
+            sw = _fluid_shepard(pos[0, a], pos[1, a], pos[2, a], h[a], vel, out, pos, h, m, rho, kind, dim, lo, length,
+                                periodic, csize, ncell, cell_start, hmax, hmax_all, axt, axg, nax_, cbuf)
             if sw > 0.0:
-                vsolid[0, a] = 2.0 * vel[0, a] - s0 / sw
-                vsolid[1, a] = 2.0 * vel[1, a] - s1 / sw
-                vsolid[2, a] = 2.0 * vel[2, a] - s2 / sw
+                for d in range(3):
+                    vsolid[d, a] = 2.0 * vel[d, a] - out[d]
 
 
 @njit(parallel=True, cache=False)
@@ -866,52 +854,23 @@ def _solid_stress(n, nchunk, pos, kind, h, m, rho, S, dim, lo, length, periodic,
     stress S = M/rho^2 around it (Adami, Hu & Adams 2012 extrapolate the pressure into the solid
     likewise).  A rigid body's own strain is zero, so with its own stress its interior would carry
     no shear: the body would act as a traction-free surface to the fluid's shear and the drag would
-    be far too low (2D disc at Re = 1: -30 %).  Children with no fluid in reach keep their own."""
+    be far too low (2D disc at Re = 1: -30 %).  Children with no fluid in reach keep their own.
+    Only fluid entries of S are read and only children's written, so the chunks do not race."""
     ncells = cell_start.shape[0] - 1
     per = n // nchunk + 1
     for ch in prange(nchunk):
         axt, axg, nax_, cbuf = _search_buffers(ncells)
+        out = np.empty(6)
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
             if kind[a] != P.KIND_RIGID:
                 continue
-            xa = pos[0, a]
-            ya = pos[1, a]
-            za = pos[2, a]
-            ha = h[a]
-            nc = _stencil(xa, ya, za, ha, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, hmax_all, lo, length, periodic,
-                          csize, ncell, cell_start, hmax, axt, axg, nax_, cbuf)
-            sw = 0.0
-            acc0 = 0.0
-            acc1 = 0.0
-            acc2 = 0.0
-            acc3 = 0.0
-            acc4 = 0.0
-            acc5 = 0.0
-            for ic in range(nc):
-                cell = cbuf[ic]
-                for b in range(cell_start[cell], cell_start[cell + 1]):
-                    if kind[b] != P.KIND_FLUID:
-                        continue
-                    dx, dy, dz, r2 = _separation(xa, ya, za, pos, b, length, periodic)
-                    sup = ha + h[b]
-                    if r2 < sup * sup:
-                        w = m[b] / rho[b] * phys.kernel_hyperbolic_w(math.sqrt(r2), 0.5 * sup, dim)
-                        sw += w
-                        acc0 += w * S[0, b]
-                        acc1 += w * S[1, b]
-                        acc2 += w * S[2, b]
-                        acc3 += w * S[3, b]
-                        acc4 += w * S[4, b]
-                        acc5 += w * S[5, b]
+            sw = _fluid_shepard(pos[0, a], pos[1, a], pos[2, a], h[a], S, out, pos, h, m, rho, kind, dim, lo, length,
+                                periodic, csize, ncell, cell_start, hmax, hmax_all, axt, axg, nax_, cbuf)
             if sw > 0.0:
-                S[0, a] = acc0 / sw
-                S[1, a] = acc1 / sw
-                S[2, a] = acc2 / sw
-                S[3, a] = acc3 / sw
-                S[4, a] = acc4 / sw
-                S[5, a] = acc5 / sw
+                for k in range(6):
+                    S[k, a] = out[k]
 
 
 @njit(parallel=True, cache=True)
@@ -1149,9 +1108,10 @@ class CPUBackend:
         t0 = time.perf_counter()
         n = state.n
         csize, ncell, cell_start, hmax = self._grid
+        fields = np.vstack([state.rho[None, :n], state.T[None, :n], state.vel[:, :n]])
         _buffer_state(n, _chunks(n), state.pos, state.vel, state.h, state.m, state.kind, state.rho, state.T, state.e,
-                      state.acc, state.dedt, self.par, self.dim, self.lo, self.length, self.periodic, csize, ncell,
-                      cell_start, hmax, self._refresh_hmax(state), self.eps_k)
+                      state.acc, state.dedt, fields, self.par, self.dim, self.lo, self.length, self.periodic, csize,
+                      ncell, cell_start, hmax, self._refresh_hmax(state), self.eps_k)
         self._tick("boundaries", t0)
 
     def points_sample(self, state, pts) -> None:
