@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from .physics import params as P
+from .physics.boundary import removal_energy
 from .physics.kernels import kernel_hyperbolic_w
 from .physics.pairs import long_range_pair
 
@@ -47,26 +48,32 @@ def _pair_K(sim, i: int, j: int) -> float:
     return K
 
 
-def _set_sum(sim, idx_a, idx_b) -> float:
+def _set_sum(sim, idx_a, idx_b, distinct: bool = False) -> float:
+    """sum over i in idx_a, j in idx_b of m_i m_j K_ij (distinct: without the pairs i = j)."""
     st = sim.state
-    return sum(float(st.m[i] * st.m[j]) * _pair_K(sim, i, j) for i in idx_a for j in idx_b)
+    return sum(float(st.m[i] * st.m[j]) * _pair_K(sim, i, j) for i in idx_a for j in idx_b if not (distinct and i == j))
+
+
+def _single(sim, i: int) -> float:
+    """The energy particle i carries across the plane on its own (physics.boundary.removal_energy)."""
+    st = sim.state
+    return removal_energy(float(st.m[i]), float(st.e[i]), float(np.sum(st.vel[:, i] ** 2)), float(st.rho_lr[i]),
+                          float(st.m[i]) * _pair_K(sim, i, i), sim.par[P.P_ALPHA])
 
 
 def exchange_energies(sim, leaving: np.ndarray, entering: np.ndarray) -> tuple[float, float]:
     """(energy out, energy in) when ``leaving`` (fluid) leave the box and ``entering`` (buffer)
-    enter it at once; exact for a fixed H (module doc)."""
-    st = sim.state
+    enter it at once; exact for a fixed H (module doc).
+
+    Each particle alone carries removal_energy (its rho~ counts the box and itself); crossing
+    together, the pairs among the leaving were taken out twice and are given back once, and the
+    entering do not gain each other twice nor the leaving at all:
+        out = sum_L E_c + alpha P(L, L),   in = sum_A E_k - alpha P(A, A) + 2 alpha P(A, L),
+    with P the pair sums m_i m_j K_ij over distinct pairs (ordered)."""
     alpha = sim.par[P.P_ALPHA]
-    m = st.m
-    kin = lambda i: float(m[i] * (st.e[i] + 0.5 * np.sum(st.vel[:, i] ** 2)))  # noqa: E731
-    LL = _set_sum(sim, leaving, leaving)
-    AA = _set_sum(sim, entering, entering)
-    # pairs (box without L) x L and (box without L) x A, from rho~ (which counts the box)
-    BL = sum(float(m[c] * st.rho_lr[c]) for c in leaving) - LL
-    BA = sum(float(m[k] * (st.rho_lr[k] - m[k] * _pair_K(sim, k, k))) for k in entering) - _set_sum(sim, entering,
-                                                                                                     leaving)
-    out = sum(kin(c) for c in leaving) - alpha * (2.0 * BL + LL)
-    inn = sum(kin(k) for k in entering) - alpha * (2.0 * BA + AA)
+    out = sum(_single(sim, c) for c in leaving) + alpha * _set_sum(sim, leaving, leaving, distinct=True)
+    inn = (sum(_single(sim, k) for k in entering) - alpha * _set_sum(sim, entering, entering, distinct=True)
+           + 2.0 * alpha * _set_sum(sim, entering, leaving))
     return out, inn
 
 
