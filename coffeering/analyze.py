@@ -174,17 +174,21 @@ def _morphology(run: dict, times, out: Path, stem: str) -> list[str]:
             fig.colorbar(sc, ax=ax, label="density")
             ax.set_aspect("equal")
             ax.set_title(f"{run['name']}, t = {float(g.attrs['time']):.3g}")
-            fig.tight_layout()
-            name = f"{stem}_morphology_t{float(g.attrs['time']):.3g}.png"
-            fig.savefig(out / name, dpi=110)
-            plt.close(fig)
-            written.append(name)
+            _save(fig, out, f"{stem}_morphology_t{float(g.attrs['time']):.3g}.png", written)
     return written
+
+
+def _save(fig, out: Path, name: str, files: list) -> None:
+    plt = _plt()
+    fig.tight_layout()
+    fig.savefig(out / name, dpi=110)
+    plt.close(fig)
+    files.append(name)
 
 
 def write_figures(run: dict, res: dict, out: Path, stem: str, times) -> list[str]:
     plt = _plt()
-    files = []
+    files: list[str] = []
     h = res["histogram"]
     e = np.array(h["edges"])
     fig, ax = plt.subplots(figsize=(5, 3.4))
@@ -192,10 +196,7 @@ def write_figures(run: dict, res: dict, out: Path, stem: str, times) -> list[str
     ax.set_xlabel("distance from the drop's centroid")
     ax.set_ylabel(f"deposits {h['unit']}")
     ax.set_title(f"{res['name']}: radial deposit")
-    fig.tight_layout()
-    fig.savefig(out / f"{stem}_radial.png", dpi=110)
-    plt.close(fig)
-    files.append(f"{stem}_radial.png")
+    _save(fig, out, f"{stem}_radial.png", files)
 
     w = res["windows"]
     fig, ax = plt.subplots(figsize=(5, 3.4))
@@ -206,10 +207,7 @@ def write_figures(run: dict, res: dict, out: Path, stem: str, times) -> list[str
     ax2 = ax.twinx()
     ax2.plot(mid, [x["mean_distance"] if x["mean_distance"] is not None else np.nan for x in w], "ro-")
     ax2.set_ylabel("mean distance", color="r")
-    fig.tight_layout()
-    fig.savefig(out / f"{stem}_windows.png", dpi=110)
-    plt.close(fig)
-    files.append(f"{stem}_windows.png")
+    _save(fig, out, f"{stem}_windows.png", files)
 
     dep = run["deposits"]
     fig, ax = plt.subplots(figsize=(5, 3.4))
@@ -221,10 +219,7 @@ def write_figures(run: dict, res: dict, out: Path, stem: str, times) -> list[str
     ax.set_xlabel("x")
     ax.set_ylabel("y" if run["dim"] == 3 else "(2D: on the wall)")
     ax.set_title(f"{res['name']}: deposit map")
-    fig.tight_layout()
-    fig.savefig(out / f"{stem}_deposit_map.png", dpi=110)
-    plt.close(fig)
-    files.append(f"{stem}_deposit_map.png")
+    _save(fig, out, f"{stem}_deposit_map.png", files)
 
     d = res["droplet"]
     if d:
@@ -233,10 +228,7 @@ def write_figures(run: dict, res: dict, out: Path, stem: str, times) -> list[str
             ax.plot(d["time"], d[k])
             ax.set_xlabel("time")
             ax.set_ylabel(k.replace("_", " "))
-        fig.tight_layout()
-        fig.savefig(out / f"{stem}_droplet.png", dpi=110)
-        plt.close(fig)
-        files.append(f"{stem}_droplet.png")
+        _save(fig, out, f"{stem}_droplet.png", files)
     files += _morphology(run, times, out, stem)
     return files
 
@@ -254,10 +246,9 @@ def compare(results: list[dict], out: Path) -> list[str]:
     axs[1].set_xlabel("distance from the centroid")
     axs[1].set_ylabel("deposit density")
     axs[1].legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out / "compare.png", dpi=110)
-    plt.close(fig)
-    return ["compare.png"]
+    files: list[str] = []
+    _save(fig, out, "compare.png", files)
+    return files
 
 
 def analyze(paths, out: Path, bins: int = 20, windows: int = 5, times=None) -> dict:
