@@ -87,8 +87,8 @@ def refill_sites(sim) -> list[tuple[int, np.ndarray]]:
     nax = dom.normal_axis
     n = st.n
     buf = np.flatnonzero(st.kind[:n] == P.KIND_BUFFER)
-    if buf.size == 0:
-        return []
+    if buf.size == 0 or not np.any(st.vel[nax, buf] < 0.0):
+        return []  # a site needs a donor moving inwards: with none, skip the per-step candidate scan
     edge = dom.top_pos + dom.buffer
     spacing = (st.m[buf] / st.rho[buf]) ** (1.0 / dim)
     s = float(np.median(spacing))
