@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..config import Case
+from ..physics.params import P_GX
 from ..sim import Simulation
 from . import register
 from .fluid import _figure
@@ -79,67 +80,57 @@ def flow_case(dim: int, dx: float, L: float, g: float, smoothing: float = 1.8) -
     })
 
 
-def run_flow(dim: int, dx: float, L: float, t_end: float, smoothing: float = 1.8) -> dict:
-    """One fixed body in the periodic box, driven by the acceleration that balances the array's
-    reference drag at U = v_inf; C_d from the fluid's momentum balance at the end."""
+def run_flow(dim: int, dx: float, L: float, t_end: float, smoothing: float = 1.8, gains: tuple = (8.0, 16.0)) -> dict:
+    """One fixed body in the periodic box, the fluid driven by a uniform acceleration g(t) that a
+    PI controller sets to hold the cell-averaged velocity U at v_inf:
+    g = g0 (1 + Kp e + Ki int e dt), e = (v_inf - U) / v_inf, updated every 10 steps, g0 the
+    driving that balances the reference drag.  With a fixed g the flow approaches its terminal
+    velocity over the viscous time of the box and longer (fitted approach times 12-32 at D/dx 10 -
+    20, longer than the runs), so the drag was read off a flow still accelerating; held at U it
+    settles in a few time units.  The drag over the last 40 %: F = <g> M - dP/dt (the fluid's
+    momentum balance, exact, and free of the aliasing of sampling a force that rings with the sound
+    waves); C_d = F / (A rho U^2) with A = pi D^2/8 (3D) or D/2 (2D, per unit length)."""
     area = math.pi / 8.0 * D_P**2 if dim == 3 else 0.5 * D_P
     vol_body = math.pi / 6 * D_P**3 if dim == 3 else math.pi / 4 * D_P**2
     phi = 1.0 - vol_body / L**dim  # the fluid's share of the cell
     F0 = reference_cd(V_INF, L, dim)["reference"] * area * RHO_F * V_INF**2
-    g = F0 / (RHO_F * L**dim * phi)
-    sim = Simulation(flow_case(dim, dx, L, g, smoothing))
+    g0 = F0 / (RHO_F * L**dim * phi)
+    sim = Simulation(flow_case(dim, dx, L, g0, smoothing))
     st = sim.state
-    t, cd, U, P = [], [], [], []
-    fl = st.kind[: st.n] == 0
-    M = float(np.sum(st.m[: st.n][fl]))
+    kp, ki = gains
+    t, cd, U, P, G = [], [], [], [], []
+    M = float(np.sum(st.m[: st.n][st.kind[: st.n] == 0]))
+    g, integral = g0, 0.0
     while sim.t < t_end:
-        sim.run(steps=20)
+        t_before = sim.t
+        sim.par[P_GX] = g
+        sim.backend.par[P_GX] = g
+        sim.run(steps=10)
         n = st.n
+        fl = st.kind[:n] == 0  # the arrays are reordered by cell every step: a fresh mask
         p = float(np.sum(st.m[:n][fl] * st.vel[0, :n][fl]))
         u = p / M * phi  # the cell-averaged velocity (the body at rest)
         t.append(sim.t)
         U.append(u)
         P.append(p)
+        G.append(g)  # the driving over the steps just taken
         cd.append(float(sim.bodies.force[0, 0]) / (area * RHO_F * u * u) if u > 0 else float("nan"))
-    # the drag from the fluid's momentum balance over the last 40 % (exact, and free of the
-    # aliasing of sampling a force that rings with the sound waves): F = g M - dP/dt
+        err = (V_INF - u) / V_INF
+        integral += err * (sim.t - t_before)
+        g = g0 * (1.0 + kp * err + ki * integral)
     k = max(2, (2 * len(t)) // 5)
-    t_w, P_w = np.array(t[-k:]), np.array(P[-k:])
+    t_w, P_w, G_w = np.array(t[-k:]), np.array(P[-k:]), np.array(G[-k:])
     dPdt = float(np.polyfit(t_w, P_w, 1)[0])
-    F_end = g * M - dPdt
+    F_end = float(np.mean(G_w)) * M - dPdt
     U_end = float(np.mean(U[-k:]))
-    cd_qs = F_end / (area * RHO_F * U_end * U_end)
-    ref_qs = reference_cd(U_end, L, dim)
-    # the flow is still approaching its terminal velocity (viscous time ~ L^2 / (4 pi^2 nu) ~ 5,
-    # slower still around the body); at steady state the drag is exactly the driving force g M
-    sel = np.array(t) >= 0.4 * t[-1]
-    U_inf, tau = terminal_velocity(np.array(t)[sel], np.array(U)[sel])
-    window = t[-1] - 0.4 * t[-1]
-    steady_ok = tau < window
-    if steady_ok:
-        cd_end = g * M / (area * RHO_F * U_inf * U_inf)
-        ref = reference_cd(U_inf, L, dim)
-    else:
-        cd_end, ref = cd_qs, ref_qs
-    return {"dim": dim, "dx": dx, "L": L, "g": g, "time": t, "U": U, "cd": cd, "U_end": U_end, "cd_end": cd_end,
-            "drag_end": F_end, "reference": ref, "error": cd_end / ref["reference"] - 1.0, "n_particles": int(st.n),
-            "dUdt_end": dPdt / M, "diameter_over_dx": D_P / dx, "U_terminal": U_inf, "approach_time": tau,
-            "estimate": "steady (terminal velocity, drag = g M)" if steady_ok else "quasi-steady (g M - dP/dt at U_end)",
-            "cd_quasi_steady": cd_qs, "error_quasi_steady": cd_qs / ref_qs["reference"] - 1.0}
-
-
-def terminal_velocity(t: np.ndarray, U: np.ndarray) -> tuple[float, float]:
-    """Fit U(t) = U_inf - A exp(-t / tau) (least squares in U_inf, A for each tau of a log grid);
-    returns (U_inf, tau).  A tau longer than the fitted window means the extrapolation is not to
-    be trusted (the caller falls back to the quasi-steady estimate)."""
-    best = None
-    for tau in np.geomspace(0.2, 500.0, 300):
-        X = np.stack([np.ones_like(t), -np.exp(-(t - t[0]) / tau)], axis=1)
-        c = np.linalg.lstsq(X, U, rcond=None)[0]
-        r = float(np.sum((X @ c - U) ** 2))
-        if best is None or r < best[0]:
-            best = (r, float(c[0]), float(tau))
-    return best[1], best[2]
+    cd_end = F_end / (area * RHO_F * U_end * U_end)
+    ref = reference_cd(U_end, L, dim)
+    half = k // 2  # drift of the drag inside the window (the flow still changing at fixed U)
+    drift = float(np.mean(G_w[half:]) / np.mean(G_w[:half]) - 1.0)
+    return {"dim": dim, "dx": dx, "L": L, "g0": g0, "time": t, "U": U, "cd": cd, "driving": G, "U_end": U_end,
+            "U_target": V_INF, "cd_end": cd_end, "drag_end": F_end, "reference": ref,
+            "error": cd_end / ref["reference"] - 1.0, "n_particles": int(st.n), "dUdt_end": dPdt / M,
+            "diameter_over_dx": D_P / dx, "driving_drift_in_window": drift, "controller_gains": [kp, ki]}
 
 
 @register("flow_past_sphere")
@@ -149,9 +140,9 @@ def flow_past_sphere(quick: bool, out: Path) -> dict:
     drag times the array's Oseen/Stokes ratio (array_drag).  Quick: one resolution per dimension
     (D/dx = 10 in 2D, 8 in 3D); full: two each (2D D/dx = 10, 20; 3D 8, 10), the finest judged."""
     if quick:
-        runs = [run_flow(2, 0.25, 10.0, 60.0), run_flow(3, 0.3125, 7.5, 15.0)]
+        runs = [run_flow(2, 0.25, 10.0, 40.0), run_flow(3, 0.3125, 7.5, 15.0)]
     else:
-        runs = [run_flow(2, 0.25, 10.0, 60.0), run_flow(2, 0.125, 10.0, 60.0), run_flow(3, 0.3125, 7.5, 15.0),
+        runs = [run_flow(2, 0.25, 10.0, 40.0), run_flow(2, 0.125, 10.0, 40.0), run_flow(3, 0.3125, 7.5, 15.0),
                 run_flow(3, 0.25, 7.5, 15.0)]
     finest = {}
     for r in runs:
@@ -174,9 +165,9 @@ def flow_past_sphere(quick: bool, out: Path) -> dict:
     key = lambda r: f"{r['dim']}d_D_over_dx_{r['diameter_over_dx']:g}"  # noqa: E731
     return {
         "passed": bool(passed),
-        "metrics": {key(r): {k: r[k] for k in ("cd_end", "U_end", "error", "dx", "L", "n_particles", "drag_end",
-                                               "dUdt_end", "diameter_over_dx", "U_terminal", "approach_time",
-                                               "estimate", "cd_quasi_steady", "error_quasi_steady")}
+        "metrics": {key(r): {k: r[k] for k in ("cd_end", "U_end", "U_target", "error", "dx", "L", "n_particles",
+                                               "drag_end", "dUdt_end", "diameter_over_dx", "driving_drift_in_window",
+                                               "controller_gains")}
                     | {"reference": r["reference"]}
                     for r in runs},
         "reference": "Hasimoto (1959) periodic-array Stokes drag x the array's Oseen/Stokes ratio (regularised-"
