@@ -23,6 +23,7 @@ import h5py
 import numpy as np
 
 from .errors import ConfigError
+from .io.hdf5 import complete_snapshots
 
 
 def _plt():
@@ -54,7 +55,7 @@ def load_run(path: Path) -> dict:
                "box": info.get("box")}
         for group in ("deposits", "escapes", "droplet"):
             run[group] = {k: f[group][k][()] for k in f[group]} if group in f else {}
-        names = sorted(f["snapshots"])
+        names = complete_snapshots(f)
         run["snapshot_times"] = [float(f["snapshots"][n].attrs["time"]) for n in names]
         last = f["snapshots"][names[-1]]
         run["final_states"] = last["points"]["state"][()] if "points" in last else np.zeros(0, np.int8)
@@ -148,7 +149,7 @@ def _morphology(run: dict, times, out: Path, stem: str) -> list[str]:
     dim = run["dim"]
     thr = 0.5 * (run["info"]["rho_l_binodal"] + run["info"]["rho_v_binodal"])
     with h5py.File(run["path"], "r") as f:
-        names = sorted(f["snapshots"])
+        names = complete_snapshots(f)
         snap_t = np.array([f["snapshots"][n].attrs["time"] for n in names])
         for t in times:
             g = f["snapshots"][names[int(np.argmin(np.abs(snap_t - t)))]]

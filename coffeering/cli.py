@@ -23,14 +23,18 @@ def _fail(msg: str) -> None:
 
 def user_errors(fn):
     """Turn CoffeeringError, and OSError from the file system (an output that cannot be
-    written), into one line and exit code 2; Ctrl-C exits 130."""
+    written), into one line and exit code 2 (RunFailed, a run that failed in its loop, exits 3);
+    Ctrl-C exits 130."""
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
-        from .errors import CoffeeringError
+        from .errors import CoffeeringError, RunFailed
 
         try:
             return fn(*args, **kwargs)
+        except RunFailed as exc:  # the run started and failed: exit 3
+            typer.echo(f"error: {exc}", err=True)
+            raise typer.Exit(code=3)
         except CoffeeringError as exc:
             _fail(str(exc))
         except OSError as exc:
@@ -45,34 +49,62 @@ def user_errors(fn):
 @app.command()
 @user_errors
 def run(
-    case_file: Path = typer.Argument(..., help="case YAML file", metavar="CASE.yaml"),
+    case_file: Optional[Path] = typer.Argument(None, help="case YAML file (not with --resume)", metavar="CASE.yaml"),
     out: Optional[Path] = typer.Option(None, "--out", help="output HDF5 path (default runs/<name>.h5)"),
-    steps: Optional[int] = typer.Option(None, "--steps", min=0, help="number of steps (overrides run.steps)"),
+    steps: Optional[int] = typer.Option(None, "--steps", min=0,
+                                        help="number of steps from the start of the run (overrides run.steps)"),
     t_end: Optional[float] = typer.Option(None, "--t-end", min=0.0, help="physical end time (overrides run.t_end)"),
     set_: List[str] = typer.Option([], "--set", help="override a case field: a.b=VALUE (repeatable)"),
     threads: Optional[int] = typer.Option(None, "--threads", min=1, help="CPU threads (default: all)"),
     quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
+    resume: Optional[Path] = typer.Option(None, "--resume", metavar="RUN.h5",
+                                          help="continue RUN.h5 from its last checkpoint (RUN.ckpt.h5)"),
+    overwrite: bool = typer.Option(False, "--overwrite", help="replace an existing output file"),
 ):
-    """Run a case and write an HDF5 file (and an XDMF file for ParaView)."""
+    """Run a case and write an HDF5 file (and an XDMF file for ParaView), with checkpoints to
+    resume from.  Ctrl-C stops after a final snapshot and checkpoint (exit 130); a run that fails
+    (non-finite values, a particle out of the domain, a step below its floor) keeps its last good
+    snapshot and exits 3."""
     from rich.console import Console
 
-    from .config import load_case
+    from .config import case_from_yaml, load_case
+    from .errors import ConfigError
 
-    case = load_case(case_file, set_)
-    if steps is not None or t_end is not None:
-        case.run.steps, case.run.t_end = steps, t_end
+    if resume is not None:
+        if case_file is not None or set_:
+            raise ConfigError("--resume continues a run with its own case: give no CASE.yaml and no --set")
+        if out is not None and out != resume:
+            raise ConfigError("--resume writes into the run it continues: --out is not allowed with it")
+        from .io.checkpoint import read_checkpoint
+
+        if not resume.is_file():
+            raise ConfigError(f"--resume {resume}: no such file")
+        case = case_from_yaml(read_checkpoint(resume)["case_yaml"], str(resume))
+        out = resume
+    else:
+        if case_file is None:
+            raise ConfigError("give a CASE.yaml to run (or --resume RUN.h5)")
+        case = load_case(case_file, set_)
+        if steps is not None or t_end is not None:
+            case.run.steps, case.run.t_end = steps, t_end
+        out = out or Path("runs") / f"{case.name}.h5"
     from .backends import check_threads
 
     check_threads(threads, "--threads")
     check_threads(case.numerics.threads, "numerics.threads")
-    out = out or Path("runs") / f"{case.name}.h5"
-    _check_writable(out)
+    _check_writable(out, exists_ok=overwrite or resume is not None)
     console = Console(stderr=True)
     _print_summary(console, case, out)
-    from .runner import run_case
+    from .runner import Interrupted, run_case
 
-    summary = run_case(case, out, threads=threads, progress=not quiet, console=console,
-                       command_line=" ".join(shlex.quote(a) for a in ["coffeering", *sys.argv[1:]]))
+    try:
+        summary = run_case(case, out, steps=steps if resume is not None else None,
+                           t_end=t_end if resume is not None else None, threads=threads, progress=not quiet,
+                           console=console, resume=resume is not None,
+                           command_line=" ".join(shlex.quote(a) for a in ["coffeering", *sys.argv[1:]]))
+    except Interrupted as exc:
+        typer.echo(str(exc), err=True)
+        raise typer.Exit(code=130)
     console.print(
         f"[bold]done[/]: {summary['steps']} steps to t = {summary['time']:.6g} in {summary['wall_seconds']:.1f} s; "
         f"mass change {summary['mass_change']:.3g}, relative energy change {summary['energy_change_relative']:.3g}, "
@@ -89,7 +121,13 @@ def run(
     console.print(f"wrote {out} and {out.with_suffix('.xdmf')}")
 
 
-def _check_writable(out: Path) -> None:
+def _check_writable(out: Path, exists_ok: bool = False) -> None:
+    """Before the run: the output's directory can be made and written to (a probe file is
+    created and removed: os.access says yes to root on a read-only mount), and an existing
+    output is not replaced unless asked."""
+    import os
+    import tempfile
+
     from .errors import ConfigError
 
     parent = out.parent if str(out.parent) else Path(".")
@@ -99,10 +137,14 @@ def _check_writable(out: Path) -> None:
         raise ConfigError(f"--out {out}: cannot create the directory: {exc.strerror}") from None
     if out.is_dir():
         raise ConfigError(f"--out {out}: is a directory")
-    import os
-
-    if not os.access(parent, os.W_OK):
-        raise ConfigError(f"--out {out}: the directory is not writable")
+    if out.exists() and not exists_ok:
+        raise ConfigError(f"--out {out}: exists (--overwrite replaces it, --resume {out} continues it)")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".coffeering-probe-", dir=parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ConfigError(f"--out {out}: the directory is not writable ({exc.strerror})") from None
 
 
 def _print_summary(console, case, out: Path) -> None:
@@ -176,6 +218,42 @@ def analyze(
                    f"ring peak radius {peak}, mean range "
                    f"{r['mean_range']:.3g}" if r["mean_range"] is not None else f"{r['name']}: no deposit")
     typer.echo(f"wrote {out}/analysis.json and {sum(len(r['figures']) for r in res['runs'])} figures")
+
+
+@app.command()
+@user_errors
+def sweep(
+    sweep_file: Path = typer.Argument(..., help="sweep YAML: a base case and a grid or list of overrides",
+                                      metavar="SWEEP.yaml"),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="address of a running Dask scheduler "
+                                            "(default: a local cluster)"),
+    workers: int = typer.Option(2, "--workers", min=1, help="local cluster: worker processes"),
+    out: Optional[Path] = typer.Option(None, "--out", help="output directory (default sweeps/<name>)"),
+    no_analysis: bool = typer.Option(False, "--no-analysis", help="skip the analyze comparison at the end"),
+):
+    """Run every case of a sweep on Dask (pip install 'coffeering[sweep]'): one directory per
+    case, finished cases skipped on a rerun, stopped ones resumed; a summary table and the
+    analyze comparison at the end."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from .sweep import sweep as _sweep
+
+    console = Console(stderr=True)
+    res = _sweep(sweep_file, out=out, scheduler=scheduler, workers=workers, console=console,
+                 analysis=not no_analysis)
+    tab = Table(title=f"coffeering sweep -> {res['out']}")
+    for col in ("case", "status", "steps", "t", "wall s", "deposited", "mean range"):
+        tab.add_column(col)
+    fmt = lambda v, f: "-" if v is None else format(v, f)  # noqa: E731
+    for r in res["cases"]:
+        tab.add_row(r["name"], r["status"] if r["status"] != "failed" else f"[red]failed[/]: {r.get('error', '')}",
+                    fmt(r.get("steps"), "d"), fmt(r.get("time"), ".4g"), fmt(r.get("wall_seconds"), ".1f"),
+                    fmt(r.get("deposited"), "d"), fmt(r.get("mean_range"), ".3g"))
+    Console().print(tab)
+    typer.echo(f"wrote {res['out']}/summary.json" + (f" and {res['analysis']}" if res.get("analysis") else ""))
+    if any(r["status"] == "failed" for r in res["cases"]):
+        raise typer.Exit(code=3)
 
 
 @app.command()

@@ -244,6 +244,11 @@ class Output(Model):
                                  "20 snapshots over the run", "t* = 1 ns", gt=0)
     totals_every: int = F(10, "append the totals time series every this many steps", "1", ge=1)
     xdmf: bool = F(True, "write an XDMF file beside the HDF5 for ParaView", "1")
+    checkpoint_every_steps: int | None = F(None, "write a checkpoint (RUN.ckpt.h5, the whole state, replaced "
+                                           "atomically) every this many steps; with neither checkpoint field "
+                                           "set, one with every snapshot", "1", ge=1)
+    checkpoint_every_time: float | None = F(None, "write a checkpoint every this much physical time",
+                                            "t* = 1 ns", gt=0)
 
 
 class Run(Model):
@@ -473,6 +478,14 @@ def load_case(path: str | Path | None, overrides: list[str] | None = None) -> Ca
         return Case.model_validate(data)
     except ValidationError as exc:
         raise ConfigError(f"{label}: {_validation_message(exc)}") from None
+
+
+def case_from_yaml(text: str, label: str) -> Case:
+    """A case from resolved YAML (a run file's or a checkpoint's ``case`` attribute)."""
+    try:
+        return Case.model_validate(yaml.safe_load(text) or {})
+    except (yaml.YAMLError, ValidationError) as exc:
+        raise ConfigError(f"{label}: the stored case is not valid: {exc}") from None
 
 
 def case_to_yaml(case: Case) -> str:

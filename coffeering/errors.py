@@ -11,3 +11,8 @@ class ConfigError(CoffeeringError):
 
 class SimulationError(CoffeeringError):
     """A run that cannot go on (non-finite values, a reach larger than the box, ...)."""
+
+
+class RunFailed(SimulationError):
+    """A run that started and then failed in its time loop (the CLI exits 3: not the input's
+    fault as far as it can tell; the run file keeps its last good snapshot)."""

@@ -123,6 +123,8 @@ class Simulation:
     bodies: object = field(init=False, default=None)
     step: int = field(init=False, default=0)
     dt: float = field(init=False, default=0.0)
+    #: a checkpoint (io.checkpoint.read_checkpoint) to continue from instead of starting at t = 0
+    restore_from: dict | None = None
 
     def __post_init__(self):
         case = self.case
@@ -142,6 +144,14 @@ class Simulation:
         self.backend.bodies = self.bodies
         self._vel_pred = np.zeros((3, n))
         self._e_pred = np.zeros(n)
+        if self.restore_from is not None:
+            from .io.checkpoint import restore
+            from .particles import build_points
+
+            self.points = build_points(case, self.info, self.domain, self.bodies)
+            restore(self, self.restore_from)
+            self.restore_from = None
+            return
         # initial density, h and internal energy: the particles start at the initial temperature
         be = self.backend
         be.sort(st)
@@ -197,34 +207,49 @@ class Simulation:
 
     # ------------------------------------------------------------------------------
     def _next_dt(self) -> float:
+        """The next step's length (its floor numerics.dt_min: below it the run stops, naming the
+        particle that set it).  Messages of the run's checks name the step being taken, 1-based."""
         num = self.case.numerics
         dt = self.backend.step_limits(self.state, num)
         if num.dt_max is not None:
             dt = min(dt, num.dt_max)
         if not np.isfinite(dt) or dt < num.dt_min:
-            raise SimulationError(f"step {self.step}: time step {dt:.3g} fell below numerics.dt_min "
-                                  f"({num.dt_min:g}) at t = {self.t:.6g}")
+            st = self.state
+            i = getattr(self.backend, "limit_index", None)
+            who = ""
+            if i is not None and 0 <= i < st.n:
+                v = float(np.sqrt(np.sum(st.vel[:, i] ** 2)))
+                a = float(np.sqrt(np.sum(st.acc[:, i] ** 2)))
+                who = (f", set by particle id {int(st.pid[i])} (density {st.rho[i]:.3g}, speed {v:.3g}, "
+                       f"acceleration {a:.3g})")
+            raise SimulationError(f"step {self.step + 1}: time step {dt:.3g} fell below numerics.dt_min "
+                                  f"({num.dt_min:g}) at t = {self.t:.6g}{who}")
         return dt
 
     def _check_finite(self) -> None:
         st = self.state
         n = st.n
-        probe = float(np.sum(st.acc[:, :n]) + np.sum(st.dudt[:n]) + np.sum(st.rho[:n]) + np.sum(st.pos[:, :n]))
+        probe = float(np.sum(st.acc[:, :n]) + np.sum(st.dudt[:n]) + np.sum(st.rho[:n]) + np.sum(st.pos[:, :n])
+                      + np.sum(st.vel[:, :n]) + np.sum(st.e[:n]) + np.sum(st.T[:n]))
         if np.isfinite(probe):
             i = int(np.argmin(st.T[:n]))
             if st.T[i] <= 0.0:
-                raise SimulationError(f"step {self.step}: temperature {st.T[i]:.3g} <= 0 at particle id "
+                raise SimulationError(f"step {self.step + 1}: temperature {st.T[i]:.3g} <= 0 at particle id "
                                       f"{int(st.pid[i])} (t = {self.t:.6g}, density {st.rho[i]:.3g})")
             return
-        for name, arr in (("position", st.pos), ("density", st.rho), ("acceleration", st.acc),
-                          ("energy rate", st.dudt), ("temperature", st.T)):
-            a = arr[..., :n]
-            bad = ~np.isfinite(a)
-            if bad.any():
-                idx = int(np.argwhere(bad.reshape(-1, n).any(axis=0))[0, 0])
-                raise SimulationError(f"step {self.step}: non-finite {name} at particle id {int(st.pid[idx])} "
-                                      f"(t = {self.t:.6g})")
-        raise SimulationError(f"step {self.step}: non-finite values (t = {self.t:.6g})")
+        # name the quantity bad at the fewest particles: a NaN spreads from its origin to the
+        # neighbours' rates and velocities within a step, so the rarest is nearest the cause
+        fields = (("temperature", st.T), ("thermal energy", st.e), ("density", st.rho), ("position", st.pos),
+                  ("velocity", st.vel), ("acceleration", st.acc), ("energy rate", st.dudt))
+        bad = {name: ~np.isfinite(arr[..., :n]).reshape(-1, n).all(axis=0) for name, arr in fields}
+        found = [(int(m.sum()), name) for name, m in bad.items() if m.any()]
+        if found:
+            name = min(found, key=lambda x: x[0])[1]  # ties: the first in the order above
+            idx = int(np.flatnonzero(bad[name])[0])
+            total = int(np.logical_or.reduce(list(bad.values())).sum())
+            raise SimulationError(f"step {self.step + 1}: non-finite {name} at particle id {int(st.pid[idx])} "
+                                  f"(t = {self.t:.6g}; {total} particle(s) with non-finite values)")
+        raise SimulationError(f"step {self.step + 1}: non-finite values (t = {self.t:.6g})")
 
     def totals(self) -> dict:
         """The box's totals with the rigid bodies' momentum and kinetic energy."""
@@ -280,8 +305,28 @@ class Simulation:
         y = st.pos[nax, : st.n]
         i = int(np.argmin(y))
         if y[i] < self.domain.wall_pos:
-            raise SimulationError(f"step {self.step}: particle id {int(st.pid[i])} crossed the wall "
+            raise SimulationError(f"step {self.step + 1}: particle id {int(st.pid[i])} crossed the wall "
                                   f"({'xyz'[nax]} = {y[i]:.6g} < {self.domain.wall_pos:g}) at t = {self.t:.6g}")
+
+    def _check_domain(self) -> None:
+        """A particle outside the box on an axis that is not periodic stops the run (the cell
+        search would clamp it into an edge cell and go on silently).  Periodic axes wrap; above an
+        open top a particle past the buffer layer is the exchange's to delete."""
+        st = self.state
+        n = st.n
+        d = self.domain
+        for ax in range(d.dim):
+            if d.periodic[ax]:
+                continue
+            x = st.pos[ax, :n]
+            lo, hi = float(d.lo[ax]), float(d.lo[ax] + d.length[ax])
+            if d.top and ax == d.normal_axis:
+                hi = np.inf  # beyond the buffer layer: deleted by the next step's open_top_exchange
+            bad = (x < lo) | (x > hi) | ~np.isfinite(x)
+            if bad.any():
+                i = int(np.flatnonzero(bad)[0])
+                raise SimulationError(f"step {self.step + 1}: particle id {int(st.pid[i])} left the domain "
+                                      f"({'xyz'[ax]} = {x[i]:.6g} outside [{lo:g}, {hi:g}]) at t = {self.t:.6g}")
 
     def advance(self) -> StepInfo:
         """One kick–drift–kick step (see the module doc)."""
@@ -311,6 +356,7 @@ class Simulation:
             bodies.place_children(st, self.domain)
         if self.domain.wall:
             self._check_wall()
+        self._check_domain()
         be.sort(st)
         be.density(st, update_h=True, iterations=num.h_iterations)
         be.buffer(st)
@@ -322,6 +368,9 @@ class Simulation:
                 Vp, Wp = bodies.predicted(0.5 * dt, g)
                 self._bodies_velocity(self._vel_pred, Vp, Wp)
         be.temperature(st, self._e_pred)
+        # checked before the rates too: a bad value in the state is named at its particle, before
+        # the pair sums spread it to the neighbours (a few sums over n: nothing beside the passes)
+        self._check_finite()
         self._rates(self._vel_pred)
         be.kick(st, 0.5 * dt)
         if bodies is not None:

@@ -43,3 +43,26 @@ def params_for(dim=2, **over):
     b = f.binodal(case.initial.temperature)
     info = {"rho_l_binodal": b.rho_l, "rho_v_binodal": b.rho_v, "dx": 0.5}
     return case, build_params(case, info)
+
+
+#: steps of the tiny run (tiny_case_file)
+STEPS = 60
+
+
+def tiny_case_file(path, every=10, ckpt=5):
+    """A 2D drop on a heated wall with an open top, 20 point particles and one body (every part
+    of the state a checkpoint must carry), ~1,300 particles, 60 steps."""
+    import yaml
+
+    from coffeering.validation.wall import sessile_case
+
+    case = sessile_case(0.5, 8.0, 0.3, "neutral", vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=20,
+                        name="tiny")
+    d = case.model_dump(mode="json")
+    d["particles"]["points"] = {"count": 20, "seed": 3}
+    d["particles"]["rigid"] = [{"count": 1, "diameter": 1.5}]
+    d["run"] = {"steps": STEPS, "t_end": None}
+    d["output"]["every_steps"] = every
+    d["output"]["checkpoint_every_steps"] = ckpt
+    path.write_text(yaml.safe_dump(d))
+    return path

@@ -1212,4 +1212,8 @@ class CPUBackend:
         cool = numerics.cooling_safety if self.conduction else 0.0
         _step_limit(n, state.h, state.rho, state.T, state.vel, state.acc, state.pos, state.e, state.dedt, self.par,
                     numerics.cfl, numerics.viscous_safety, therm, numerics.force_safety, cool, out)
-        return float(out.min())
+        if n == 0:
+            return float("inf")
+        i = int(np.argmin(out))
+        self.limit_index = i  # the particle that sets the step (named if the step falls below its floor)
+        return float(out[i])

@@ -1,3 +1,3 @@
-from .hdf5 import RunWriter, read_snapshot, read_totals, write_xdmf
+from .hdf5 import RunWriter, complete_snapshots, read_snapshot, read_totals, write_xdmf
 
-__all__ = ["RunWriter", "read_snapshot", "read_totals", "write_xdmf"]
+__all__ = ["RunWriter", "complete_snapshots", "read_snapshot", "read_totals", "write_xdmf"]

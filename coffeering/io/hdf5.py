@@ -24,8 +24,10 @@ Layout of ``run.h5`` (every array in the dimensionless units of MODEL.md §2)::
                            mean_temperature, wall_layer_temperature, vapour_pressure,
                            ambient_pressure
 
-Snapshot arrays are written in particle-id order.  Each snapshot and each batch of totals is
-flushed when written, so a run that stops keeps what it wrote; the XDMF file beside it is
+Snapshot arrays are written in particle-id order; a snapshot's ``complete`` attribute is written
+after its last dataset (readers take only marked ones: ``complete_snapshots``).  Each snapshot and
+each batch of totals is flushed when written, so a run that stops, even by SIGKILL, keeps what it
+wrote; ``failure`` (attr) says why a run stopped early, ``resumed`` (attr, JSON) lists resumptions; the XDMF file beside it is
 rewritten after every snapshot, so ParaView opens a run in progress too.
 """
 
@@ -66,7 +68,11 @@ class RunWriter:
     """Writes one run: snapshots, totals and provenance."""
 
     def __init__(self, path, case, backend, info: dict, dim: int, command_line: str | None = None,
-                 xdmf: bool = True):
+                 xdmf: bool = True, resume: dict | None = None):
+        """A new run file at ``path``; with ``resume`` (the row counts of a checkpoint, see
+        :meth:`counts`) the existing file is reopened and cut back to what it held at the
+        checkpoint: snapshots, totals, droplet rows and events written after it are dropped (the
+        resumed run writes them again)."""
         import numba
 
         from ..config import case_to_yaml
@@ -74,6 +80,9 @@ class RunWriter:
         self.path = Path(path)
         self.dim = dim
         self.xdmf = xdmf
+        if resume is not None:
+            self._reopen(resume, command_line)
+            return
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.f = h5py.File(self.path, "w")
         a = self.f.attrs
@@ -92,6 +101,43 @@ class RunWriter:
         self._series("totals", TOTAL_FIELDS, ("momentum",))
         self._droplet = False
         self._snap_meta: list[tuple[str, float, int]] = []
+        self.f.flush()
+
+    def _reopen(self, counts: dict, command_line: str | None) -> None:
+        self.f = h5py.File(self.path, "r+")
+        f = self.f
+        self.snaps = f["snapshots"]
+        keep = int(counts["snapshots"])
+        for name in sorted(self.snaps):
+            if int(name) >= keep:
+                del self.snaps[name]
+        for group in ("totals", "droplet", "deposits", "escapes"):
+            if group in f:
+                k = int(counts.get(group, 0))
+                for ds in f[group].values():
+                    ds.resize(k, axis=0)
+        self._droplet = "droplet" in f
+        self._snap_meta = [(name, float(self.snaps[name].attrs["time"]), int(self.snaps[name].attrs["n_particles"]))
+                           for name in sorted(self.snaps)]
+        hist = json.loads(f.attrs.get("resumed", "[]"))
+        hist.append({"at_step": int(counts["step"]), "command_line": command_line or " ".join(sys.argv),
+                     "when": datetime.datetime.now(datetime.timezone.utc).isoformat()})
+        f.attrs["resumed"] = json.dumps(hist)
+        if "summary" in f.attrs:
+            del f.attrs["summary"]
+        f.flush()
+
+    def counts(self, step: int) -> dict:
+        """Rows of each series now (a checkpoint stores them to cut the file back on resume)."""
+        out = {"step": step, "snapshots": len(self._snap_meta)}
+        for group, key in (("totals", "time"), ("droplet", "time"), ("deposits", "id"), ("escapes", "id")):
+            if group in self.f:
+                out[group] = int(self.f[group][key].shape[0])
+        return out
+
+    def fail(self, message: str) -> None:
+        """Record why the run stopped (the last good snapshot stays the last one)."""
+        self.f.attrs["failure"] = message
         self.f.flush()
 
     # ------------------------------------------------------------------------------
@@ -126,6 +172,7 @@ class RunWriter:
             bg.create_dataset("force", data=np.ascontiguousarray(bodies.force[:d].T))
             bg.create_dataset("radius", data=bodies.radius)
             bg.create_dataset("on_wall", data=bodies.on_wall)
+        g.attrs["complete"] = True  # written last: a snapshot cut short by a kill has no mark
         self._snap_meta.append((name, time, n))
         self.f.flush()
         if self.xdmf:
@@ -231,10 +278,16 @@ def write_xdmf(h5path: Path, snaps, dim: int) -> Path:
     return out
 
 
+def complete_snapshots(f) -> list[str]:
+    """Names of the snapshots of an open run file that were written to the end, in order (a run
+    killed while writing one leaves it without its ``complete`` mark)."""
+    return [k for k in sorted(f["snapshots"].keys()) if f["snapshots"][k].attrs.get("complete", False)]
+
+
 def read_snapshot(path, index: int = -1) -> dict:
-    """A snapshot as a dict of arrays plus its time and step (index -1: the last)."""
+    """A snapshot as a dict of arrays plus its time and step (index -1: the last complete one)."""
     with h5py.File(path, "r") as f:
-        names = sorted(f["snapshots"].keys())
+        names = complete_snapshots(f)
         g = f["snapshots"][names[index]]
         out = {k: g[k][()] for k in g.keys()}
         out["time"] = float(g.attrs["time"])

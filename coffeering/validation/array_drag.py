@@ -22,8 +22,6 @@ isolated sphere's Oseen factor 1 + 3 Re/16 = 1.19: the periodic images screen th
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 
 import numpy as np

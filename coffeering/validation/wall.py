@@ -3,7 +3,6 @@ evaporation of a sessile drop, and the flow inside an evaporating drop (MODEL.md
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np

@@ -1,0 +1,209 @@
+"""Runs that survive: SIGKILL keeps every completed snapshot, a resumed run is bit-identical to an
+uninterrupted one, Ctrl-C writes a final snapshot and a checkpoint, a blow-up stops with a
+one-line message and the last good snapshot, and bad outputs fail before the run.
+
+The kill and interrupt tests run ``coffeering run`` in a subprocess (a signal must reach a real
+process); every run here uses the same thread count, so the bit-identity claim is the one the
+README makes (CPU, same threads)."""
+
+from __future__ import annotations
+
+import random
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from coffeering.cli import app
+from coffeering.io.hdf5 import complete_snapshots
+
+from .helpers import STEPS, tiny_case_file
+
+
+def cli(*args, **kw):
+    return subprocess.Popen([sys.executable, "-m", "coffeering.cli", *args, "--quiet"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, **kw)
+
+
+def snapshots_by_step(f):
+    return {int(f["snapshots"][k].attrs["step"]): f["snapshots"][k] for k in complete_snapshots(f)}
+
+
+def assert_same_run(ref_path, path):
+    """Every snapshot both files hold at the same step is bit-identical (all datasets, points and
+    bodies included), and so are the totals rows of the same steps and the deposit table."""
+    with h5py.File(ref_path, "r") as fa, h5py.File(path, "r") as fb:
+        sa, sb = snapshots_by_step(fa), snapshots_by_step(fb)
+        assert max(sb) == max(sa) == STEPS
+        assert set(sa) <= set(sb)
+
+        def walk(a, b):
+            for key in a:
+                if isinstance(a[key], h5py.Group):
+                    walk(a[key], b[key])
+                else:
+                    assert np.array_equal(a[key][()], b[key][()]), (a.name, key)
+
+        for s in sa:
+            walk(sa[s], sb[s])
+        ta, tb = list(fa["totals"]["step"][()]), list(fb["totals"]["step"][()])
+        for key in fa["totals"]:
+            x = fa["totals"][key][()]
+            y = fb["totals"][key][()][[tb.index(s) for s in ta]]
+            assert np.array_equal(x, y), key
+        for g in ("deposits", "escapes"):
+            assert (g in fa) == (g in fb)
+            if g in fa:
+                for key in fa[g]:
+                    assert np.array_equal(fa[g][key][()], fb[g][key][()])
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    d = tmp_path_factory.mktemp("ref")
+    yml = tiny_case_file(d / "tiny.yaml")
+    p = cli("run", str(yml), "--out", str(d / "ref.h5"))
+    out, err = p.communicate(timeout=600)
+    assert p.returncode == 0, err
+    return yml, d / "ref.h5"
+
+
+def test_sigkill_keeps_every_completed_snapshot_and_resume_is_bit_identical(reference, tmp_path):
+    yml, ref = reference
+    run = tmp_path / "killed.h5"
+    p = cli("run", str(yml), "--out", str(run))
+    ckpt = tmp_path / "killed.ckpt.h5"
+    t0 = time.time()
+    while not ckpt.exists():  # the run has started stepping (its first checkpoint is at t = 0)
+        assert p.poll() is None and time.time() - t0 < 300, p.stderr.read() if p.poll() is not None else "slow"
+        time.sleep(0.05)
+    delay = random.uniform(0.2, 6.0)
+    time.sleep(delay)
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    assert p.returncode == -signal.SIGKILL, f"the run ended before the kill (delay {delay:.2f} s)"
+    with h5py.File(run, "r") as f:  # opens, and every marked snapshot is whole and finite
+        snaps = snapshots_by_step(f)
+        assert 0 in snaps
+        for s, g in snaps.items():
+            n = int(g.attrs["n_particles"])
+            for key in ("position", "velocity", "density", "temperature", "id"):
+                assert g[key].shape[0] == n and np.all(np.isfinite(g[key][()])), (s, key)
+    r = cli("run", "--resume", str(run))
+    out, err = r.communicate(timeout=600)
+    assert r.returncode == 0, err
+    assert_same_run(ref, run)
+
+
+def test_ctrl_c_writes_a_final_snapshot_and_checkpoint_and_resumes(reference, tmp_path):
+    yml, ref = reference
+    run = tmp_path / "int.h5"
+    p = cli("run", str(yml), "--out", str(run))
+    ckpt = tmp_path / "int.ckpt.h5"
+    t0 = time.time()
+    while not ckpt.exists():
+        assert p.poll() is None and time.time() - t0 < 300
+        time.sleep(0.05)
+    time.sleep(2.0)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=300)
+    assert p.returncode == 130, err
+    assert "interrupted at step" in err and "--resume" in err
+    from coffeering.io.checkpoint import read_checkpoint
+
+    step = read_checkpoint(run)["meta"]["step"]
+    assert 0 < step < STEPS
+    with h5py.File(run, "r") as f:
+        assert max(snapshots_by_step(f)) == step  # the final snapshot is the checkpoint's state
+        assert "summary" not in f.attrs  # not a finished run
+    r = cli("run", "--resume", str(run))
+    out, err = r.communicate(timeout=600)
+    assert r.returncode == 0, err
+    assert_same_run(ref, run)
+
+
+def test_injected_nan_stops_with_a_message_and_keeps_the_last_good_snapshot(tmp_path, monkeypatch):
+    from coffeering.sim import Simulation
+
+    yml = tiny_case_file(tmp_path / "tiny.yaml")
+    orig = Simulation.advance
+    victim = {}
+
+    def advance(self):
+        info = orig(self)
+        if self.step == 23 and not self._relaxing:
+            i = int(np.flatnonzero(self.state.kind[: self.state.n] == 0)[7])
+            victim["pid"] = int(self.state.pid[i])
+            self.state.e[i] = np.nan  # its temperature is NaN in the next step
+        return info
+
+    monkeypatch.setattr(Simulation, "advance", advance)
+    out = tmp_path / "nan.h5"
+    r = CliRunner().invoke(app, ["run", str(yml), "--out", str(out), "--quiet"])
+    assert r.exit_code == 3, r.output
+    line = [ln for ln in r.output.splitlines() if ln.startswith("error:")]
+    assert len(line) == 1
+    assert "step 24" in line[0] and "temperature" in line[0] and f"particle id {victim['pid']}" in line[0]
+    with h5py.File(out, "r") as f:
+        snaps = snapshots_by_step(f)
+        assert max(snaps) == 20  # the last good one (every 10 steps); nothing of the bad state
+        assert np.all(np.isfinite(snaps[20]["temperature"][()]))
+        assert "step 24" in f.attrs["failure"]
+
+
+def test_unwritable_output_fails_before_the_run(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    t0 = time.time()
+    r = CliRunner().invoke(app, ["run", "configs/drop_2d_small.yaml", "--out", str(blocker / "run.h5")])
+    assert r.exit_code == 2 and "cannot create the directory" in r.output
+    assert time.time() - t0 < 5  # before anything is built
+
+
+def test_too_little_disk_fails_before_the_first_step(tmp_path, monkeypatch):
+    import shutil
+
+    from coffeering.sim import Simulation
+
+    yml = tiny_case_file(tmp_path / "tiny.yaml")
+    usage = shutil.disk_usage(tmp_path)
+    monkeypatch.setattr(shutil, "disk_usage", lambda p: usage._replace(free=1000))
+    stepped = []
+    monkeypatch.setattr(Simulation, "run", lambda self, *a, **k: stepped.append(1))
+    r = CliRunner().invoke(app, ["run", str(yml), "--out", str(tmp_path / "r.h5"), "--quiet"])
+    assert r.exit_code == 2 and "MB free" in r.output, r.output
+    assert not stepped and not (tmp_path / "r.h5").exists()
+
+
+def test_existing_output_needs_overwrite(tmp_path):
+    out = tmp_path / "r.h5"
+    out.write_bytes(b"precious")
+    r = CliRunner().invoke(app, ["run", "configs/drop_2d_small.yaml", "--out", str(out)])
+    assert r.exit_code == 2 and "--overwrite" in r.output
+    assert out.read_bytes() == b"precious"
+
+
+def test_particle_outside_the_domain_and_step_floor_are_named():
+    from coffeering.config import Case
+    from coffeering.errors import SimulationError
+    from coffeering.sim import Simulation
+    from coffeering.validation.wall import sessile_case
+
+    case = sessile_case(0.5, 8.0, 0.3, "neutral", vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=0)
+    sim = Simulation(case)
+    st = sim.state
+    st.pos[1, 5] = np.inf  # flung out (the cell search would clamp it into an edge cell)
+    with pytest.raises(SimulationError, match=rf"step 1: particle id {int(st.pid[5])} left the domain \(y = inf"):
+        sim._check_domain()
+    st.pos[1, 5] = sim.domain.wall_pos - 0.1
+    with pytest.raises(SimulationError, match=rf"step 1: particle id {int(st.pid[5])} crossed the wall"):
+        sim._check_wall()
+    data = case.model_dump()
+    data["numerics"]["dt_min"] = 1.0  # far above any step this case takes
+    with pytest.raises(SimulationError, match=r"step 1: time step .* fell below numerics.dt_min .* set by particle id"):
+        Simulation(Case.model_validate(data))
