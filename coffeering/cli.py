@@ -268,16 +268,19 @@ def schema():
 @user_errors
 def validate(
     names: List[str] = typer.Argument(None, help="validation cases (default: all)"),
+    all_: bool = typer.Option(False, "--all", help="every registered case (the default when no NAME is given)"),
     quick: bool = typer.Option(False, "--quick", help="CI-sized runs"),
     out: Path = typer.Option(Path("validation_out"), "--out", help="output directory"),
     threads: Optional[int] = typer.Option(None, "--threads", min=1),
 ):
-    """Run validation cases; write NAME.json and NAME.png per case; exit 1 if any fails."""
+    """Run validation cases; write NAME.json and NAME.png per case and DIR/report.md (a table of
+    every case: measured value, reference, tolerance, verdict; figures, run times, machine and
+    version); exit 1 if any fails."""
     from rich.console import Console
     from rich.table import Table
 
     from .errors import ConfigError
-    from .validation import REGISTRY, run_validation
+    from .validation import REGISTRY, run_validation, write_report
 
     if threads is not None:
         import numba
@@ -286,6 +289,8 @@ def validate(
 
         check_threads(threads, "--threads")
         numba.set_num_threads(threads)
+    if all_ and names:
+        raise ConfigError("give validation case names or --all, not both")
     names = list(names or REGISTRY)
     unknown = [n for n in names if n not in REGISTRY]
     if unknown:
@@ -305,7 +310,8 @@ def validate(
                         key, f"{row['value']:.6g}", f"{row['reference']:.6g}", row["tolerance"])
             first = False
     console.print(tab)
-    console.print(f"wrote {out}/<name>.json and .png")
+    report = write_report(results, out, quick=quick)
+    console.print(f"wrote {out}/<name>.json and .png, and {report}")
     if not all(r["passed"] for r in results):
         raise typer.Exit(code=1)
 

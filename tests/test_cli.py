@@ -82,17 +82,35 @@ def test_validate_unknown_case_exits_2():
     assert r.exit_code == 2 and "unknown validation case" in r.output
 
 
-def test_validate_conservation_quick(tmp_path):
-    """The real quick validation: >= 2,000 steps of an isolated drop (about a minute)."""
-    r = runner.invoke(app, ["validate", "conservation", "--quick", "--out", str(tmp_path)])
-    data = json.loads((tmp_path / "conservation.json").read_text())
-    assert set(data) >= {"name", "passed", "metrics", "reference", "tolerance"}
-    assert (tmp_path / "conservation.png").stat().st_size > 1000
-    assert data["metrics"]["steps"] >= 2000
-    assert data["metrics"]["momentum_change_relative"] < 1e-10
-    assert data["metrics"]["energy_drift_relative_max"] < 5e-3
-    assert data["metrics"]["mass_change"] == 0.0
-    assert data["passed"] and r.exit_code == 0, r.output
+def test_validate_all_quick_writes_the_report(tmp_path):
+    """`validate --all --quick` (CI-sized, every case: the README gives its run time): every case
+    writes its JSON and figure, report.md has a row per case with its verdict, run time, machine
+    and version; the cases that pass on this code do (conservation to its formula-free limits:
+    momentum 1e-10, energy 0.5 %, mass exact), and the exit code says whether all passed."""
+    from coffeering import __version__
+    from coffeering.validation import REGISTRY
+
+    r = runner.invoke(app, ["validate", "--all", "--quick", "--out", str(tmp_path)])
+    report = (tmp_path / "report.md").read_text()
+    results = {name: json.loads((tmp_path / f"{name}.json").read_text()) for name in REGISTRY}
+    for name, data in results.items():
+        assert set(data) >= {"name", "passed", "metrics", "reference", "tolerance", "wall_seconds"}
+        assert (tmp_path / data["figure"]).stat().st_size > 1000, name
+        assert f"| {name} |" in report and f"## {name}: {'pass' if data['passed'] else 'FAIL'}" in report
+    assert f"coffeering {__version__}" in report and "cores" in report
+    cons = results["conservation"]["metrics"]
+    assert cons["steps"] >= 2000
+    assert cons["momentum_change_relative"] < 1e-10
+    assert cons["energy_drift_relative_max"] < 5e-3
+    assert cons["mass_change"] == 0.0
+    for name in ("conservation", "drop_stability", "contact_angle", "droplet_flow", "deposition_pattern"):
+        assert results[name]["passed"], name
+    assert r.exit_code == (0 if all(d["passed"] for d in results.values()) else 1), r.output
+
+
+def test_validate_all_with_names_exits_2():
+    r = runner.invoke(app, ["validate", "--all", "conservation"])
+    assert r.exit_code == 2 and "not both" in r.output
 
 
 def test_run_droplet_on_wall_writes_budget_and_droplet_series(tmp_path):

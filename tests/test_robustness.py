@@ -13,6 +13,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -23,6 +24,8 @@ from coffeering.cli import app
 from coffeering.io.hdf5 import complete_snapshots
 
 from .helpers import STEPS, tiny_case_file
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
 
 def cli(*args, **kw):
@@ -160,7 +163,7 @@ def test_unwritable_output_fails_before_the_run(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("not a directory")
     t0 = time.time()
-    r = CliRunner().invoke(app, ["run", "configs/drop_2d_small.yaml", "--out", str(blocker / "run.h5")])
+    r = CliRunner().invoke(app, ["run", str(CONFIGS / "drop_2d_small.yaml"), "--out", str(blocker / "run.h5")])
     assert r.exit_code == 2 and "cannot create the directory" in r.output
     assert time.time() - t0 < 5  # before anything is built
 
@@ -183,7 +186,7 @@ def test_too_little_disk_fails_before_the_first_step(tmp_path, monkeypatch):
 def test_existing_output_needs_overwrite(tmp_path):
     out = tmp_path / "r.h5"
     out.write_bytes(b"precious")
-    r = CliRunner().invoke(app, ["run", "configs/drop_2d_small.yaml", "--out", str(out)])
+    r = CliRunner().invoke(app, ["run", str(CONFIGS / "drop_2d_small.yaml"), "--out", str(out)])
     assert r.exit_code == 2 and "--overwrite" in r.output
     assert out.read_bytes() == b"precious"
 

@@ -79,3 +79,14 @@ def test_sweep_file_errors_are_one_line(tmp_path):
     (tmp_path / "empty.yaml").write_text(f"base: {base.name}\n")
     r = CliRunner().invoke(app, ["sweep", str(tmp_path / "empty.yaml")])
     assert r.exit_code == 2 and "no cases" in r.output
+
+
+def test_the_study_sweep_file_holds_the_four_2d_cases():
+    from pathlib import Path
+
+    from coffeering.sweep import load_sweep
+
+    spec, cases = load_sweep(Path(__file__).resolve().parents[1] / "configs" / "sweep_study_2d.yaml")
+    got = {name: (c.wall.superheat, c.wall.wettability) for name, c in cases}
+    assert got == {"superheat_0.1": (0.1, "hydrophilic"), "superheat_0.2": (0.2, "hydrophilic"),
+                   "superheat_0.3": (0.3, "hydrophilic"), "hydrophobic_0.1": (0.1, "hydrophobic")}

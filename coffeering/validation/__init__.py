@@ -31,6 +31,79 @@ def run_validation(name: str, quick: bool, out: Path) -> dict:
     return result
 
 
+def _fmt(v) -> str:
+    if isinstance(v, (int, float)):
+        return f"{v:.6g}"
+    return str(v)
+
+
+def machine() -> dict:
+    """What ran the validation: host, CPU, cores, numba threads, versions."""
+    import os
+    import platform
+
+    import numba
+    import numpy
+
+    from .. import __version__
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"coffeering": __version__, "python": platform.python_version(), "numba": numba.__version__,
+            "numpy": numpy.__version__, "platform": platform.platform(), "cpu": cpu, "cores": os.cpu_count(),
+            "numba_threads": numba.get_num_threads()}
+
+
+def write_report(results: list[dict], out: Path, quick: bool) -> Path:
+    """DIR/report.md: one table row per metric of every case (measured, reference, tolerance,
+    verdict), then per case its run time, figure and what it checks; machine and version."""
+    import datetime
+
+    out = Path(out)
+    m = machine()
+    total = sum(r["wall_seconds"] for r in results)
+    passed = sum(1 for r in results if r["passed"])
+    lines = [f"# coffeering validation report ({'quick' if quick else 'full'})", "",
+             f"{datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}; coffeering "
+             f"{m['coffeering']}, Python {m['python']}, numba {m['numba']}, numpy {m['numpy']}; {m['cpu']}, "
+             f"{m['cores']} cores, {m['numba_threads']} numba threads; {m['platform']}.", "",
+             f"**{passed} of {len(results)} cases pass**; total run time {total:.0f} s.", "",
+             "| case | metric | measured | reference | tolerance | verdict | run time (s) |",
+             "|---|---|---|---|---|---|---|"]
+    for r in results:
+        verdict = "pass" if r["passed"] else "**FAIL**"
+        rows = r.get("table") or {"(no table)": {"value": "-", "reference": "-", "tolerance": "-"}}
+        for i, (key, row) in enumerate(rows.items()):
+            lines.append(f"| {r['name'] if i == 0 else ''} | {key} | {_fmt(row['value'])} | {_fmt(row['reference'])} "
+                         f"| {row['tolerance']} | {verdict if i == 0 else ''} | "
+                         f"{format(r['wall_seconds'], '.1f') if i == 0 else ''} |")
+    lines.append("")
+    for r in results:
+        lines += [f"## {r['name']}: {'pass' if r['passed'] else 'FAIL'} ({r['wall_seconds']:.0f} s)", ""]
+        doc = (REGISTRY[r["name"]].__doc__ or "").strip()
+        if doc:
+            lines += [" ".join(doc.split()), ""]
+        if r.get("reference"):
+            lines += [f"Reference: {r['reference']}", ""]
+        tol = r.get("tolerance")
+        if tol:
+            tol = ", ".join(f"{k}: {v}" for k, v in tol.items()) if isinstance(tol, dict) else tol
+            lines += [f"Tolerance: {tol}", ""]
+        fig = r.get("figure")
+        if fig:
+            lines += [f"![{r['name']}]({fig})", ""]
+        lines += [f"Data: [{r['name']}.json]({r['name']}.json)", ""]
+    path = out / "report.md"
+    path.write_text("\n".join(lines))
+    return path
+
+
 from . import fluid  # noqa: E402,F401  (registers coexistence, conservation and drop_stability)
 from . import wall  # noqa: E402,F401  (registers contact_angle, sessile_evaporation and droplet_flow)
 from . import particles  # noqa: E402,F401  (registers flow_past_sphere)
