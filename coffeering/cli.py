@@ -60,6 +60,7 @@ def run(
     resume: Optional[Path] = typer.Option(None, "--resume", metavar="RUN.h5",
                                           help="continue RUN.h5 from its last checkpoint (RUN.ckpt.h5)"),
     overwrite: bool = typer.Option(False, "--overwrite", help="replace an existing output file"),
+    backend: Optional[str] = typer.Option(None, "--backend", help="auto | cpu | cuda (default numerics.backend)"),
 ):
     """Run a case and write an HDF5 file (and an XDMF file for ParaView), with checkpoints to
     resume from.  Ctrl-C stops after a final snapshot and checkpoint (exit 130); a run that fails
@@ -88,8 +89,13 @@ def run(
         if steps is not None or t_end is not None:
             case.run.steps, case.run.t_end = steps, t_end
         out = out or Path("runs") / f"{case.name}.h5"
-    from .backends import check_threads
+    from .backends import check_backend, check_threads
 
+    if backend is not None:
+        if backend not in ("auto", "cpu", "cuda"):
+            raise ConfigError(f"--backend {backend}: not one of auto, cpu, cuda")
+        case.numerics.backend = backend
+    check_backend(case.numerics.backend)
     check_threads(threads, "--threads")
     check_threads(case.numerics.threads, "numerics.threads")
     _check_writable(out, exists_ok=overwrite or resume is not None)
@@ -158,6 +164,8 @@ def _print_summary(console, case, out: Path) -> None:
                   + (", isothermal" if case.thermal.isothermal else ""))
     console.print(f"  long range {lr.mode} (factor {lr.factor:g}), eps_k = {case.numerics.smoothing_factor:g}, "
                   f"run: steps = {case.run.steps}, t_end = {case.run.t_end}; output -> {out}")
+    if case.numerics.backend == "auto":
+        console.print("  backend: cpu (auto: the CUDA backend is not complete yet)")
 
 
 @app.command()

@@ -234,7 +234,8 @@ class Numerics(Model):
                                "2D validation disc at D/dx = 10 was 2.4 % lower than with 8)", "1", ge=1, le=20)
     dt_max: float | None = F(None, "upper bound of the step; null: none", "t* = 1 ns", gt=0)
     dt_min: float = F(1e-9, "a step below this stops the run with an error", "t* = 1 ns", gt=0)
-    backend: Literal["auto", "cpu"] = F("auto", "compute backend; auto: the best usable one", "1")
+    backend: Literal["auto", "cpu", "cuda"] = F("auto", "compute backend; auto: the best usable one (the CPU until "
+                                                "the CUDA backend is complete)", "1")
     threads: int | None = F(None, "CPU threads; null: all cores (numba's default)", "1", ge=1)
 
 

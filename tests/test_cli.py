@@ -43,6 +43,8 @@ def test_schema():
     (["run", "BAD", "--threads", "999", "--steps", "1"], "threads"),
     (["validate", "conservation", "--threads", "999"], "threads"),
     (["run", "BAD", "--out", "/proc/no/such/dir/x.h5", "--steps", "1"], "--out"),
+    (["run", "BAD", "--backend", "cuda", "--steps", "1"], "backend cuda"),  # no GPU here, or backend incomplete
+    (["run", "BAD", "--backend", "gpu", "--steps", "1"], "--backend gpu"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, args, needle):
     args = [str(CONFIGS / "drop_2d_small.yaml") if a == "BAD" else a for a in args]

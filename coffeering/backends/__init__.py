@@ -20,12 +20,35 @@ def check_threads(threads: int | None, label: str = "threads") -> None:
                           f"cores numba can use here")
 
 
-def select_backend(name: str, domain, par, dim: int, eps_k: float, threads: int | None = None):
-    """``auto`` picks the best usable backend (the CPU until the GPU backend lands)."""
+def check_backend(name: str) -> None:
+    """A one-line ConfigError unless backend ``name`` can run here (checked before a run starts)."""
     if name in ("auto", "cpu"):
-        from .cpu import CPUBackend
+        return
+    if name != "cuda":
+        raise ConfigError(f"numerics.backend: unknown backend '{name}' (known: auto, {', '.join(BACKENDS)}, cuda)")
+    import os
 
-        check_threads(threads)
+    why = "NUMBA_ENABLE_CUDASIM is set (the simulator is for tests)" if os.environ.get("NUMBA_ENABLE_CUDASIM") else None
+    if why is None:
+        try:
+            from .cuda import usable
+        except Exception as exc:  # numba-cuda missing or broken
+            ok, why = False, f"numba.cuda cannot be imported ({exc}; pip install 'coffeering[cuda]')"
+        else:
+            ok, why = usable()
+        if ok:
+            why = None
+    if why is not None:
+        raise ConfigError(f"backend cuda: no usable GPU: {why}")
+    raise ConfigError("backend cuda: the CUDA backend cannot run a step yet (only its density kernel exists; "
+                      "issue 5); use --backend cpu")
 
-        return CPUBackend(domain, par, dim, eps_k, threads=threads)
-    raise ConfigError(f"numerics.backend: unknown backend '{name}' (known: auto, {', '.join(BACKENDS)})")
+
+def select_backend(name: str, domain, par, dim: int, eps_k: float, threads: int | None = None):
+    """``auto`` picks the best usable backend: the CPU until the CUDA backend is complete (issue 5:
+    backends/cuda.py holds its first kernels, checked against the CPU, but cannot run a step)."""
+    check_backend(name)
+    from .cpu import CPUBackend
+
+    check_threads(threads)
+    return CPUBackend(domain, par, dim, eps_k, threads=threads)

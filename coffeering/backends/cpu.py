@@ -35,8 +35,10 @@ from numba import njit, prange
 
 from ..physics import params as P
 from ..physics.compile import compile_physics
+from . import passes
 
-phys = compile_physics(njit(cache=False), "cpu")
+# the physics and the pass bodies (backends/passes.py), compiled for the CPU, in one namespace
+phys = compile_physics(njit(cache=False), "cpu", extra=(passes,), inline_jit=njit(cache=False, inline="always"))
 
 def long_bound(mode: int, factor: float, length: float) -> tuple[float, float, float]:
     """Linear upper bound (k1, k2, c0) of 2 H_ab: a pass needs (a, b) when r < k1 h_a + k2 h_b + c0
@@ -245,87 +247,26 @@ def _flip(img, nax, dx, dy, dz):
 @njit(parallel=True, cache=False)
 def _density_pass(n, nchunk, pos, h, m, kind, rho, rho_lr, drho_dh, zeta, par, pairs, dim, lo, length, periodic, csize,
                   ncell, cell_start, hmax, hmax_all, lb):
-    """rho_a = sum_b m_b W(r_ab, h_ab) (self included), and the long-range density
-    rho~_a = sum_b m_b W(r_ab, H_ab) seen by the cohesive interaction; and d rho_a / d h_a
-    (with h_ab = (h_a + h_b)/2, d h_ab / d h_a = 1/2) for the Newton update of h.
-    The wall's images count like any neighbour (their cohesive share scaled by the wall-attraction
-    factor w).  rho~ counts the box only: buffer particles above the open top are outside, and
-    their cohesion on the fluid is booked as work (see _rates_pass)."""
-    ncells = cell_start.shape[0] - 1
+    """The density pass: passes.density_particle for every particle."""
     per = n // nchunk + 1
-    mode = int(par[P.P_LR_MODE])
-    lfac = par[P.P_LR_FACTOR]
-    llen = par[P.P_LR_LENGTH]
-    nax = int(par[P.P_NORMAL_AXIS])
-    wfac = par[P.P_WALL_W]
     for ch in prange(nchunk):
-        axt, axg, nax_, cbuf = _search_buffers(ncells)
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
-            ha = h[a]
-            reach = _bound(ha, hmax_all, 1.0, 1.0, 0.0, lb[0], lb[1], lb[2])
-            s = 0.0
-            sl = 0.0
-            sh = 0.0
-            sz = 0.0
-            cnt = 0
-            for img in range(2):
-                ok, xq, yq, zq = _image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
-                if not ok:
-                    continue
-                cf = wfac if img == P.IMG_WALL else 1.0
-                nc = _stencil(xq, yq, zq, ha, 1.0, 1.0, 0.0, lb[0], lb[1], lb[2], hmax_all, lo, length, periodic,
-                              csize, ncell, cell_start, hmax, axt, axg, nax_, cbuf)
-                for ic in range(nc):
-                    cell = cbuf[ic]
-                    for b in range(cell_start[cell], cell_start[cell + 1]):
-                        dx, dy, dz, r2 = _separation(xq, yq, zq, pos, b, length, periodic)
-                        hb = h[b]
-                        sup = ha + hb
-                        Hab = phys.long_range_pair(ha, hb, mode, lfac, llen)
-                        in_short = r2 < sup * sup
-                        in_long = r2 < 4.0 * Hab * Hab
-                        if in_short or in_long:
-                            r = math.sqrt(r2)
-                            cnt += 1
-                            if in_short:
-                                s += m[b] * phys.kernel_hyperbolic_w(r, 0.5 * sup, dim)
-                                sh += 0.5 * m[b] * phys.kernel_hyperbolic_dwdh(r, 0.5 * sup, dim)
-                            if in_long:
-                                if kind[b] != P.KIND_BUFFER or b == a:
-                                    sl += cf * m[b] * phys.kernel_hyperbolic_w(r, Hab, dim)
-                                sz += cf * m[b] * phys.kernel_hyperbolic_dwdh(r, Hab, dim)
+            s, sl, sh, sz, cnt = phys.density_particle(a, pos, h, m, kind, par, dim, lo, length, periodic, csize, ncell,
+                                                       cell_start, hmax, hmax_all, lb[0], lb[1], lb[2])
             rho[a] = s
             rho_lr[a] = sl
             drho_dh[a] = sh
             zeta[a] = sz
-            pairs[a] = cnt - 1  # the self term is not a pair
+            pairs[a] = cnt
 
 
 @njit(parallel=True, cache=False)
 def _state_update(n, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, update_h):
-    """T from the thermal energy e = c_v T (or held, isothermal), u = e - alpha rho~, and h
-    from rho (a Newton step, see smoothing_length_newton).
-
-    The cohesive energy of a particle is -alpha rho~, with rho~ the density its long-range
-    kernel sees (what the cohesive pair force is the gradient of).  The integrated variable is
-    the thermal part e, changed only by the short-range work and conduction: T never moves with
-    the bookkeeping of rho~ (where H_ab follows h, rho~ changes through H as well as through the
-    motion, and a u-based T of a vapour particle beside the liquid drifted below zero).
-    """
-    alpha = par[P.P_ALPHA]
-    cv = par[P.P_CV]
-    iso = par[P.P_ISOTHERMAL] > 0.5
+    """T, u and h of every particle (passes.state_update_particle)."""
     for a in prange(n):
-        if iso:
-            T[a] = par[P.P_T_HOLD]
-            e[a] = cv * T[a]
-        else:
-            T[a] = e[a] / cv
-        u[a] = phys.vdw_internal_energy(T[a], rho_lr[a], alpha, cv)
-        if update_h:
-            h[a] = phys.smoothing_length_newton(h[a], m[a], rho[a], drho_dh[a], eps_k, dim)
+        phys.state_update_particle(a, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, update_h)
 
 
 @njit(parallel=True, cache=False)
@@ -938,68 +879,28 @@ def _freeze_buffer(n, kind, acc, dedt, q_wall, p_wall, p_top, kbuf):
             p_top[a] = 0.0
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=False)
 def _kick(n, vel, acc, e, dedt, dt, dim, with_e):
     for a in prange(n):
-        for d in range(dim):
-            vel[d, a] += dt * acc[d, a]
-        if with_e:
-            e[a] += dt * dedt[a]
+        phys.kick_particle(a, vel, acc, e, dedt, dt, dim, with_e)
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=False)
 def _predict(n, vel, acc, e, dedt, dt, dim, vel_out, e_out):
     for a in prange(n):
-        for d in range(3):
-            vel_out[d, a] = vel[d, a] + dt * acc[d, a] if d < dim else 0.0
-        e_out[a] = e[a] + dt * dedt[a]
+        phys.predict_particle(a, vel, acc, e, dedt, dt, dim, vel_out, e_out)
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=False)
 def _drift(n, pos, vel, dt, dim, lo, length, periodic):
     for a in prange(n):
-        for d in range(dim):
-            x = pos[d, a] + dt * vel[d, a]
-            if periodic[d]:
-                y = x - lo[d]
-                y -= length[d] * math.floor(y / length[d])
-                if y >= length[d]:  # round-off at the upper edge
-                    y -= length[d]
-                x = lo[d] + y
-            pos[d, a] = x
+        phys.drift_particle(a, pos, vel, dt, dim, lo, length, periodic)
 
 
 @njit(parallel=True, cache=False)
 def _step_limit(n, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, therm, force, cool, dt_out):
-    beta = par[P.P_BETA]
-    kbar = par[P.P_KBAR]
-    cv = par[P.P_CV]
-    wall = par[P.P_WALL] > 0.5
-    nax = int(par[P.P_NORMAL_AXIS])
-    r0 = par[P.P_WALL_R0]
     for a in prange(n):
-        c = phys.vdw_sound_speed_bound(rho[a], T[a], beta, kbar, cv)
-        vmag = math.sqrt(vel[0, a] ** 2 + vel[1, a] ** 2 + vel[2, a] ** 2)
-        eta = phys.blend_phase(rho[a], par[P.P_ETA_V], par[P.P_ETA_L], par[P.P_RHO_V_REF], par[P.P_RHO_L_REF])
-        kap = phys.blend_phase(rho[a], par[P.P_KAPPA_V], par[P.P_KAPPA_L], par[P.P_RHO_V_REF], par[P.P_RHO_L_REF])
-        amag = math.sqrt(acc[0, a] ** 2 + acc[1, a] ** 2 + acc[2, a] ** 2)
-        dt_out[a] = phys.step_limit(h[a], rho[a], c + vmag, eta, kap, cv, amag, cfl, visc, therm, force, e[a], dedt[a],
-                                    cool)
-        if wall:
-            y = pos[nax, a] - par[P.P_WALL_POS]
-            if y < r0 and amag > 0.0:
-                # inside the wall's short repulsion the length that matters is its range, not h (a
-                # vapour particle's h is many times r0): the force limit on r0
-                df = force * math.sqrt(r0 / amag)
-                if df < dt_out[a]:
-                    dt_out[a] = df
-            vn = vel[nax, a]
-            if y < 2.0 * r0 and vn < 0.0 and y > 0.0:
-                # approaching the wall: never cover more than a quarter of the gap in one step, so
-                # the repulsion is always felt before the plane is reached (fast hot vapour)
-                dg = 0.25 * y / (-vn)
-                if dg < dt_out[a]:
-                    dt_out[a] = dg
+        dt_out[a] = phys.step_limit_particle(a, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, therm, force, cool)
 
 
 # --------------------------------------------------------------------------------------

@@ -18,12 +18,13 @@ import inspect
 import types
 
 
-def physics_functions() -> dict:
-    """name -> plain function, over every physics module (names must be unique)."""
+def physics_functions(extra=()) -> dict:
+    """name -> plain function, over every physics module and the ``extra`` modules (the pass
+    bodies of coffeering.backends.passes); names must be unique."""
     from . import PHYSICS_MODULES
 
     out: dict = {}
-    for mod in PHYSICS_MODULES:
+    for mod in (*PHYSICS_MODULES, *extra):
         for name, obj in vars(mod).items():
             if inspect.isfunction(obj) and obj.__module__ == mod.__name__:
                 if name in out:
@@ -32,20 +33,28 @@ def physics_functions() -> dict:
     return out
 
 
-def compile_physics(jit, name: str = "compiled") -> types.ModuleType:
+def compile_physics(jit, name: str = "compiled", extra=(), inline_jit=None) -> types.ModuleType:
+    """The physics (and the ``extra`` modules written under the same rules) compiled with ``jit``,
+    as one namespace.  Functions a module names in ``INLINE`` are compiled with ``inline_jit``
+    when given (the CPU: numba IR inlining of the neighbour-search helpers in the innermost
+    loops, measured 10-20 % on the density pass; inlining everything doubled the start-up
+    compile time)."""
     from . import PHYSICS_MODULES
 
     shared: dict = {}
-    for mod in PHYSICS_MODULES:  # constants and imports (math) of every physics module
+    for mod in (*PHYSICS_MODULES, *extra):  # constants and imports (math) of every module
         shared.update({k: v for k, v in vars(mod).items() if not k.startswith("__")})
     shared["__builtins__"] = __builtins__
     module = types.ModuleType(f"coffeering.physics.{name}")
-    for fname, f in physics_functions().items():
+    inline = set()
+    for mod in (*PHYSICS_MODULES, *extra):
+        inline |= set(getattr(mod, "INLINE", ()))
+    for fname, f in physics_functions(extra).items():
         g = types.FunctionType(f.__code__, shared, fname, f.__defaults__, f.__closure__)
         g.__doc__ = f.__doc__
         g.__module__ = f.__module__
         g.__qualname__ = f.__qualname__
-        compiled = jit(g)
+        compiled = (inline_jit if (inline_jit is not None and fname in inline) else jit)(g)
         shared[fname] = compiled
         setattr(module, fname, compiled)
     for k, v in shared.items():  # constants too, so shells can read e.g. phys.LR_FIXED
