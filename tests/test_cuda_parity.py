@@ -43,19 +43,48 @@ for label, case in cases.items():
     from coffeering.backends import cpu
     num = case.numerics
 
-    def both(cpu_fn, name, *args):
+    def both(cpu_fn, name, *args, sub=None):
+        # the CPU pass over all particles and the kernel over [i0, i1) (sub; all by default:
+        # the simulator runs each thread in Python, so the heavy passes check a slice), compared
+        # on that slice of every array they write
+        i0, i1 = sub if sub is not None else (0, n)
         a1 = [x.copy() if isinstance(x, np.ndarray) else x for x in args]
         a2 = [x.copy() if isinstance(x, np.ndarray) else x for x in args]
         cpu_fn(n, *a1)
-        cb.launch(name, n, *a2)
+        cb.launch(name, i0, i1, *a2)
         out = 0.0
         for x, y in zip(a1, a2):
-            if isinstance(x, np.ndarray) and x.dtype.kind == "f":
-                out = max(out, float(np.abs(x - y).max() / max(np.abs(x).max(), 1e-300)))
+            if isinstance(x, np.ndarray) and x.dtype.kind == "f" and x.shape[-1] >= n:  # per-particle arrays
+                xs, ys = x[..., i0:i1], y[..., i0:i1]
+                out = max(out, float(np.abs(xs - ys).max() / max(np.abs(xs).max(), 1e-300)))
         return out
 
     dt = sim.dt
+    from coffeering.physics import params as P
+    if sim.bodies is not None:
+        bX, bR = sim.bodies.X, sim.bodies.radius
+        ch = st.kind[:n] == P.KIND_RIGID
+        depth = np.zeros(n)
+        depth[ch] = bR[st.body[:n][ch]] - np.sqrt(np.sum(st.ref[:, :n][:, ch] ** 2, axis=0))
+    else:
+        bX, bR, depth = np.zeros((3, 1)), np.zeros(1), np.zeros(1)
+    cap = st.capacity
+    # the rates slice: 24 particles from the lowest cells (the wall's images) or about the body
+    kids = np.flatnonzero(st.kind[:n] == P.KIND_RIGID)
+    i0 = max(0, int(kids[0]) - 12) if kids.size else 0
+    sub = (i0, min(n, i0 + 24))
+    rates_out = [np.zeros((3, cap))] + [np.zeros(cap) for _ in range(6)] + [np.zeros(cap, np.int64)]
+    rates_args = [st.pos, st.vel, st.h, st.m, st.kind, st.rho, st.T, st.chi, be.par, st.S, st.C, *rates_out, case.dim,
+                  be.lo, be.length, be.periodic, csize, ncell, cell_start, hmax, hmax_all,
+                  bool(be.par[P.P_KORTEWEG] != 0.0)]
+    rates_tail = [bool(be.conduction), bool(be.par[P.P_GRAD_H] > 0.5), st.body, bX, bR, depth]
+
+    def cpu_rates(n, *args):
+        a = list(args)
+        cpu._rates_pass(n, cpu._chunks(n), *a[:29], be.lb, *a[32:])
+
     errs = {
+        "rates": both(cpu_rates, "rates", *rates_args, be.lb[0], be.lb[1], be.lb[2], *rates_tail, sub=sub),
         "state_update": both(cpu._state_update, "state_update", st.rho, st.rho_lr, st.drho_dh, st.e, st.u, st.T, st.h,
                              st.m, be.par, case.dim, num.smoothing_factor, True),
         "kick": both(cpu._kick, "kick", st.vel, st.acc, st.e, st.dedt, 0.5 * dt, case.dim, True),

@@ -40,8 +40,9 @@ def check_backend(name: str) -> None:
             why = None
     if why is not None:
         raise ConfigError(f"backend cuda: no usable GPU: {why}")
-    raise ConfigError("backend cuda: the CUDA backend cannot run a step yet (only its density kernel exists; "
-                      "issue 5); use --backend cpu")
+    raise ConfigError("backend cuda: the CUDA backend cannot run a step yet (its density, rates and integration "
+                      "kernels exist, not the sort, the other passes or device-resident state; issue 5); use "
+                      "--backend cpu")
 
 
 def select_backend(name: str, domain, par, dim: int, eps_k: float, threads: int | None = None):

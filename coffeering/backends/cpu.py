@@ -249,12 +249,14 @@ def _density_pass(n, nchunk, pos, h, m, kind, rho, rho_lr, drho_dh, zeta, par, p
                   ncell, cell_start, hmax, hmax_all, lb):
     """The density pass: passes.density_particle for every particle."""
     per = n // nchunk + 1
+    ncells = cell_start.shape[0] - 1
     for ch in prange(nchunk):
+        axt, axg, nax_, cbuf = _search_buffers(ncells)
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
             s, sl, sh, sz, cnt = phys.density_particle(a, pos, h, m, kind, par, dim, lo, length, periodic, csize, ncell,
-                                                       cell_start, hmax, hmax_all, lb[0], lb[1], lb[2])
+                                                       cell_start, hmax, hmax_all, lb[0], lb[1], lb[2], axt, axg)
             rho[a] = s
             rho_lr[a] = sl
             drho_dh[a] = sh
@@ -360,217 +362,20 @@ def _rates_pass(n, nchunk, pos, vel, h, m, kind, rho, T, chi, par, S, C, acc, de
                 pairs,
                 dim, lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb, conduction, grad_h,
                 body, bX, bR, depth):
-    """Accelerations and energy rates: short-range stress and conduction (h_ab), long-range
-    cohesion (H_ab), body force; the wall's images as in physics.boundary.
-
-    Per particle it also reports what crosses the boundaries (energy per unit time): q_wall, the
-    conduction from the wall images (the heat through the wall); p_wall, the work of the wall
-    images and of the wall's repulsion (zero but for viscous friction and the repulsion);
-    p_top, the work (short and long range) and conduction of the buffer particles above the open
-    top on this particle (the outside's flow work on the box); p_solid, the work of the rigid
-    children's pressure on this fluid particle, which no energy equation carries
-    (a child is not compressed): the scheme's energy error at body surfaces, booked to be seen."""
-    ncells = cell_start.shape[0] - 1
+    """The rates pass: passes.rates_particle for every particle."""
     per = n // nchunk + 1
-    alpha = par[P.P_ALPHA]
-    beta = par[P.P_BETA]
-    kbar = par[P.P_KBAR]
-    eps = par[P.P_COND_EPS]
-    mode = int(par[P.P_LR_MODE])
-    lfac = par[P.P_LR_FACTOR]
-    llen = par[P.P_LR_LENGTH]
-    kv = par[P.P_KAPPA_V]
-    kl = par[P.P_KAPPA_L]
-    rv = par[P.P_RHO_V_REF]
-    rl = par[P.P_RHO_L_REF]
-    etav = par[P.P_ETA_V]
-    etal = par[P.P_ETA_L]
-    gxb = par[P.P_GX]
-    gyb = par[P.P_GY]
-    gzb = par[P.P_GZ]
-    nax = int(par[P.P_NORMAL_AXIS])
-    wfac = par[P.P_WALL_W]
-    T_wall = par[P.P_WALL_T]
-    l1 = lb[0]
-    l2 = lb[1]
-    e0 = lb[2]
+    fields = (pos, vel, h, m, kind, rho, T, chi, S, C)
+    out = (acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs)
+    grid = (lo, length, periodic, csize, ncell, cell_start, hmax)
+    bodies = (body, bX, bR, depth)
+    ncells = cell_start.shape[0] - 1
     for ch in prange(nchunk):
         axt, axg, nax_, cbuf = _search_buffers(ncells)
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
-            vxa = vel[0, a]
-            vya = vel[1, a]
-            vza = vel[2, a]
-            ha = h[a]
-            rhoa = rho[a]
-            Ta = T[a]
-            kappa_a = phys.blend_phase(rhoa, kv, kl, rv, rl)
-            Sa = (S[0, a], S[1, a], S[2, a], S[3, a], S[4, a], S[5, a])
-            chia = chi[a] if grad_h else 0.0
-            Ca = (C[0, a], C[1, a], C[2, a], C[3, a], C[4, a], C[5, a]) if korteweg else (0.0,) * 6
-            reach = _bound(ha, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
-            ax = 0.0
-            ay = 0.0
-            az = 0.0
-            de = 0.0  # thermal: short-range work and conduction
-            dc = 0.0  # cohesive work (goes into -alpha rho~)
-            qw = 0.0
-            pw = 0.0
-            pt = 0.0
-            ps = 0.0
-            cnt = 0
-            for img in range(2):
-                ok, xq, yq, zq = _image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
-                if not ok:
-                    continue
-                cf = wfac if img == P.IMG_WALL else 1.0
-                nc = _stencil(xq, yq, zq, ha, 1.0, 1.0, 0.0, l1, l2, e0, hmax_all, lo, length, periodic,
-                              csize, ncell, cell_start, hmax, axt, axg, nax_, cbuf)
-                for ic in range(nc):
-                    cell = cbuf[ic]
-                    for b in range(cell_start[cell], cell_start[cell + 1]):
-                        if img == P.IMG_NONE and b == a:
-                            continue
-                        dx, dy, dz, r2 = _separation(xq, yq, zq, pos, b, length, periodic)
-                        if r2 == 0.0:
-                            continue  # coincident particles exert no central force (direction undefined)
-                        dx, dy, dz = _flip(img, nax, dx, dy, dz)
-                        hb = h[b]
-                        sup = ha + hb
-                        Hab = phys.long_range_pair(ha, hb, mode, lfac, llen)
-                        in_short = r2 < sup * sup
-                        in_long = r2 < 4.0 * Hab * Hab
-                        if not (in_short or in_long):
-                            continue
-                        cnt += 1
-                        r = math.sqrt(r2)
-                        mb = m[b]
-                        # relative velocity in the work terms: the rate at which x_a - x_b' changes
-                        # (the geometric image velocity R v_b for a wall image, physics.boundary)
-                        vbx, vby, vbz = _flip(img, nax, vel[0, b], vel[1, b], vel[2, b])
-                        vx = vxa - vbx
-                        vy = vya - vby
-                        vz = vza - vbz
-                        outside = kind[b] == P.KIND_BUFFER and kind[a] != P.KIND_BUFFER
-                        if in_short:
-                            hab = 0.5 * sup
-                            fr = phys.kernel_hyperbolic_dwdr(r, hab, dim) / r
-                            gx = fr * dx
-                            gy = fr * dy
-                            gz = fr * dz
-                            Sb = (S[0, b], S[1, b], S[2, b], S[3, b], S[4, b], S[5, b])
-                            if img == P.IMG_WALL:
-                                rb = rho[b]
-                                s_iso = -phys.vdw_pressure_repulsive(rb, T[b], beta, kbar) / (rb * rb)
-                                if grad_h:
-                                    s_iso -= chi[b]
-                                Sb = phys.image_stress(Sb, s_iso, nax, img)
-                            f = phys.pair_stress_rate(Sa, Sb, mb, vx, vy, vz, gx, gy, gz)
-                            if img == P.IMG_NONE and kind[b] == P.KIND_RIGID and kind[a] != P.KIND_RIGID:
-                                ps += mb * (vx * (Sb[0] * gx + Sb[3] * gy + Sb[4] * gz)
-                                            + vy * (Sb[3] * gx + Sb[1] * gy + Sb[5] * gz)
-                                            + vz * (Sb[4] * gx + Sb[5] * gy + Sb[2] * gz))
-                            if kind[a] != P.KIND_RIGID or kind[b] != P.KIND_RIGID:
-                                # viscous friction, pairwise (none inside or between rigid bodies)
-                                if img == P.IMG_WALL:  # no-slip image velocity -v_b
-                                    wx = vxa + vel[0, b]
-                                    wy = vya + vel[1, b]
-                                    wz = vza + vel[2, b]
-                                else:
-                                    wx = vx
-                                    wy = vy
-                                    wz = vz
-                                rhob = rho[b]
-                                fv = phys.viscous_pair(mb, phys.blend_phase(rhoa, etav, etal, rv, rl),
-                                                       phys.blend_phase(rhob, etav, etal, rv, rl), rhoa, rhob,
-                                                       fr * r2, r2, hab, eps, dx, dy, dz, wx, wy, wz, dim)
-                                bf = 1.0
-                                share = 0.5  # each particle of a pair takes half its dissipation
-                                if img == P.IMG_NONE and (kind[a] == P.KIND_RIGID or kind[b] == P.KIND_RIGID):
-                                    # fluid-child: no-slip extrapolation into the body; the fluid
-                                    # particle takes all the heat (a child's e changes by conduction only)
-                                    fi = a if kind[b] == P.KIND_RIGID else b
-                                    ci = b if fi == a else a
-                                    B = body[ci]
-                                    cx = _min_image(pos[0, fi] - bX[0, B], length[0], periodic[0])
-                                    cy = _min_image(pos[1, fi] - bX[1, B], length[1], periodic[1])
-                                    cz = _min_image(pos[2, fi] - bX[2, B], length[2], periodic[2])
-                                    bf = phys.noslip_factor(math.sqrt(cx * cx + cy * cy + cz * cz) - bR[B],
-                                                            depth[ci], par[P.P_NOSLIP_BETA])
-                                    share = 1.0
-                                f = (f[0] + bf * fv[0], f[1] + bf * fv[1], f[2] + bf * fv[2],
-                                     f[3] + share * bf * fv[3])
-                            ax += f[0]
-                            ay += f[1]
-                            az += f[2]
-                            # the grad-h part (chi) of S_a is cohesive work: it changes -alpha rho~
-                            # through dH/dt, not the thermal energy
-                            gv = mb * chia * (vx * gx + vy * gy + vz * gz)
-                            if kind[a] != P.KIND_RIGID:
-                                # a rigid child is not compressed: the work on it goes to its body's
-                                # motion, its thermal energy changes by conduction alone
-                                de += f[3] - gv
-                                dc += gv
-                            if img == P.IMG_WALL:
-                                pw += vxa * f[0] + vya * f[1] + vza * f[2] + f[3] - gv
-                            elif outside:
-                                pt += vxa * f[0] + vya * f[1] + vza * f[2] + f[3] - gv
-                            if conduction:
-                                rhob = rho[b]
-                                kappa_b = phys.blend_phase(rhob, kv, kl, rv, rl)
-                                Tb = T[b]
-                                if img == P.IMG_WALL:
-                                    Tb = phys.wall_image_temperature(T_wall, Tb)
-                                q = phys.heat_flux_cleary(kappa_a, kappa_b, mb, rhoa, rhob, Ta, Tb, fr * r2, r2,
-                                                          hab, eps)
-                                de += q
-                                if img == P.IMG_WALL:
-                                    qw += q
-                                elif outside:
-                                    pt += q
-                        if in_long:
-                            fr = phys.kernel_hyperbolic_dwdr(r, Hab, dim) / r
-                            gx = fr * dx
-                            gy = fr * dy
-                            gz = fr * dz
-                            if korteweg:
-                                Cb = (C[0, b], C[1, b], C[2, b], C[3, b], C[4, b], C[5, b])
-                                if img == P.IMG_WALL:
-                                    Cb = phys.mirror_tensor(Cb, nax)
-                                f = phys.pair_stress_rate(Ca, Cb, mb, vx, vy, vz, gx, gy, gz)
-                            else:
-                                f = phys.pair_cohesion_rate(alpha, mb, vx, vy, vz, gx, gy, gz)
-                            ax += cf * f[0]
-                            ay += cf * f[1]
-                            az += cf * f[2]
-                            dc += cf * f[3]
-                            if outside:
-                                # rho~ of the box leaves the buffer out: this force is external
-                                pt += cf * (vxa * f[0] + vya * f[1] + vza * f[2])
-            if par[P.P_WALL] > 0.5:
-                aw = phys.wall_repulsion(pos[nax, a] - par[P.P_WALL_POS], par[P.P_WALL_R0], par[P.P_WALL_D])
-                if aw != 0.0:
-                    if nax == 0:
-                        ax += aw
-                        pw += vxa * aw
-                    elif nax == 1:
-                        ay += aw
-                        pw += vya * aw
-                    else:
-                        az += aw
-                        pw += vza * aw
-            acc[0, a] = ax + gxb
-            acc[1, a] = ay + gyb
-            acc[2, a] = az + gzb
-            dedt[a] = de
-            dudt[a] = de + dc
-            ma = m[a]
-            q_wall[a] = ma * qw
-            p_wall[a] = ma * pw
-            p_top[a] = ma * pt
-            p_solid[a] = ma * ps
-            pairs[a] = cnt
+            phys.rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb[0], lb[1], lb[2], korteweg,
+                                conduction, grad_h, axt, axg)
 
 
 @njit(parallel=True, cache=False)

@@ -11,29 +11,35 @@ Rules, as for the physics modules: ``math`` and module-level constants only, no 
 allocation (a device function cannot allocate), arrays only as arguments; a function may call
 a physics function or another function here by its bare name.
 
-Neighbour search without buffers.  The cells a particle must visit are found per axis (the
-cells whose slab lies within the reach; on a periodic axis whose stencil would wrap, every cell
-once, at its nearest image) and visited in the order z, y, x, each cell kept only if the gap
+Neighbour search.  The cells a particle must visit are found per axis (the cells whose slab
+lies within the reach; on a periodic axis whose stencil would wrap, every cell once, at its
+nearest image: axis_list) and visited in the order z, y, x, each cell kept only if the gap
 between the particle and the cell's box is below the bound of the pair with the largest h the
-cell holds (see the CPU module's doc).  Nothing is stored: the per-axis entries are recomputed
-inside the loops (a few flops against the pair sums they guard).
+cell holds (see the CPU module's doc).  The per-axis lists live in small scratch arrays the
+loop shell passes in (NumPy per chunk on the CPU, cuda.local.array per thread on the GPU).
+Recomputing the entries inside the loops instead (no scratch at all) was measured 8 % slower
+per step on the CPU (2D drop of 23,324 and 3D drop of 49,744 particles).
 """
 
 from __future__ import annotations
 
 import math
 
-from ..physics.boundary import mirror_coordinate
-from ..physics.eos import vdw_internal_energy, vdw_sound_speed_bound
-from ..physics.kernels import kernel_hyperbolic_dwdh, kernel_hyperbolic_w
-from ..physics.pairs import long_range_pair, smoothing_length_newton, step_limit
-from ..physics.params import IMG_NONE, IMG_WALL, KIND_BUFFER, P_ALPHA, P_BETA, P_CV, P_ETA_L, P_ETA_V, P_ISOTHERMAL, \
-    P_KAPPA_L, P_KAPPA_V, P_KBAR, P_LR_FACTOR, P_LR_LENGTH, P_LR_MODE, P_NORMAL_AXIS, P_RHO_L_REF, P_RHO_V_REF, \
-    P_T_HOLD, P_WALL, P_WALL_POS, P_WALL_R0, P_WALL_W
+from ..physics.boundary import (image_stress, mirror_coordinate, mirror_tensor, noslip_factor, wall_image_temperature,
+                                wall_repulsion)
+from ..physics.eos import vdw_internal_energy, vdw_pressure_repulsive, vdw_sound_speed_bound
+from ..physics.kernels import kernel_hyperbolic_dwdh, kernel_hyperbolic_dwdr, kernel_hyperbolic_w
+from ..physics.pairs import (heat_flux_cleary, long_range_pair, pair_cohesion_rate, pair_stress_rate,
+                             smoothing_length_newton, step_limit, viscous_pair)
+from ..physics.params import (IMG_NONE, IMG_WALL, KIND_BUFFER, KIND_RIGID, P_ALPHA, P_BETA, P_COND_EPS, P_CV, P_ETA_L,
+                              P_ETA_V, P_GX, P_GY, P_GZ, P_ISOTHERMAL, P_KAPPA_L, P_KAPPA_V, P_KBAR, P_LR_FACTOR,
+                              P_LR_LENGTH, P_LR_MODE, P_NORMAL_AXIS, P_NOSLIP_BETA, P_RHO_L_REF, P_RHO_V_REF, P_T_HOLD,
+                              P_WALL, P_WALL_D, P_WALL_POS, P_WALL_R0, P_WALL_T, P_WALL_W)
 from ..physics.transport import blend_phase
 
 #: small helpers of the innermost loops, inlined in numba IR on the CPU (physics.compile)
-INLINE = ("axis_gap", "pair_bound", "axis_setup", "axis_entry", "min_image", "image_query")
+INLINE = ("axis_gap", "pair_bound", "min_image", "image_query", "separation", "flip", "kick_particle", "predict_particle",
+          "drift_particle", "state_update_particle")
 
 
 def axis_gap(o, f, c):
@@ -53,10 +59,12 @@ def pair_bound(ha, hb, k1, k2, c0, l1, l2, e0):
     return b1 if b1 > b2 else b2
 
 
-def axis_setup(x, lo, c, n, reach, periodic):
-    """(k, f, L, count, full) of one axis: the point's cell k and its offset f in it, the half
-    width L of the stencil, how many entries the axis loop visits, and whether it scans every
-    cell once (a periodic axis whose stencil would wrap onto itself)."""
+def axis_list(d, x, lo, c, n, reach, periodic, axt, axg):
+    """Fill row d of axt / axg with the cells of axis d within ``reach`` of coordinate x and
+    their gaps, in increasing order; return their count.  A periodic axis whose stencil would
+    wrap onto itself is scanned once, cell by cell, at each cell's nearest image, so no pair is
+    counted twice.  axt, axg: scratch (3, K) arrays of the loop shell (NumPy on the CPU,
+    cuda.local.array on the GPU; the shell checks that K holds every list)."""
     k = int(math.floor((x - lo) / c))
     if k < 0:
         k = 0
@@ -64,32 +72,34 @@ def axis_setup(x, lo, c, n, reach, periodic):
         k = n - 1
     f = x - lo - k * c
     L = int(reach / c) + 1
-    full = periodic and 2 * L + 1 >= n
-    count = n if full else 2 * L + 1
-    return k, f, L, count, full
-
-
-def axis_entry(j, k, f, L, full, n, c, periodic):
-    """Entry j of an axis loop: (cell index t, gap to it, ok); ok is False for a cell off a
-    closed axis."""
-    if full:
-        o = j - k
-        g = axis_gap(o, f, c)
-        g2 = axis_gap(o - n, f, c)
-        g3 = axis_gap(o + n, f, c)
-        if g2 < g:
-            g = g2
-        if g3 < g:
-            g = g3
-        return j, g, True
-    o = j - L
-    t = k + o
-    if t < 0 or t >= n:
-        if not periodic:
-            return 0, 0.0, False
-        # |o| <= L and 2 L + 1 < n here: one wrap at most (no integer modulo in the inner loop)
-        t = t + n if t < 0 else t - n
-    return t, axis_gap(o, f, c), True
+    cnt = 0
+    if periodic and 2 * L + 1 >= n:
+        for t in range(n):
+            o = t - k
+            g = axis_gap(o, f, c)
+            g2 = axis_gap(o - n, f, c)
+            g3 = axis_gap(o + n, f, c)
+            if g2 < g:
+                g = g2
+            if g3 < g:
+                g = g3
+            if g < reach:
+                axt[d, cnt] = t
+                axg[d, cnt] = g
+                cnt += 1
+    else:
+        for o in range(-L, L + 1):
+            t = k + o
+            if periodic:
+                t = t % n
+            elif t < 0 or t >= n:
+                continue
+            g = axis_gap(o, f, c)
+            if g < reach:
+                axt[d, cnt] = t
+                axg[d, cnt] = g
+                cnt += 1
+    return cnt
 
 
 def min_image(d, length, periodic):
@@ -100,6 +110,25 @@ def min_image(d, length, periodic):
         if d < -half:
             return d + length
     return d
+
+
+def separation(xa, ya, za, pos, b, length, periodic):
+    """x_a - x_b (minimum image on periodic axes) and its squared length."""
+    dx = min_image(xa - pos[0, b], length[0], periodic[0])
+    dy = min_image(ya - pos[1, b], length[1], periodic[1])
+    dz = min_image(za - pos[2, b], length[2], periodic[2])
+    return dx, dy, dz, dx * dx + dy * dy + dz * dz
+
+
+def flip(img, nax, dx, dy, dz):
+    """Separation from a query point to b -> separation x_a - R x_b (normal component reversed)."""
+    if img == IMG_NONE:
+        return dx, dy, dz
+    if nax == 0:
+        return -dx, dy, dz
+    if nax == 1:
+        return dx, -dy, dz
+    return dx, dy, -dz
 
 
 def image_query(img, xa, ya, za, nax, par, reach):
@@ -124,7 +153,7 @@ def image_query(img, xa, ya, za, nax, par, reach):
 
 
 def density_particle(a, pos, h, m, kind, par, dim, lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all,
-                     lb0, lb1, lb2):
+                     lb0, lb1, lb2, axt, axg):
     """rho_a = sum_b m_b W(r_ab, h_ab) (self included), the long-range density
     rho~_a = sum_b m_b W(r_ab, H_ab) of the cohesion, d rho_a / d h_a (h_ab = (h_a + h_b)/2)
     and zeta_a = sum_b m_b dW/dH (r_ab, H_ab); the number of pairs met (self excluded).
@@ -151,23 +180,20 @@ def density_particle(a, pos, h, m, kind, par, dim, lo, length, periodic, csize, 
         if not ok:
             continue
         cf = wfac if img == IMG_WALL else 1.0
-        kx, fx, Lx, cx, wx = axis_setup(xq, lo[0], csize[0], nx, reach, periodic[0])
-        ky, fy, Ly, cy, wy = axis_setup(yq, lo[1], csize[1], ny, reach, periodic[1])
-        kz, fz, Lz, cz, wz = axis_setup(zq, lo[2], csize[2], nz, reach, periodic[2])
-        for jz in range(cz):
-            tz, gz, okz = axis_entry(jz, kz, fz, Lz, wz, nz, csize[2], periodic[2])
-            if not okz or gz >= reach:
-                continue
-            for jy in range(cy):
-                ty, gy, oky = axis_entry(jy, ky, fy, Ly, wy, ny, csize[1], periodic[1])
-                if not oky or gy >= reach:
-                    continue
+        ncx = axis_list(0, xq, lo[0], csize[0], nx, reach, periodic[0], axt, axg)
+        ncy = axis_list(1, yq, lo[1], csize[1], ny, reach, periodic[1], axt, axg)
+        ncz = axis_list(2, zq, lo[2], csize[2], nz, reach, periodic[2], axt, axg)
+        for jz in range(ncz):
+            tz = axt[2, jz]
+            gz = axg[2, jz]
+            for jy in range(ncy):
+                ty = axt[1, jy]
+                gy = axg[1, jy]
                 gyz = gy * gy + gz * gz
                 base = nx * (ty + ny * tz)
-                for jx in range(cx):
-                    tx, gx, okx = axis_entry(jx, kx, fx, Lx, wx, nx, csize[0], periodic[0])
-                    if not okx or gx >= reach:
-                        continue
+                for jx in range(ncx):
+                    tx = axt[0, jx]
+                    gx = axg[0, jx]
                     cell = tx + base
                     if cell_start[cell + 1] == cell_start[cell]:
                         continue
@@ -195,6 +221,236 @@ def density_particle(a, pos, h, m, kind, par, dim, lo, length, periodic, csize, 
                                     sl += cf * m[b] * kernel_hyperbolic_w(r, Hab, dim)
                                 sz += cf * m[b] * kernel_hyperbolic_dwdh(r, Hab, dim)
     return s, sl, sh, sz, cnt - 1  # the self term is not a pair
+
+
+def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, l1, l2, e0, korteweg, conduction, grad_h, axt,
+                   axg):
+    """Accelerations and energy rates: short-range stress and conduction (h_ab), long-range
+    cohesion (H_ab), body force; the wall's images as in physics.boundary.
+
+    Per particle it also reports what crosses the boundaries (energy per unit time): q_wall, the
+    conduction from the wall images (the heat through the wall); p_wall, the work of the wall
+    images and of the wall's repulsion (zero but for viscous friction and the repulsion);
+    p_top, the work (short and long range) and conduction of the buffer particles above the open
+    top on this particle (the outside's flow work on the box); p_solid, the work of the rigid
+    children's pressure on this fluid particle, which no energy equation carries
+    (a child is not compressed): the scheme's energy error at body surfaces, booked to be seen."""
+    # the arrays come as tuples: CPython passes a call of more than 30 arguments as *args, which
+    # numba's CUDA inliner cannot take
+    pos, vel, h, m, kind, rho, T, chi, S, C = fields
+    acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs = out
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
+    body, bX, bR, depth = bodies
+    alpha = par[P_ALPHA]
+    beta = par[P_BETA]
+    kbar = par[P_KBAR]
+    eps = par[P_COND_EPS]
+    mode = int(par[P_LR_MODE])
+    lfac = par[P_LR_FACTOR]
+    llen = par[P_LR_LENGTH]
+    kv = par[P_KAPPA_V]
+    kl = par[P_KAPPA_L]
+    rv = par[P_RHO_V_REF]
+    rl = par[P_RHO_L_REF]
+    etav = par[P_ETA_V]
+    etal = par[P_ETA_L]
+    gxb = par[P_GX]
+    gyb = par[P_GY]
+    gzb = par[P_GZ]
+    nax = int(par[P_NORMAL_AXIS])
+    wfac = par[P_WALL_W]
+    T_wall = par[P_WALL_T]
+    nx = ncell[0]
+    ny = ncell[1]
+    nz = ncell[2]
+    vxa = vel[0, a]
+    vya = vel[1, a]
+    vza = vel[2, a]
+    ha = h[a]
+    rhoa = rho[a]
+    Ta = T[a]
+    kappa_a = blend_phase(rhoa, kv, kl, rv, rl)
+    Sa = (S[0, a], S[1, a], S[2, a], S[3, a], S[4, a], S[5, a])
+    chia = chi[a] if grad_h else 0.0
+    Ca = (C[0, a], C[1, a], C[2, a], C[3, a], C[4, a], C[5, a]) if korteweg else (0.0,) * 6
+    reach = pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
+    ax = 0.0
+    ay = 0.0
+    az = 0.0
+    de = 0.0  # thermal: short-range work and conduction
+    dc = 0.0  # cohesive work (goes into -alpha rho~)
+    qw = 0.0
+    pw = 0.0
+    pt = 0.0
+    ps = 0.0
+    cnt = 0
+    for img in range(2):
+        ok, xq, yq, zq = image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
+        if not ok:
+            continue
+        cf = wfac if img == IMG_WALL else 1.0
+        ncx = axis_list(0, xq, lo[0], csize[0], nx, reach, periodic[0], axt, axg)
+        ncy = axis_list(1, yq, lo[1], csize[1], ny, reach, periodic[1], axt, axg)
+        ncz = axis_list(2, zq, lo[2], csize[2], nz, reach, periodic[2], axt, axg)
+        for jz in range(ncz):
+            tz = axt[2, jz]
+            gz_ = axg[2, jz]
+            for jy in range(ncy):
+                ty = axt[1, jy]
+                gy_ = axg[1, jy]
+                gyz = gy_ * gy_ + gz_ * gz_
+                base = nx * (ty + ny * tz)
+                for jx in range(ncx):
+                    tx = axt[0, jx]
+                    gx_ = axg[0, jx]
+                    cell = tx + base
+                    if cell_start[cell + 1] == cell_start[cell]:
+                        continue
+                    bnd = pair_bound(ha, hmax[cell], 1.0, 1.0, 0.0, l1, l2, e0)
+                    if gx_ * gx_ + gyz >= bnd * bnd:
+                        continue
+                    for b in range(cell_start[cell], cell_start[cell + 1]):
+                        if img == IMG_NONE and b == a:
+                            continue
+                        dx, dy, dz, r2 = separation(xq, yq, zq, pos, b, length, periodic)
+                        if r2 == 0.0:
+                            continue  # coincident particles exert no central force (direction undefined)
+                        dx, dy, dz = flip(img, nax, dx, dy, dz)
+                        hb = h[b]
+                        sup = ha + hb
+                        Hab = long_range_pair(ha, hb, mode, lfac, llen)
+                        in_short = r2 < sup * sup
+                        in_long = r2 < 4.0 * Hab * Hab
+                        if not (in_short or in_long):
+                            continue
+                        cnt += 1
+                        r = math.sqrt(r2)
+                        mb = m[b]
+                        # relative velocity in the work terms: the rate at which x_a - x_b' changes
+                        # (the geometric image velocity R v_b for a wall image, physics.boundary)
+                        vbx, vby, vbz = flip(img, nax, vel[0, b], vel[1, b], vel[2, b])
+                        vx = vxa - vbx
+                        vy = vya - vby
+                        vz = vza - vbz
+                        outside = kind[b] == KIND_BUFFER and kind[a] != KIND_BUFFER
+                        if in_short:
+                            hab = 0.5 * sup
+                            fr = kernel_hyperbolic_dwdr(r, hab, dim) / r
+                            gx = fr * dx
+                            gy = fr * dy
+                            gz = fr * dz
+                            Sb = (S[0, b], S[1, b], S[2, b], S[3, b], S[4, b], S[5, b])
+                            if img == IMG_WALL:
+                                rb = rho[b]
+                                s_iso = -vdw_pressure_repulsive(rb, T[b], beta, kbar) / (rb * rb)
+                                if grad_h:
+                                    s_iso -= chi[b]
+                                Sb = image_stress(Sb, s_iso, nax, img)
+                            f = pair_stress_rate(Sa, Sb, mb, vx, vy, vz, gx, gy, gz)
+                            if img == IMG_NONE and kind[b] == KIND_RIGID and kind[a] != KIND_RIGID:
+                                ps += mb * (vx * (Sb[0] * gx + Sb[3] * gy + Sb[4] * gz)
+                                            + vy * (Sb[3] * gx + Sb[1] * gy + Sb[5] * gz)
+                                            + vz * (Sb[4] * gx + Sb[5] * gy + Sb[2] * gz))
+                            if kind[a] != KIND_RIGID or kind[b] != KIND_RIGID:
+                                # viscous friction, pairwise (none inside or between rigid bodies)
+                                if img == IMG_WALL:  # no-slip image velocity -v_b
+                                    wx = vxa + vel[0, b]
+                                    wy = vya + vel[1, b]
+                                    wz = vza + vel[2, b]
+                                else:
+                                    wx = vx
+                                    wy = vy
+                                    wz = vz
+                                rhob = rho[b]
+                                fv = viscous_pair(mb, blend_phase(rhoa, etav, etal, rv, rl),
+                                                       blend_phase(rhob, etav, etal, rv, rl), rhoa, rhob,
+                                                       fr * r2, r2, hab, eps, dx, dy, dz, wx, wy, wz, dim)
+                                bf = 1.0
+                                share = 0.5  # each particle of a pair takes half its dissipation
+                                if img == IMG_NONE and (kind[a] == KIND_RIGID or kind[b] == KIND_RIGID):
+                                    # fluid-child: no-slip extrapolation into the body; the fluid
+                                    # particle takes all the heat (a child's e changes by conduction only)
+                                    fi = a if kind[b] == KIND_RIGID else b
+                                    ci = b if fi == a else a
+                                    B = body[ci]
+                                    cx = min_image(pos[0, fi] - bX[0, B], length[0], periodic[0])
+                                    cy = min_image(pos[1, fi] - bX[1, B], length[1], periodic[1])
+                                    cz = min_image(pos[2, fi] - bX[2, B], length[2], periodic[2])
+                                    bf = noslip_factor(math.sqrt(cx * cx + cy * cy + cz * cz) - bR[B],
+                                                            depth[ci], par[P_NOSLIP_BETA])
+                                    share = 1.0
+                                f = (f[0] + bf * fv[0], f[1] + bf * fv[1], f[2] + bf * fv[2],
+                                     f[3] + share * bf * fv[3])
+                            ax += f[0]
+                            ay += f[1]
+                            az += f[2]
+                            # the grad-h part (chi) of S_a is cohesive work: it changes -alpha rho~
+                            # through dH/dt, not the thermal energy
+                            gv = mb * chia * (vx * gx + vy * gy + vz * gz)
+                            if kind[a] != KIND_RIGID:
+                                # a rigid child is not compressed: the work on it goes to its body's
+                                # motion, its thermal energy changes by conduction alone
+                                de += f[3] - gv
+                                dc += gv
+                            if img == IMG_WALL:
+                                pw += vxa * f[0] + vya * f[1] + vza * f[2] + f[3] - gv
+                            elif outside:
+                                pt += vxa * f[0] + vya * f[1] + vza * f[2] + f[3] - gv
+                            if conduction:
+                                rhob = rho[b]
+                                kappa_b = blend_phase(rhob, kv, kl, rv, rl)
+                                Tb = T[b]
+                                if img == IMG_WALL:
+                                    Tb = wall_image_temperature(T_wall, Tb)
+                                q = heat_flux_cleary(kappa_a, kappa_b, mb, rhoa, rhob, Ta, Tb, fr * r2, r2,
+                                                          hab, eps)
+                                de += q
+                                if img == IMG_WALL:
+                                    qw += q
+                                elif outside:
+                                    pt += q
+                        if in_long:
+                            fr = kernel_hyperbolic_dwdr(r, Hab, dim) / r
+                            gx = fr * dx
+                            gy = fr * dy
+                            gz = fr * dz
+                            if korteweg:
+                                Cb = (C[0, b], C[1, b], C[2, b], C[3, b], C[4, b], C[5, b])
+                                if img == IMG_WALL:
+                                    Cb = mirror_tensor(Cb, nax)
+                                f = pair_stress_rate(Ca, Cb, mb, vx, vy, vz, gx, gy, gz)
+                            else:
+                                f = pair_cohesion_rate(alpha, mb, vx, vy, vz, gx, gy, gz)
+                            ax += cf * f[0]
+                            ay += cf * f[1]
+                            az += cf * f[2]
+                            dc += cf * f[3]
+                            if outside:
+                                # rho~ of the box leaves the buffer out: this force is external
+                                pt += cf * (vxa * f[0] + vya * f[1] + vza * f[2])
+    if par[P_WALL] > 0.5:
+        aw = wall_repulsion(pos[nax, a] - par[P_WALL_POS], par[P_WALL_R0], par[P_WALL_D])
+        if aw != 0.0:
+            if nax == 0:
+                ax += aw
+                pw += vxa * aw
+            elif nax == 1:
+                ay += aw
+                pw += vya * aw
+            else:
+                az += aw
+                pw += vza * aw
+    acc[0, a] = ax + gxb
+    acc[1, a] = ay + gyb
+    acc[2, a] = az + gzb
+    dedt[a] = de
+    dudt[a] = de + dc
+    ma = m[a]
+    q_wall[a] = ma * qw
+    p_wall[a] = ma * pw
+    p_top[a] = ma * pt
+    p_solid[a] = ma * ps
+    pairs[a] = cnt
 
 
 # ---- per-particle stages without neighbours ------------------------------------------------
