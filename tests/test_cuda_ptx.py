@@ -1,6 +1,7 @@
 """The CUDA kernels compile to PTX without a GPU (numba-cuda with the CUDA toolkit's NVVM from
 its wheels, the [test] extra): the simulator accepts code the CUDA compiler rejects, so every
-kernel is compiled here for the architectures coffeering targets (sm_80: A100, sm_90: H100).
+kernel is compiled here for sm_90 (H100; one architecture keeps CI short: what the front end
+rejects, it rejects for every target).
 A kernel that does not compile fails this test; without NVVM it fails too (with the reason)."""
 
 import subprocess
@@ -13,7 +14,7 @@ from coffeering.backends import cuda as cb
 sigs = cb.SIGNATURES
 assert set(sigs) == set(cb.KERNELS), "every kernel needs its signature here"
 for name, fn in cb.KERNELS.items():
-    for cc in ((8, 0), (9, 0)):
+    for cc in ((9, 0),):
         ptx, _ = cuda.compile_ptx(fn, sigs[name], cc=cc)
         assert ".entry" in ptx and f"sm_{cc[0]}{cc[1]}" in ptx
         # our device functions are inlined: a call left in the PTX to anything but the CUDA

@@ -68,12 +68,17 @@ def assert_same_run(ref_path, path):
 
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
+    """The uninterrupted run (in this process: the same code and thread count as the CLI's)."""
     d = tmp_path_factory.mktemp("ref")
     yml = tiny_case_file(d / "tiny.yaml")
-    p = cli("run", str(yml), "--out", str(d / "ref.h5"))
-    out, err = p.communicate(timeout=600)
-    assert p.returncode == 0, err
+    r = CliRunner().invoke(app, ["run", str(yml), "--out", str(d / "ref.h5"), "--quiet"])
+    assert r.exit_code == 0, r.output
     return yml, d / "ref.h5"
+
+
+def resume(run):
+    r = CliRunner().invoke(app, ["run", "--resume", str(run), "--quiet"])
+    assert r.exit_code == 0, r.output
 
 
 def test_sigkill_keeps_every_completed_snapshot_and_resume_is_bit_identical(reference, tmp_path):
@@ -97,9 +102,7 @@ def test_sigkill_keeps_every_completed_snapshot_and_resume_is_bit_identical(refe
             n = int(g.attrs["n_particles"])
             for key in ("position", "velocity", "density", "temperature", "id"):
                 assert g[key].shape[0] == n and np.all(np.isfinite(g[key][()])), (s, key)
-    r = cli("run", "--resume", str(run))
-    out, err = r.communicate(timeout=600)
-    assert r.returncode == 0, err
+    resume(run)
     assert_same_run(ref, run)
 
 
@@ -124,9 +127,7 @@ def test_ctrl_c_writes_a_final_snapshot_and_checkpoint_and_resumes(reference, tm
     with h5py.File(run, "r") as f:
         assert max(snapshots_by_step(f)) == step  # the final snapshot is the checkpoint's state
         assert "summary" not in f.attrs  # not a finished run
-    r = cli("run", "--resume", str(run))
-    out, err = r.communicate(timeout=600)
-    assert r.returncode == 0, err
+    resume(run)
     assert_same_run(ref, run)
 
 

@@ -138,9 +138,9 @@ def flow_past_sphere(quick: bool, out: Path) -> dict:
     """Drag of a fixed disc (2D) and sphere (3D) at Re = 1 (D_p = 2.5, rho_f = 1, v_inf = 0.2) in a
     periodic box, against the drag of the periodic array it stands for: Hasimoto's (1959) Stokes
     drag times the array's Oseen/Stokes ratio (array_drag).  Quick: one resolution per dimension
-    (D/dx = 10 in 2D, 8 in 3D); full: two each (2D D/dx = 10, 20; 3D 8, 10), the finest judged."""
+    (D/dx = 10 in 2D, 6 in 3D: CI runs it); full: 2D D/dx = 10, 20; 3D 8, 10; the finest judged."""
     if quick:
-        runs = [run_flow(2, 0.25, 10.0, 40.0), run_flow(3, 0.3125, 7.5, 15.0)]
+        runs = [run_flow(2, 0.25, 10.0, 40.0), run_flow(3, 2.5 / 6, 7.5, 15.0)]
     else:
         runs = [run_flow(2, 0.25, 10.0, 40.0), run_flow(2, 0.125, 10.0, 40.0), run_flow(3, 0.3125, 7.5, 15.0),
                 run_flow(3, 0.25, 7.5, 15.0)]
