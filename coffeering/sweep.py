@@ -169,6 +169,10 @@ def sweep(path, out: Path | None = None, scheduler: str | None = None, workers: 
           console=None, analysis: bool = True) -> dict:
     """Run every case of a sweep file (see the module doc); returns the summary."""
     spec, cases = load_sweep(path)
+    try:  # before anything is written
+        import dask.distributed  # noqa: F401
+    except ImportError:
+        raise ConfigError("coffeering sweep needs Dask distributed: pip install 'coffeering[sweep]'") from None
     out = Path(out or Path("sweeps") / (spec.name or Path(path).stem))
     out.mkdir(parents=True, exist_ok=True)
     from .config import case_to_yaml

@@ -90,3 +90,14 @@ def test_the_study_sweep_file_holds_the_four_2d_cases():
     got = {name: (c.wall.superheat, c.wall.wettability) for name, c in cases}
     assert got == {"superheat_0.1": (0.1, "hydrophilic"), "superheat_0.2": (0.2, "hydrophilic"),
                    "superheat_0.3": (0.3, "hydrophilic"), "hydrophobic_0.1": (0.1, "hydrophobic")}
+
+
+def test_sweep_without_dask_says_how_to_install_it(tmp_path, monkeypatch):
+    import sys
+
+    base = tiny_case_file(tmp_path / "base.yaml")
+    (tmp_path / "sw.yaml").write_text(f"base: {base.name}\ngrid: {{wall.superheat: [0.1]}}\n")
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)  # import fails as if not installed
+    r = CliRunner().invoke(app, ["sweep", str(tmp_path / "sw.yaml"), "--out", str(tmp_path / "out")])
+    assert r.exit_code == 2 and "pip install 'coffeering[sweep]'" in r.output
+    assert not (tmp_path / "out").exists()  # nothing written before the check
