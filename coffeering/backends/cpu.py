@@ -94,67 +94,15 @@ def _cell_hmax(ncells, cell_start, h, hmax):
         hmax[c] = m
 
 
-@njit(inline="always")
-def _axis_gap(o, f, c):
-    """Gap along one axis between a point at offset f inside its cell and the cell o cells away."""
-    if o > 0:
-        return o * c - f
-    if o < 0:
-        return f - (o + 1) * c
-    return 0.0
-
-
-@njit(inline="always")
-def _bound(ha, hb, k1, k2, c0, l1, l2, e0):
-    b1 = k1 * ha + k2 * hb + c0
-    b2 = l1 * ha + l2 * hb + e0
-    return b1 if b1 > b2 else b2
-
-
 @njit
 def _stencil(xa, ya, za, ha, k1, k2, c0, l1, l2, e0, hmax_all, lo, length, periodic, csize, ncell,
              cell_start, hmax, axt, axg, nax, cbuf):
-    """Fill cbuf with the cells particle a must scan; return their count (see module doc)."""
-    reach = _bound(ha, hmax_all, k1, k2, c0, l1, l2, e0)
+    """Fill cbuf with the cells particle a must scan; return their count (see module doc; the
+    per-axis lists are passes.axis_list, which the shared pass bodies use directly)."""
+    reach = phys.pair_bound(ha, hmax_all, k1, k2, c0, l1, l2, e0)
     xs = (xa, ya, za)
     for d in range(3):
-        n = ncell[d]
-        c = csize[d]
-        k = int(math.floor((xs[d] - lo[d]) / c))
-        if k < 0:
-            k = 0
-        elif k >= n:
-            k = n - 1
-        f = xs[d] - lo[d] - k * c
-        L = int(reach / c) + 1
-        cnt = 0
-        if periodic[d] and 2 * L + 1 >= n:
-            for t in range(n):
-                o = t - k
-                g = _axis_gap(o, f, c)
-                g2 = _axis_gap(o - n, f, c)
-                g3 = _axis_gap(o + n, f, c)
-                if g2 < g:
-                    g = g2
-                if g3 < g:
-                    g = g3
-                if g < reach:
-                    axt[d, cnt] = t
-                    axg[d, cnt] = g
-                    cnt += 1
-        else:
-            for o in range(-L, L + 1):
-                t = k + o
-                if periodic[d]:
-                    t = t % n
-                elif t < 0 or t >= n:
-                    continue
-                g = _axis_gap(o, f, c)
-                if g < reach:
-                    axt[d, cnt] = t
-                    axg[d, cnt] = g
-                    cnt += 1
-        nax[d] = cnt
+        nax[d] = phys.axis_list(d, xs[d], lo[d], csize[d], ncell[d], reach, periodic[d], axt, axg)
     nc = 0
     nx = ncell[0]
     ny = ncell[1]
@@ -167,34 +115,11 @@ def _stencil(xa, ya, za, ha, k1, k2, c0, l1, l2, e0, hmax_all, lo, length, perio
             base = nx * (axt[1, iy] + ny * tz)
             for ix in range(nax[0]):
                 cell = axt[0, ix] + base
-                if cell_start[cell + 1] == cell_start[cell]:
-                    continue
                 gx = axg[0, ix]
-                b = _bound(ha, hmax[cell], k1, k2, c0, l1, l2, e0)
-                if gx * gx + gyz < b * b:
+                if phys.cell_in_reach(cell, cell_start, hmax, ha, k1, k2, c0, l1, l2, e0, gx * gx + gyz):
                     cbuf[nc] = cell
                     nc += 1
     return nc
-
-
-@njit(inline="always")
-def _min_image(d, length, periodic):
-    if periodic:
-        half = 0.5 * length
-        if d > half:
-            return d - length
-        if d < -half:
-            return d + length
-    return d
-
-
-@njit(inline="always")
-def _separation(xa, ya, za, pos, b, length, periodic):
-    """x_a - x_b (minimum image on periodic axes) and its squared length."""
-    dx = _min_image(xa - pos[0, b], length[0], periodic[0])
-    dy = _min_image(ya - pos[1, b], length[1], periodic[1])
-    dz = _min_image(za - pos[2, b], length[2], periodic[2])
-    return dx, dy, dz, dx * dx + dy * dy + dz * dz
 
 
 @njit(inline="always")
@@ -214,36 +139,6 @@ def _chunks(n: int) -> int:
 # --------------------------------------------------------------------------------------
 # passes
 # --------------------------------------------------------------------------------------
-@njit(inline="always")
-def _image_query(img, xa, ya, za, nax, par, reach):
-    """The point whose ordinary neighbours are a's wall images (physics.boundary): a reflected
-    through the wall plane; ok = False when there is no wall or it is out of reach."""
-    if img == P.IMG_NONE:
-        return True, xa, ya, za
-    yp = par[P.P_WALL_POS]
-    xs = (xa, ya, za)
-    dist = abs(xs[nax] - yp)
-    if par[P.P_WALL] < 0.5 or dist >= reach:
-        return False, xa, ya, za
-    if nax == 0:
-        return True, phys.mirror_coordinate(xa, yp), ya, za
-    if nax == 1:
-        return True, xa, phys.mirror_coordinate(ya, yp), za
-    return True, xa, ya, phys.mirror_coordinate(za, yp)
-
-
-@njit(inline="always")
-def _flip(img, nax, dx, dy, dz):
-    """Separation from a query point to b -> separation x_a - R x_b (normal component reversed)."""
-    if img == P.IMG_NONE:
-        return dx, dy, dz
-    if nax == 0:
-        return -dx, dy, dz
-    if nax == 1:
-        return dx, -dy, dz
-    return dx, dy, -dz
-
-
 @njit(parallel=True, cache=False)
 def _density_pass(n, nchunk, pos, h, m, kind, rho, rho_lr, drho_dh, zeta, par, pairs, dim, lo, length, periodic, csize,
                   ncell, cell_start, hmax, hmax_all, lb):
@@ -317,14 +212,14 @@ def _gradient_pass(n, nchunk, pos, kind, h, m, rho, T, drho_dh, zeta, chi_out, p
             if not korteweg:
                 pairs[a] = 0
                 continue
-            reach = _bound(ha, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
+            reach = phys.pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
             gr0 = 0.0
             gr1 = 0.0
             gr2 = 0.0
             lap = 0.0
             cnt = 0
             for img in range(2):
-                ok, xq, yq, zq = _image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
+                ok, xq, yq, zq = phys.image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
                 if not ok:
                     continue
                 nc = _stencil(xq, yq, zq, ha, 1.0, 1.0, 0.0, l1, l2, e0, hmax_all, lo, length, periodic,
@@ -334,8 +229,8 @@ def _gradient_pass(n, nchunk, pos, kind, h, m, rho, T, drho_dh, zeta, chi_out, p
                     for b in range(cell_start[cell], cell_start[cell + 1]):
                         if img == P.IMG_NONE and b == a:
                             continue
-                        dx, dy, dz, r2 = _separation(xq, yq, zq, pos, b, length, periodic)
-                        dx, dy, dz = _flip(img, nax, dx, dy, dz)
+                        dx, dy, dz, r2 = phys.separation(xq, yq, zq, pos, b, length, periodic)
+                        dx, dy, dz = phys.flip(img, nax, dx, dy, dz)
                         Hab = phys.long_range_pair(ha, h[b], mode, lfac, llen)
                         if r2 < 4.0 * Hab * Hab and r2 > 0.0:
                             r = math.sqrt(r2)
@@ -463,7 +358,7 @@ def _points_sample(npts, nchunk, ppos, pstate, ph, out_u, out_rho, out_mu, n, po
                     for b in range(cell_start[cell], cell_start[cell + 1]):
                         if kind[b] == P.KIND_BUFFER:
                             continue
-                        dx, dy, dz, r2 = _separation(xq, yq, zq, pos, b, length, periodic)
+                        dx, dy, dz, r2 = phys.separation(xq, yq, zq, pos, b, length, periodic)
                         if r2 < 4.0 * hp * hp:
                             w = m[b] / rho[b] * phys.kernel_hyperbolic_w(math.sqrt(r2), hp, dim)
                             sw += w
@@ -514,7 +409,7 @@ def _points_surface(npts, nchunk, ppos, pstate, hs, out_rs, out_grad, pos, m, ki
             g1 = 0.0
             g2 = 0.0
             for img in range(2):
-                ok, xq, yq, zq = _image_query(img, ppos[0, p], ppos[1, p], ppos[2, p], nax, par, 2.0 * hs)
+                ok, xq, yq, zq = phys.image_query(img, ppos[0, p], ppos[1, p], ppos[2, p], nax, par, 2.0 * hs)
                 if not ok:
                     continue
                 nc = _stencil(xq, yq, zq, hs, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0, hmax_all, lo, length, periodic,
@@ -524,9 +419,9 @@ def _points_surface(npts, nchunk, ppos, pstate, hs, out_rs, out_grad, pos, m, ki
                     for b in range(cell_start[cell], cell_start[cell + 1]):
                         if kind[b] == P.KIND_BUFFER:
                             continue
-                        dx, dy, dz, r2 = _separation(xq, yq, zq, pos, b, length, periodic)
+                        dx, dy, dz, r2 = phys.separation(xq, yq, zq, pos, b, length, periodic)
                         if r2 < 4.0 * hs * hs:
-                            dx, dy, dz = _flip(img, nax, dx, dy, dz)
+                            dx, dy, dz = phys.flip(img, nax, dx, dy, dz)
                             r = math.sqrt(r2)
                             w, dw = phys.kernel_hyperbolic_w_dwdr(r, hs, dim)
                             rs += m[b] * w
@@ -658,7 +553,7 @@ def _fluid_shepard(xq, yq, zq, hq, F, out, pos, h, m, rho, kind, dim, lo, length
         for b in range(cell_start[cell], cell_start[cell + 1]):
             if kind[b] != P.KIND_FLUID:
                 continue
-            dx, dy, dz, r2 = _separation(xq, yq, zq, pos, b, length, periodic)
+            dx, dy, dz, r2 = phys.separation(xq, yq, zq, pos, b, length, periodic)
             sup = hq + h[b]
             if r2 < sup * sup:
                 w = m[b] / rho[b] * phys.kernel_hyperbolic_w(math.sqrt(r2), 0.5 * sup, dim)

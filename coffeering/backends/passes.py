@@ -38,8 +38,8 @@ from ..physics.params import (IMG_NONE, IMG_WALL, KIND_BUFFER, KIND_RIGID, P_ALP
 from ..physics.transport import blend_phase
 
 #: small helpers of the innermost loops, inlined in numba IR on the CPU (physics.compile)
-INLINE = ("axis_gap", "pair_bound", "min_image", "image_query", "separation", "flip", "kick_particle", "predict_particle",
-          "drift_particle", "state_update_particle")
+INLINE = ("axis_gap", "pair_bound", "cell_in_reach", "min_image", "image_query", "separation", "flip",
+          "kick_particle", "predict_particle", "drift_particle", "state_update_particle")
 
 
 def axis_gap(o, f, c):
@@ -100,6 +100,15 @@ def axis_list(d, x, lo, c, n, reach, periodic, axt, axg):
                 axg[d, cnt] = g
                 cnt += 1
     return cnt
+
+
+def cell_in_reach(cell, cell_start, hmax, ha, k1, k2, c0, l1, l2, e0, gap2):
+    """A cell to visit: it holds particles, and its box (squared gap gap2 from the particle) lies
+    within the pair bound of the largest h it holds."""
+    if cell_start[cell + 1] == cell_start[cell]:
+        return False
+    b = pair_bound(ha, hmax[cell], k1, k2, c0, l1, l2, e0)
+    return gap2 < b * b
 
 
 def min_image(d, length, periodic):
@@ -195,10 +204,8 @@ def density_particle(a, pos, h, m, kind, par, dim, lo, length, periodic, csize, 
                     tx = axt[0, jx]
                     gx = axg[0, jx]
                     cell = tx + base
-                    if cell_start[cell + 1] == cell_start[cell]:
-                        continue
-                    bnd = pair_bound(ha, hmax[cell], 1.0, 1.0, 0.0, lb0, lb1, lb2)
-                    if gx * gx + gyz >= bnd * bnd:
+                    if not cell_in_reach(cell, cell_start, hmax, ha, 1.0, 1.0, 0.0, lb0, lb1, lb2,
+                                         gx * gx + gyz):
                         continue
                     for b in range(cell_start[cell], cell_start[cell + 1]):
                         dx = min_image(xq - pos[0, b], length[0], periodic[0])
@@ -304,10 +311,8 @@ def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, l1, l2, e0,
                     tx = axt[0, jx]
                     gx_ = axg[0, jx]
                     cell = tx + base
-                    if cell_start[cell + 1] == cell_start[cell]:
-                        continue
-                    bnd = pair_bound(ha, hmax[cell], 1.0, 1.0, 0.0, l1, l2, e0)
-                    if gx_ * gx_ + gyz >= bnd * bnd:
+                    if not cell_in_reach(cell, cell_start, hmax, ha, 1.0, 1.0, 0.0, l1, l2, e0,
+                                         gx_ * gx_ + gyz):
                         continue
                     for b in range(cell_start[cell], cell_start[cell + 1]):
                         if img == IMG_NONE and b == a:
