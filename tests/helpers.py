@@ -66,3 +66,20 @@ def tiny_case_file(path, every=10, ckpt=5):
     d["output"]["checkpoint_every_steps"] = ckpt
     path.write_text(yaml.safe_dump(d))
     return path
+
+
+def run_under_cudasim(script: str, timeout: int = 900):
+    """Run ``script`` in a subprocess under the Numba CUDA simulator (NUMBA_ENABLE_CUDASIM must
+    be set before numba is imported); skips when numba has no CUDA target.  Returns the result."""
+    import os
+    import subprocess
+    import sys
+
+    import pytest
+
+    try:
+        import numba.cuda  # noqa: F401
+    except Exception as exc:  # pragma: no cover - numba without its CUDA target
+        pytest.skip(f"numba.cuda unavailable: {exc}")
+    env = dict(os.environ, NUMBA_ENABLE_CUDASIM="1")
+    return subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=timeout)

@@ -7,11 +7,7 @@ pair count), the state update (T, u, h), the kicks, the prediction, the drift an
 on a drop on the heated wall (wall images, open top, buffer particles) and on a 3D periodic box
 with a body (periodic wrap): float64 to 1e-12 relative."""
 
-import os
-import subprocess
-import sys
-
-import pytest
+from .helpers import run_under_cudasim
 
 SCRIPT = r"""
 import sys
@@ -104,11 +100,6 @@ sys.exit(0 if worst <= 1e-12 else 1)
 
 
 def test_cuda_stages_match_the_cpu_under_the_cuda_simulator():
-    try:
-        import numba.cuda  # noqa: F401
-    except Exception as exc:  # pragma: no cover - numba without its CUDA target
-        pytest.skip(f"numba.cuda unavailable: {exc}")
-    env = dict(os.environ, NUMBA_ENABLE_CUDASIM="1")
-    r = subprocess.run([sys.executable, "-c", SCRIPT], env=env, capture_output=True, text=True, timeout=900)
+    r = run_under_cudasim(SCRIPT)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "WORST" in r.stdout

@@ -33,6 +33,19 @@ def cli(*args, **kw):
                             stderr=subprocess.PIPE, text=True, **kw)
 
 
+def start_and_wait(yml, run):
+    """`coffeering run` in a subprocess, returned once it is stepping (its first checkpoint, at
+    t = 0, exists)."""
+    from coffeering.io.checkpoint import checkpoint_path
+
+    p = cli("run", str(yml), "--out", str(run))
+    t0 = time.time()
+    while not checkpoint_path(run).exists():
+        assert p.poll() is None and time.time() - t0 < 300, p.stderr.read() if p.poll() is not None else "slow"
+        time.sleep(0.05)
+    return p
+
+
 def snapshots_by_step(f):
     return {int(f["snapshots"][k].attrs["step"]): f["snapshots"][k] for k in complete_snapshots(f)}
 
@@ -84,12 +97,7 @@ def resume(run):
 def test_sigkill_keeps_every_completed_snapshot_and_resume_is_bit_identical(reference, tmp_path):
     yml, ref = reference
     run = tmp_path / "killed.h5"
-    p = cli("run", str(yml), "--out", str(run))
-    ckpt = tmp_path / "killed.ckpt.h5"
-    t0 = time.time()
-    while not ckpt.exists():  # the run has started stepping (its first checkpoint is at t = 0)
-        assert p.poll() is None and time.time() - t0 < 300, p.stderr.read() if p.poll() is not None else "slow"
-        time.sleep(0.05)
+    p = start_and_wait(yml, run)
     delay = random.uniform(0.2, 6.0)
     time.sleep(delay)
     p.send_signal(signal.SIGKILL)
@@ -109,12 +117,7 @@ def test_sigkill_keeps_every_completed_snapshot_and_resume_is_bit_identical(refe
 def test_ctrl_c_writes_a_final_snapshot_and_checkpoint_and_resumes(reference, tmp_path):
     yml, ref = reference
     run = tmp_path / "int.h5"
-    p = cli("run", str(yml), "--out", str(run))
-    ckpt = tmp_path / "int.ckpt.h5"
-    t0 = time.time()
-    while not ckpt.exists():
-        assert p.poll() is None and time.time() - t0 < 300
-        time.sleep(0.05)
+    p = start_and_wait(yml, run)
     time.sleep(2.0)
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=300)

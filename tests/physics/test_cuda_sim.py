@@ -2,11 +2,7 @@
 once).  Runs under the Numba CUDA simulator in a subprocess (NUMBA_ENABLE_CUDASIM must be set
 before numba is imported) and compares a kernel's results with the plain functions."""
 
-import os
-import subprocess
-import sys
-
-import pytest
+from ..helpers import run_under_cudasim
 
 SCRIPT = r"""
 import numpy as np
@@ -54,11 +50,6 @@ assert err < 1e-14, err
 
 
 def test_physics_runs_as_cuda_device_functions():
-    try:
-        import numba.cuda  # noqa: F401
-    except Exception as exc:  # pragma: no cover - numba without its CUDA target
-        pytest.skip(f"numba.cuda unavailable: {exc}")
-    env = dict(os.environ, NUMBA_ENABLE_CUDASIM="1")
-    r = subprocess.run([sys.executable, "-c", SCRIPT], env=env, capture_output=True, text=True, timeout=300)
+    r = run_under_cudasim(SCRIPT, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "ERR" in r.stdout
