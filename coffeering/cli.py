@@ -80,7 +80,7 @@ def run(
 
         if not resume.is_file():
             raise ConfigError(f"--resume {resume}: no such file")
-        case = case_from_yaml(read_checkpoint(resume)["case_yaml"], str(resume))
+        case = case_from_yaml(read_checkpoint(resume, arrays=False)["case_yaml"], str(resume))
         out = resume
     else:
         if case_file is None:

@@ -118,15 +118,20 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
     ck = case.output
     ckpt = Schedule(ck.checkpoint_every_steps, ck.checkpoint_every_time, steps, t_end, default=False)
     every_tot = case.output.totals_every
+    def snapshot():
+        nonlocal last_snap
+        writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim), sim.points, sim.bodies)
+        last_snap = sim.step
+
+    last_snap = 0
     if saved:
         sched.next_time = runner_saved["snapshot_next_time"]
         ckpt.next_time = runner_saved["checkpoint_next_time"]
         last_snap = runner_saved["last_snapshot_step"]
         v0 = runner_saved["v0"]
     else:
-        writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim), sim.points, sim.bodies)
+        snapshot()
         writer.totals(sim.t, sim.step, sim.record(), sim.droplet())
-        last_snap = 0
         v0 = None
     stop_frac = case.run.stop_liquid_fraction if sim.domain.wall else None
     if stop_frac is not None and v0 is None:
@@ -159,7 +164,6 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
         stop_signal.append(signum)
 
     def callback(s, info):
-        nonlocal last_snap
         if s.new_events:
             writer.point_events(s.points, s.new_events)
         if s.step % every_tot == 0:
@@ -169,8 +173,7 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
                 raise _Evaporated
         snap = sched.due(s.step, s.t)
         if snap:
-            writer.snapshot(s.state, s.t, s.step, pressure_of(s), s.points, s.bodies)
-            last_snap = s.step
+            snapshot()
         if ckpt.due(s.step, s.t) if ckpt.active else snap:
             checkpoint()
         if bar is not None and (s.step % 10 == 0):
@@ -212,8 +215,7 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
             writer.close(summarize(sim, time.perf_counter() - t_wall, failed=str(failed)))
         else:
             if last_snap != sim.step:
-                writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim), sim.points, sim.bodies)
-                last_snap = sim.step
+                snapshot()
             if sim.step % every_tot != 0:
                 writer.totals(sim.t, sim.step, sim.record(), sim.droplet())
             checkpoint()

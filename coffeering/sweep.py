@@ -152,10 +152,8 @@ def run_one(case_yaml: str, directory: str, threads: int | None, resume: bool) -
 
 
 def _client(scheduler: str | None, workers: int):
-    try:
-        from dask.distributed import Client, LocalCluster
-    except ImportError:
-        raise ConfigError("coffeering sweep needs Dask distributed: pip install 'coffeering[sweep]'") from None
+    from dask.distributed import Client, LocalCluster  # present: sweep() checked before writing anything
+
     if scheduler:
         try:
             return Client(scheduler, timeout="20s"), None

@@ -99,17 +99,19 @@ def write_checkpoint(sim, run_path, runner: dict) -> Path:
     return out
 
 
-def read_checkpoint(run_path) -> dict:
-    """The checkpoint of ``run_path`` as {"case_yaml", "meta", "state", "bodies", "points", "par"}."""
+def read_checkpoint(run_path, arrays: bool = True) -> dict:
+    """The checkpoint of ``run_path`` as {"case_yaml", "meta", "state", "bodies", "points", "par"};
+    with ``arrays=False`` only the case and the metadata (what the CLI needs before the run)."""
     p = checkpoint_path(run_path)
     if not p.exists():
         raise ConfigError(f"--resume {run_path}: no checkpoint ({p.name}) beside it")
     try:
         with h5py.File(p, "r") as f:
-            data = {"case_yaml": str(f.attrs["case"]), "meta": json.loads(f.attrs["json"]),
-                    "par": f["par"][()]}
-            for label in ("state", "bodies", "points"):
-                data[label] = {k: f[label][k][()] for k in f[label]} if label in f else None
+            data = {"case_yaml": str(f.attrs["case"]), "meta": json.loads(f.attrs["json"])}
+            if arrays:
+                data["par"] = f["par"][()]
+                for label in ("state", "bodies", "points"):
+                    data[label] = {k: f[label][k][()] for k in f[label]} if label in f else None
     except (OSError, KeyError) as exc:
         raise ConfigError(f"--resume {run_path}: the checkpoint {p.name} cannot be read ({exc})") from None
     return data
@@ -148,7 +150,4 @@ def restore(sim, data: dict) -> None:
     sim.e0 = {k: (np.asarray(v) if isinstance(v, list) else v) for k, v in meta["e0"].items()}
     sim.backend.stage_seconds.update(meta.get("stage_seconds", {}))
     sim.backend.pair_counts.update(meta.get("pair_counts", {}))
-    if sim._vel_pred.shape[1] < st.capacity:
-        sim._vel_pred = np.zeros((3, st.capacity))
-        sim._e_pred = np.zeros(st.capacity)
     sim.new_events = []

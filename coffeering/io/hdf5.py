@@ -62,6 +62,9 @@ TOTAL_FIELDS = ("time", "step", "n_particles", "mass", "momentum", "kinetic_ener
 DROPLET_FIELDS = ("time", "liquid_mass", "volume", "contact_radius", "contact_angle", "centroid",
                   "mean_temperature", "wall_layer_temperature", "vapour_pressure", "ambient_pressure")
 INT_FIELDS = ("step", "n_particles")
+#: the appended series of a run file and a dataset that counts their rows (a checkpoint stores
+#: the counts, and a resumed run cuts each series back to them)
+SERIES = {"totals": "time", "droplet": "time", "deposits": "id", "escapes": "id"}
 
 
 class RunWriter:
@@ -111,7 +114,7 @@ class RunWriter:
         for name in sorted(self.snaps):
             if int(name) >= keep:
                 del self.snaps[name]
-        for group in ("totals", "droplet", "deposits", "escapes"):
+        for group in SERIES:
             if group in f:
                 k = int(counts.get(group, 0))
                 for ds in f[group].values():
@@ -130,7 +133,7 @@ class RunWriter:
     def counts(self, step: int) -> dict:
         """Rows of each series now (a checkpoint stores them to cut the file back on resume)."""
         out = {"step": step, "snapshots": len(self._snap_meta)}
-        for group, key in (("totals", "time"), ("droplet", "time"), ("deposits", "id"), ("escapes", "id")):
+        for group, key in SERIES.items():
             if group in self.f:
                 out[group] = int(self.f[group][key].shape[0])
         return out
