@@ -61,6 +61,8 @@ def run(
                                           help="continue RUN.h5 from its last checkpoint (RUN.ckpt.h5)"),
     overwrite: bool = typer.Option(False, "--overwrite", help="replace an existing output file"),
     backend: Optional[str] = typer.Option(None, "--backend", help="auto | cpu | cuda (default numerics.backend)"),
+    precision: Optional[str] = typer.Option(None, "--precision",
+                                            help="float64 | float32 (default numerics.precision)"),
 ):
     """Run a case and write an HDF5 file (and an XDMF file for ParaView), with checkpoints to
     resume from.  Ctrl-C stops after a final snapshot and checkpoint (exit 130); a run that fails
@@ -95,7 +97,11 @@ def run(
         if backend not in ("auto", "cpu", "cuda"):
             raise ConfigError(f"--backend {backend}: not one of auto, cpu, cuda")
         case.numerics.backend = backend
-    check_backend(case.numerics.backend)
+    if precision is not None:
+        if precision not in ("float64", "float32"):
+            raise ConfigError(f"--precision {precision}: not one of float64, float32")
+        case.numerics.precision = precision
+    check_backend(case.numerics.backend, case.numerics.precision)
     check_threads(threads, "--threads")
     check_threads(case.numerics.threads, "numerics.threads")
     _check_writable(out, exists_ok=overwrite or resume is not None)
@@ -164,8 +170,10 @@ def _print_summary(console, case, out: Path) -> None:
                   + (", isothermal" if case.thermal.isothermal else ""))
     console.print(f"  long range {lr.mode} (factor {lr.factor:g}), eps_k = {case.numerics.smoothing_factor:g}, "
                   f"run: steps = {case.run.steps}, t_end = {case.run.t_end}; output -> {out}")
-    if case.numerics.backend == "auto":
-        console.print("  backend: cpu (auto: the CUDA backend is not complete yet)")
+    from .backends import resolve_backend
+
+    chosen, why = resolve_backend(case.numerics.backend)
+    console.print(f"  backend: {chosen} ({why}), {case.numerics.precision}")
 
 
 @app.command()

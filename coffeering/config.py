@@ -234,8 +234,14 @@ class Numerics(Model):
                                "2D validation disc at D/dx = 10 was 2.4 % lower than with 8)", "1", ge=1, le=20)
     dt_max: float | None = F(None, "upper bound of the step; null: none", "t* = 1 ns", gt=0)
     dt_min: float = F(1e-9, "a step below this stops the run with an error", "t* = 1 ns", gt=0)
-    backend: Literal["auto", "cpu", "cuda"] = F("auto", "compute backend; auto: the best usable one (the CPU until "
-                                                "the CUDA backend is complete)", "1")
+    backend: Literal["auto", "cpu", "cuda"] = F("auto", "compute backend; auto: cuda when a usable GPU is present, "
+                                                "else the CPU", "1")
+    precision: Literal["float64", "float32"] = F("float64", "floating-point precision of the particle arrays and the "
+                                                 "pair passes (float32: the GPU's fast path; the books and the "
+                                                 "reductions stay in float64)", "1")
+    gpu_strategy: Literal["gather", "tiles"] = F("gather", "cuda: one thread per particle gathering over its "
+                                                 "neighbours (gather), or cells staged through shared memory "
+                                                 "(tiles)", "1")
     threads: int | None = F(None, "CPU threads; null: all cores (numba's default)", "1", ge=1)
 
 

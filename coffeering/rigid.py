@@ -67,44 +67,7 @@ class RigidBodies:
     def frozen(self) -> np.ndarray:
         return self.fixed | self.on_wall
 
-    # ---- children ------------------------------------------------------------------
-    def children(self, st):
-        n = st.n
-        idx = np.flatnonzero(st.body[:n] >= 0)
-        return idx, st.body[:n][idx]
-
-    def place_children(self, st, domain) -> None:
-        """Children positions and velocities from the bodies' (rigid) motion."""
-        idx, b = self.children(st)
-        if idx.size == 0:
-            return
-        r = np.einsum("bij,jb->ib", self.Q[b], st.ref[:, idx])  # Q r0 per child
-        x = self.X[:, b] + r
-        for d in range(self.dim):
-            if domain.periodic[d]:
-                L = domain.length[d]
-                x[d] = domain.lo[d] + np.mod(x[d] - domain.lo[d], L)
-        st.pos[:, idx] = x
-        st.vel[:, idx] = self.V[:, b] + np.cross(self.omega[:, b].T, r.T).T
-
-    def rigid_velocity(self, st, out: np.ndarray, V: np.ndarray, omega: np.ndarray) -> None:
-        idx, b = self.children(st)
-        if idx.size == 0:
-            return
-        r = np.einsum("bij,jb->ib", self.Q[b], st.ref[:, idx])
-        out[:, idx] = V[:, b] + np.cross(omega[:, b].T, r.T).T
-
     # ---- dynamics ------------------------------------------------------------------
-    def reduce(self, st, g: np.ndarray) -> None:
-        """Force and torque of the fluid on each body from its children's accelerations."""
-        idx, b = self.children(st)
-        f = st.m[idx] * (st.acc[:, idx] - g[:, None])
-        r = np.einsum("bij,jb->ib", self.Q[b], st.ref[:, idx])
-        t = np.cross(r.T, f.T).T
-        for d in range(3):
-            self.force[d] = np.bincount(b, weights=f[d], minlength=self.n)
-            self.torque[d] = np.bincount(b, weights=t[d], minlength=self.n)
-
     def accelerations(self, g: np.ndarray):
         a = self.force / self.mass + g[:, None]
         alpha = self.torque / self.inertia

@@ -116,54 +116,87 @@ class Simulation:
     case: object
     backend_name: str | None = None
     threads: int | None = None
-    state: object = field(init=False)
     t: float = field(init=False, default=0.0)
     _relaxing: bool = field(init=False, default=False)
-    points: object = field(init=False, default=None)
     bodies: object = field(init=False, default=None)
     step: int = field(init=False, default=0)
     dt: float = field(init=False, default=0.0)
     #: a checkpoint (io.checkpoint.read_checkpoint) to continue from instead of starting at t = 0
     restore_from: dict | None = None
+    #: let the cuda backend run on the Numba CUDA simulator (the parity tests)
+    allow_simulator: bool = False
+
+    # The particle state and the point particles live on the backend (the device, for cuda);
+    # ``state`` and ``points`` are the host's copies, brought up to date when read.  Inside the
+    # step loop only the backend's reductions are read (book_sums, probe, extent, step_limits),
+    # so a GPU run copies its state to the host only for output and for the rare host-side
+    # events (the open top's exchange, a failed check's message).
+    @property
+    def state(self):
+        if self._host_stale:
+            self.backend.download(self._state)
+            self._host_stale = False
+        return self._state
+
+    @property
+    def points(self):
+        if self._points_stale and self._points is not None:
+            self.backend.points_download(self._points)
+            self._points_stale = False
+        return self._points
+
+    def push(self) -> None:
+        """Changes made on the host copies (``state``, ``points``) become the backend's."""
+        self.backend.upload(self.state)
+        if self._points is not None:
+            self.backend.points_upload(self.points)
 
     def __post_init__(self):
         case = self.case
+        self._host_stale = False
+        self._points_stale = False
+        self._points = None
         built = build_case(case)
         self.domain = built.domain
         self.info = built.info
         from .rigid import build_bodies
 
         built.state, self.bodies = build_bodies(case, built, self.info)
-        self.state = built.state
+        self._state = built.state
         self.par = build_params(case, self.info, self.domain)
         self.backend = select_backend(self.backend_name or case.numerics.backend, self.domain, self.par, case.dim,
                                       case.numerics.smoothing_factor,
-                                      threads=self.threads if self.threads is not None else case.numerics.threads)
-        st = self.state
-        n = st.pos.shape[1]
+                                      threads=self.threads if self.threads is not None else case.numerics.threads,
+                                      precision=case.numerics.precision, strategy=case.numerics.gpu_strategy,
+                                      allow_simulator=self.allow_simulator)
+        st = self._state
         self.backend.bodies = self.bodies
-        self._vel_pred = np.zeros((3, n))
-        self._e_pred = np.zeros(n)
         if self.restore_from is not None:
             from .io.checkpoint import restore
             from .particles import build_points
 
-            self.points = build_points(case, self.info, self.domain, self.bodies)
+            self._points = build_points(case, self.info, self.domain, self.bodies)
             restore(self, self.restore_from)
             self.restore_from = None
+            self.push()
             return
         # initial density, h and internal energy: the particles start at the initial temperature
         be = self.backend
+        be.upload(st)
         be.sort(st)
+        be.download(st, ("T",))
         T0 = st.T.copy()
         be.density(st, update_h=True, iterations=case.numerics.initial_h_iterations)
+        be.download(st)
         st.T[:] = T0
         st.e[: st.n] = case.cv() * st.T[: st.n]
-        be.temperature(st, st.e)
+        be.upload(st)
+        be.temperature(st)
         be.buffer(st)
         be.check_reach(st)
-        self._rates(st.vel)
+        self._rates()
         self._check_finite()
+        self._host_stale = True
         self.dt = self._next_dt()
         self.next_pid = int(st.pid[: st.n].max()) + 1
         self.budget = Budget()
@@ -173,13 +206,14 @@ class Simulation:
         self.e0 = self.totals()
         from .particles import build_points
 
-        self.points = build_points(case, self.info, self.domain, self.bodies)
+        self._points = build_points(case, self.info, self.domain, self.bodies)
+        if self._points is not None:
+            be.points_upload(self._points)
         self.new_events: list = []  # point particles that deposited or escaped in the last step
 
     def _relax(self, steps: int, damping: float) -> None:
         """Isothermal, damped steps before t = 0; then T back to its initial value, u from it,
         and the clock at zero (Initial.relax_steps)."""
-        st = self.state
         be = self.backend
         par = be.par  # the vector the loop shells read
         held = (par[P.P_ISOTHERMAL], par[P.P_T_HOLD])
@@ -190,7 +224,7 @@ class Simulation:
         try:
             for _ in range(steps):
                 self.advance()
-                st.vel[:, : st.n] *= 1.0 - damping
+                be.damp(self._state, 1.0 - damping)
         finally:
             self._relaxing = False
             par[P.P_ISOTHERMAL], par[P.P_T_HOLD] = held
@@ -198,9 +232,12 @@ class Simulation:
         T_start = self.case.initial.temperature
         if held[0] > 0.5 and self.case.thermal.temperature is not None:
             T_start = self.case.thermal.temperature
+        st = self.state
         st.e[: st.n] = self.case.cv() * T_start
-        be.temperature(st, st.e)
-        self._rates(st.vel)
+        be.upload(st)
+        be.temperature(st)
+        self._rates()
+        self._host_stale = True
         self.t = 0.0
         self.step = 0
         self.dt = self._next_dt()
@@ -210,12 +247,12 @@ class Simulation:
         """The next step's length (its floor numerics.dt_min: below it the run stops, naming the
         particle that set it).  Messages of the run's checks name the step being taken, 1-based."""
         num = self.case.numerics
-        dt = self.backend.step_limits(self.state, num)
+        dt = self.backend.step_limits(self._state, num)
         if num.dt_max is not None:
             dt = min(dt, num.dt_max)
         if not np.isfinite(dt) or dt < num.dt_min:
             st = self.state
-            i = getattr(self.backend, "limit_index", None)
+            i = self.backend.limit_index
             who = ""
             if i is not None and 0 <= i < st.n:
                 v = float(np.sqrt(np.sum(st.vel[:, i] ** 2)))
@@ -227,16 +264,17 @@ class Simulation:
         return dt
 
     def _check_finite(self) -> None:
+        """Every value finite and every T positive (the backend's probe: a few sums over n); on a
+        failure the host copy names the particle."""
+        probe, T_min = self.backend.probe(self._state)
+        if np.isfinite(probe) and T_min > 0.0:
+            return
         st = self.state
         n = st.n
-        probe = float(np.sum(st.acc[:, :n]) + np.sum(st.dudt[:n]) + np.sum(st.rho[:n]) + np.sum(st.pos[:, :n])
-                      + np.sum(st.vel[:, :n]) + np.sum(st.e[:n]) + np.sum(st.T[:n]))
         if np.isfinite(probe):
             i = int(np.argmin(st.T[:n]))
-            if st.T[i] <= 0.0:
-                raise SimulationError(f"step {self.step + 1}: temperature {st.T[i]:.3g} <= 0 at particle id "
-                                      f"{int(st.pid[i])} (t = {self.t:.6g}, density {st.rho[i]:.3g})")
-            return
+            raise SimulationError(f"step {self.step + 1}: temperature {st.T[i]:.3g} <= 0 at particle id "
+                                  f"{int(st.pid[i])} (t = {self.t:.6g}, density {st.rho[i]:.3g})")
         # name the quantity bad at the fewest particles: a NaN spreads from its origin to the
         # neighbours' rates and velocities within a step, so the rarest is nearest the cause
         fields = (("temperature", st.T), ("thermal energy", st.e), ("density", st.rho), ("position", st.pos),
@@ -261,85 +299,82 @@ class Simulation:
             out["total_energy"] += ke
         return out
 
-    def _rates(self, vel) -> None:
-        """The backend's rates at velocities ``vel``, then the force and torque they put on each
-        rigid body (its children's accelerations, reduced)."""
-        self.backend.rates(self.state, vel)
+    def _rates(self, vel=None) -> None:
+        """The backend's rates at velocities ``vel`` (the state's, or "predicted"), then the force
+        and torque they put on each rigid body (its children's accelerations, reduced)."""
+        self.backend.rates(self._state, vel)
         if self.bodies is not None:
-            self.bodies.reduce(self.state, self.par[P.P_GX: P.P_GX + 3])
-
-    def _bodies_velocity(self, target=None, V=None, omega=None) -> None:
-        b = self.bodies
-        st = self.state
-        b.rigid_velocity(st, st.vel if target is None else target, b.V if V is None else V,
-                         b.omega if omega is None else omega)
+            self.backend.bodies_reduce(self._state, self.bodies, self.par[P.P_GX: P.P_GX + 3])
 
     def _book_rates(self, dt_half: float) -> None:
         """Add half a step of the boundary fluxes of the current rates to the budget (the kicks
         apply the rates half a step at a time, so this trapezoid is what the kicks integrate)."""
-        st = self.state
-        n = st.n
         b = self.budget
-        box = st.kind[:n] != P.KIND_BUFFER
-        if self.domain.wall:
-            b.wall_heat += dt_half * float(st.q_wall[:n][box].sum())
-            b.wall_work += dt_half * float(st.p_wall[:n][box].sum())
-        if self.domain.top:
-            b.top_work += dt_half * float(st.p_top[:n][box].sum())
         g = self.par[P.P_GX: P.P_GX + 3]
-        fluid = st.kind[:n] == P.KIND_FLUID
+        q_wall, p_wall, p_top, gv, p_solid = self.backend.book_sums(self._state, g)
+        if self.domain.wall:
+            b.wall_heat += dt_half * q_wall
+            b.wall_work += dt_half * p_wall
+        if self.domain.top:
+            b.top_work += dt_half * p_top
         if g.any():
             # the children's share is their body's: M g . V with the material mass M
-            b.body_work += dt_half * float(np.sum((st.m[:n] * (g @ st.vel[:, :n]))[fluid]))
+            b.body_work += dt_half * gv
             if self.bodies is not None:
                 bd = self.bodies
                 move = ~bd.frozen()
                 b.body_work += dt_half * float(np.sum((bd.mass * (g @ bd.V))[move]))
         if self.bodies is not None:
-            b.solid_work += dt_half * float(st.p_solid[:n][fluid].sum())
+            b.solid_work += dt_half * p_solid
 
-    def _check_wall(self) -> None:
-        """Impermeability: a particle below the wall plane stops the run (never moved silently)."""
-        st = self.state
-        nax = self.domain.normal_axis
-        y = st.pos[nax, : st.n]
-        i = int(np.argmin(y))
-        if y[i] < self.domain.wall_pos:
-            raise SimulationError(f"step {self.step + 1}: particle id {int(st.pid[i])} crossed the wall "
-                                  f"({'xyz'[nax]} = {y[i]:.6g} < {self.domain.wall_pos:g}) at t = {self.t:.6g}")
-
-    def _check_domain(self) -> None:
-        """A particle outside the box on an axis that is not periodic stops the run (the cell
+    def _check_bounds(self) -> None:
+        """Impermeability: a particle below the wall plane stops the run (never moved silently);
+        and a particle outside the box on an axis that is not periodic stops it too (the cell
         search would clamp it into an edge cell and go on silently).  Periodic axes wrap; above an
-        open top a particle past the buffer layer is the exchange's to delete."""
+        open top a particle past the buffer layer is the exchange's to delete.  The backend's
+        extent is checked; on a failure the host copy names the particle."""
+        d = self.domain
+        lo_x, hi_x = self.backend.extent(self._state)
+        nax = d.normal_axis
+        bad = not (np.all(np.isfinite(lo_x)) and np.all(np.isfinite(hi_x)))
+        bad = bad or (d.wall and lo_x[nax] < d.wall_pos)
+        for ax in range(d.dim):
+            if not d.periodic[ax]:
+                hi = np.inf if (d.top and ax == nax) else float(d.lo[ax] + d.length[ax])
+                bad = bad or not (lo_x[ax] >= d.lo[ax] and hi_x[ax] <= hi)
+        if not bad:
+            return
         st = self.state
         n = st.n
-        d = self.domain
+        if d.wall:
+            y = st.pos[nax, :n]
+            i = int(np.argmin(y))
+            if y[i] < d.wall_pos:
+                raise SimulationError(f"step {self.step + 1}: particle id {int(st.pid[i])} crossed the wall "
+                                      f"({'xyz'[nax]} = {y[i]:.6g} < {d.wall_pos:g}) at t = {self.t:.6g}")
         for ax in range(d.dim):
             if d.periodic[ax]:
                 continue
             x = st.pos[ax, :n]
             lo, hi = float(d.lo[ax]), float(d.lo[ax] + d.length[ax])
-            if d.top and ax == d.normal_axis:
+            if d.top and ax == nax:
                 hi = np.inf  # beyond the buffer layer: deleted by the next step's open_top_exchange
-            bad = (x < lo) | (x > hi) | ~np.isfinite(x)
-            if bad.any():
-                i = int(np.flatnonzero(bad)[0])
+            out = (x < lo) | (x > hi) | ~np.isfinite(x)
+            if out.any():
+                i = int(np.flatnonzero(out)[0])
                 raise SimulationError(f"step {self.step + 1}: particle id {int(st.pid[i])} left the domain "
                                       f"({'xyz'[ax]} = {x[i]:.6g} outside [{lo:g}, {hi:g}]) at t = {self.t:.6g}")
 
     def advance(self) -> StepInfo:
         """One kick–drift–kick step (see the module doc)."""
-        st = self.state
+        st = self._state
         be = self.backend
         num = self.case.numerics
-        if self.domain.top:
+        if self.domain.top and be.top_pending(st, self.domain, self.case.top.inflow):
             from .boundaries import open_top_exchange
 
-            open_top_exchange(self)
-        if self._vel_pred.shape[1] < st.capacity:
-            self._vel_pred = np.zeros((3, st.capacity))
-            self._e_pred = np.zeros(st.capacity)
+            open_top_exchange(self)  # on the host copy (brought up to date by self.state)
+            be.upload(st)
         dt = self.dt
         bodies = self.bodies
         g = self.par[P.P_GX: P.P_GX + 3]
@@ -348,45 +383,45 @@ class Simulation:
         if bodies is not None:
             if not self._relaxing:
                 bodies.kick(0.5 * dt, g)
-            self._bodies_velocity()
+            be.bodies_velocity(st, bodies)
         be.drift(st, dt)
         if bodies is not None:
             if not self._relaxing:
                 bodies.drift(dt, self.domain)
-            bodies.place_children(st, self.domain)
-        if self.domain.wall:
-            self._check_wall()
-        self._check_domain()
+            be.bodies_place(st, bodies)
+        self._check_bounds()
         be.sort(st)
         be.density(st, update_h=True, iterations=num.h_iterations)
         be.buffer(st)
-        be.predict(st, 0.5 * dt, self._vel_pred, self._e_pred)
+        be.predict(st, 0.5 * dt)
         if bodies is not None:
             if self._relaxing:
-                self._bodies_velocity(self._vel_pred)
+                be.bodies_velocity(st, bodies, "predicted")
             else:
                 Vp, Wp = bodies.predicted(0.5 * dt, g)
-                self._bodies_velocity(self._vel_pred, Vp, Wp)
-        be.temperature(st, self._e_pred)
+                be.bodies_velocity(st, bodies, "predicted", Vp, Wp)
+        be.temperature(st, "predicted")
         # checked before the rates too: a bad value in the state is named at its particle, before
         # the pair sums spread it to the neighbours (a few sums over n: nothing beside the passes)
         self._check_finite()
-        self._rates(self._vel_pred)
+        self._rates("predicted")
         be.kick(st, 0.5 * dt)
         if bodies is not None:
             if not self._relaxing:
                 bodies.kick(0.5 * dt, g)
                 bodies.contacts(self.domain, self.info["dx"])
-            self._bodies_velocity()
+            be.bodies_velocity(st, bodies)
         self._book_rates(0.5 * dt)
-        be.temperature(st, st.e)
+        be.temperature(st)
         self._check_finite()
-        if self.points is not None and self.t >= 0.0 and not self._relaxing:
-            pts = self.points
+        self._host_stale = True
+        if self._points is not None and self.t >= 0.0 and not self._relaxing:
+            pts = self._points
             before = pts.state.copy()
             be.points_sample(st, pts)
-            be.points_update(pts, dt, self.t, self.domain)
+            be.points_update(pts, dt, self.t, self.domain)  # brings pts.state to the host
             self.new_events = np.flatnonzero(pts.state != before).tolist()
+            self._points_stale = True
         self.t += dt
         self.step += 1
         self.dt = self._next_dt()
@@ -408,6 +443,7 @@ class Simulation:
         pts.vel[:, idx] = 0.0
         pts.state[idx] = DEPOSITED
         pts.event_time[idx] = self.t
+        self.backend.points_upload(pts)
         return idx.tolist()
 
     def run(self, steps: int | None = None, t_end: float | None = None, callback=None) -> None:

@@ -22,7 +22,7 @@ def test_momentum_is_exchanged_exactly_between_fluid_and_bodies():
     b = sim.bodies
     b.V[:, 0] = (2.0, 0.5, 0.0)
     b.omega[2, 1] = 3.0
-    sim._bodies_velocity()
+    sim.backend.bodies_velocity(sim.state, sim.bodies)
     p0 = sim.totals()["momentum"].copy()
     scale = sim.state.momentum_scale() + float(np.sum(b.mass * np.linalg.norm(b.V, axis=0)))
     body0 = b.momentum().copy()
@@ -38,7 +38,7 @@ def test_children_move_rigidly():
     sim = Simulation(drop_with_bodies([{"count": 1, "diameter": 2.0, "positions": [[30.0, 30.0]]}]))
     b = sim.bodies
     b.omega[2, 0] = 2.0
-    sim._bodies_velocity()
+    sim.backend.bodies_velocity(sim.state, sim.bodies)
     sim.run(steps=40)
     st = sim.state
     kids = np.flatnonzero(st.body[: st.n] == 0)
@@ -53,7 +53,7 @@ def test_bodies_do_not_overlap():
     sim = Simulation(drop_with_bodies([{"count": 2, "diameter": 2.0, "positions": [[28.5, 30.0], [31.5, 30.0]]}]))
     b = sim.bodies
     b.V[0] = (20.0, -20.0)  # head on, fast
-    sim._bodies_velocity()
+    sim.backend.bodies_velocity(sim.state, sim.bodies)
     closest = np.inf
     for _ in range(60):
         sim.run(steps=5)
@@ -74,7 +74,7 @@ def test_body_reaching_the_wall_stays():
     b = sim.bodies
     assert not b.on_wall[0]  # placed with its surface 0.45 above the wall: within dx = 0.5
     b.V[:, 0] = (3.0, -5.0, 0.0)
-    sim._bodies_velocity()
+    sim.backend.bodies_velocity(sim.state, sim.bodies)
     sim.advance()
     assert b.on_wall[0] and np.all(b.V[:, 0] == 0)
     x = b.X.copy()

@@ -206,10 +206,10 @@ def test_particle_outside_the_domain_and_step_floor_are_named():
     st = sim.state
     st.pos[1, 5] = np.inf  # flung out (the cell search would clamp it into an edge cell)
     with pytest.raises(SimulationError, match=rf"step 1: particle id {int(st.pid[5])} left the domain \(y = inf"):
-        sim._check_domain()
+        sim._check_bounds()
     st.pos[1, 5] = sim.domain.wall_pos - 0.1
     with pytest.raises(SimulationError, match=rf"step 1: particle id {int(st.pid[5])} crossed the wall"):
-        sim._check_wall()
+        sim._check_bounds()
     data = case.model_dump()
     data["numerics"]["dt_min"] = 1.0  # far above any step this case takes
     with pytest.raises(SimulationError, match=r"step 1: time step .* fell below numerics.dt_min .* set by particle id"):

@@ -26,7 +26,6 @@ pair is ever counted twice.  The reach must stay below half the box on periodic 
 
 from __future__ import annotations
 
-import math
 import time
 
 import numba
@@ -36,36 +35,18 @@ from numba import njit, prange
 from ..physics import params as P
 from ..physics.compile import compile_physics
 from . import passes
+from .base import Backend
 
 # the physics and the pass bodies (backends/passes.py), compiled for the CPU, in one namespace
 phys = compile_physics(njit(cache=False), "cpu", extra=(passes,), inline_jit=njit(cache=False, inline="always"))
 
-def long_bound(mode: int, factor: float, length: float) -> tuple[float, float, float]:
-    """Linear upper bound (k1, k2, c0) of 2 H_ab: a pass needs (a, b) when r < k1 h_a + k2 h_b + c0
-    (the short range is (1, 1, 0): r < h_a + h_b = 2 h_ab)."""
-    if mode == P.LR_ADAPTIVE:
-        return (factor, factor, 0.0)
-    # fixed: 2H; hybrid: max(2H, h_a + h_b), whose second part is the short-range bound
-    return (0.0, 0.0, 2.0 * length)
-
-
 # --------------------------------------------------------------------------------------
 # cells
 # --------------------------------------------------------------------------------------
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=False)
 def _cell_ids(n, pos, lo, csize, ncell, cell_id):
     for i in prange(n):
-        c = 0
-        stride = 1
-        for d in range(3):
-            k = int(math.floor((pos[d, i] - lo[d]) / csize[d]))
-            if k < 0:
-                k = 0
-            elif k >= ncell[d]:
-                k = ncell[d] - 1
-            c += k * stride
-            stride *= ncell[d]
-        cell_id[i] = c
+        cell_id[i] = phys.cell_of(pos[0, i], pos[1, i], pos[2, i], lo, csize, ncell)
 
 
 @njit(cache=True)
@@ -84,49 +65,17 @@ def _counting_sort(n, cell_id, ncells, cell_start, order):
         fill[c] += 1
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=False)
 def _cell_hmax(ncells, cell_start, h, hmax):
     for c in prange(ncells):
-        m = 0.0
-        for j in range(cell_start[c], cell_start[c + 1]):
-            if h[j] > m:
-                m = h[j]
-        hmax[c] = m
-
-
-@njit
-def _stencil(xa, ya, za, ha, k1, k2, c0, l1, l2, e0, hmax_all, lo, length, periodic, csize, ncell,
-             cell_start, hmax, axt, axg, nax, cbuf):
-    """Fill cbuf with the cells particle a must scan; return their count (see module doc; the
-    per-axis lists are passes.axis_list, which the shared pass bodies use directly)."""
-    reach = phys.pair_bound(ha, hmax_all, k1, k2, c0, l1, l2, e0)
-    xs = (xa, ya, za)
-    for d in range(3):
-        nax[d] = phys.axis_list(d, xs[d], lo[d], csize[d], ncell[d], reach, periodic[d], axt, axg)
-    nc = 0
-    nx = ncell[0]
-    ny = ncell[1]
-    for iz in range(nax[2]):
-        gz = axg[2, iz]
-        tz = axt[2, iz]
-        for iy in range(nax[1]):
-            gy = axg[1, iy]
-            gyz = gy * gy + gz * gz
-            base = nx * (axt[1, iy] + ny * tz)
-            for ix in range(nax[0]):
-                cell = axt[0, ix] + base
-                gx = axg[0, ix]
-                if phys.cell_in_reach(cell, cell_start, hmax, ha, k1, k2, c0, l1, l2, e0, gx * gx + gyz):
-                    cbuf[nc] = cell
-                    nc += 1
-    return nc
+        hmax[c] = phys.cell_hmax(c, cell_start, h)
 
 
 @njit(inline="always")
-def _search_buffers(ncells):
-    """Per-chunk scratch of _stencil: per-axis cell lists and gaps, their counts, the cells."""
-    return (np.empty((3, ncells + 3), np.int64), np.empty((3, ncells + 3), np.float64), np.empty(3, np.int64),
-            np.empty(ncells, np.int64))
+def _scratch(ncells):
+    """Per-chunk scratch of the neighbour search: the per-axis cell lists and gaps
+    (passes.axis_list)."""
+    return np.empty((3, ncells + 3), np.int64), np.empty((3, ncells + 3), np.float64)
 
 
 def _chunks(n: int) -> int:
@@ -146,7 +95,7 @@ def _density_pass(n, nchunk, pos, h, m, kind, rho, rho_lr, drho_dh, zeta, par, p
     per = n // nchunk + 1
     ncells = cell_start.shape[0] - 1
     for ch in prange(nchunk):
-        axt, axg, nax_, cbuf = _search_buffers(ncells)
+        axt, axg = _scratch(ncells)
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
@@ -167,105 +116,33 @@ def _state_update(n, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, updat
 
 
 @njit(parallel=True, cache=False)
-def _gradient_pass(n, nchunk, pos, kind, h, m, rho, T, drho_dh, zeta, chi_out, par, S, C, grad_rho, lap_rho, pairs, dim,
-                   lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb, grad_h):
-    """Per particle: the short-range pressure stress S = -p_r/rho^2 I (with the grad-h term chi of
-    the adaptive cohesion); with Korteweg, grad rho and lap rho over the long range (wall images
-    included) -> long stress C = M_H/rho^2.  The viscous stress is not a per-particle tensor: the
-    rates pass applies it pairwise (physics.pairs.viscous_pair).
-
-    Rigid children carry their own pressure, p_r of their summation density and temperature, as
-    they carry their own cohesion: in every conservative term a child is a fluid particle.  The
-    fluid's pressure extrapolated into them (Adami, Hu & Adams 2012; coffeering until this
-    version) is inconsistent at the liquid's surface, where a child facing the vapour kept the
-    liquid's large repulsive pressure without the cohesion that balances it: bodies at the surface
-    were thrown out of the drop (|V| to 270 against a liquid rms velocity of 1-20; with their own
-    pressure they move with the liquid, |V| ~ 1-2).  The drag costs little: 2D disc at Re = 1,
-    D/dx = 10, t = 40: -10.0 % against -9.5 % (a child's pressure from the Shepard average of the
-    fluid's density, tried too, gave -9.6 % and also kept the bodies in the drop)."""
-    ncells = cell_start.shape[0] - 1
+def _gradient_pass(n, nchunk, fields, out, grid, par, dim, hmax_all, korteweg, lb, grad_h):
+    """The gradient pass: passes.gradient_particle for every particle."""
+    ncells = grid[5].shape[0] - 1
     per = n // nchunk + 1
-    alpha = par[P.P_ALPHA]
-    beta = par[P.P_BETA]
-    kbar = par[P.P_KBAR]
-    K = par[P.P_KORTEWEG]
-    eps = par[P.P_COND_EPS]
-    mode = int(par[P.P_LR_MODE])
-    lfac = par[P.P_LR_FACTOR]
-    llen = par[P.P_LR_LENGTH]
-    nax = int(par[P.P_NORMAL_AXIS])
     l1, l2, e0 = (lb[0], lb[1], lb[2]) if korteweg else (0.0, 0.0, 0.0)
     for ch in prange(nchunk):
-        axt, axg, nax_, cbuf = _search_buffers(ncells)
+        axt, axg = _scratch(ncells)
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
-            ha = h[a]
-            rhoa = rho[a]
-            chi = 0.0
-            if grad_h:
-                chi = phys.cohesion_grad_h(alpha, lfac, zeta[a], ha, rhoa, drho_dh[a], dim)
-            chi_out[a] = chi
-            s = phys.stress_pressure(rhoa, T[a], beta, kbar, chi)
-            for k in range(6):
-                S[k, a] = s[k]
-            if not korteweg:
-                pairs[a] = 0
-                continue
-            reach = phys.pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
-            gr0 = 0.0
-            gr1 = 0.0
-            gr2 = 0.0
-            lap = 0.0
-            cnt = 0
-            for img in range(2):
-                ok, xq, yq, zq = phys.image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
-                if not ok:
-                    continue
-                nc = _stencil(xq, yq, zq, ha, 1.0, 1.0, 0.0, l1, l2, e0, hmax_all, lo, length, periodic,
-                              csize, ncell, cell_start, hmax, axt, axg, nax_, cbuf)
-                for ic in range(nc):
-                    cell = cbuf[ic]
-                    for b in range(cell_start[cell], cell_start[cell + 1]):
-                        if img == P.IMG_NONE and b == a:
-                            continue
-                        dx, dy, dz, r2 = phys.separation(xq, yq, zq, pos, b, length, periodic)
-                        dx, dy, dz = phys.flip(img, nax, dx, dy, dz)
-                        Hab = phys.long_range_pair(ha, h[b], mode, lfac, llen)
-                        if r2 < 4.0 * Hab * Hab and r2 > 0.0:
-                            r = math.sqrt(r2)
-                            fr = phys.kernel_hyperbolic_dwdr(r, Hab, dim) / r
-                            vol_b = m[b] / rho[b]
-                            g = phys.density_gradient_pair(vol_b, rho[b] - rhoa, fr * dx, fr * dy, fr * dz)
-                            gr0 += g[0]
-                            gr1 += g[1]
-                            gr2 += g[2]
-                            lap += phys.laplacian_pair(vol_b, rhoa, rho[b], fr * r2, r2, Hab * Hab, eps)
-                            cnt += 1
-            pairs[a] = cnt
-            grad_rho[0, a] = gr0
-            grad_rho[1, a] = gr1
-            grad_rho[2, a] = gr2
-            lap_rho[a] = lap
-            cc = phys.stress_long(rhoa, gr0, gr1, gr2, lap, K, alpha)
-            for k in range(6):
-                C[k, a] = cc[k]
+            phys.gradient_particle(a, fields, out, grid, par, dim, hmax_all, l1, l2, e0, korteweg, grad_h, axt, axg)
 
 
 @njit(parallel=True, cache=False)
 def _rates_pass(n, nchunk, pos, vel, h, m, kind, rho, T, chi, par, S, C, acc, dedt, dudt, q_wall, p_wall, p_top, p_solid,
                 pairs,
                 dim, lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb, conduction, grad_h,
-                body, bX, bR, depth):
+                body, bX, bR, ref):
     """The rates pass: passes.rates_particle for every particle."""
     per = n // nchunk + 1
     fields = (pos, vel, h, m, kind, rho, T, chi, S, C)
     out = (acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs)
     grid = (lo, length, periodic, csize, ncell, cell_start, hmax)
-    bodies = (body, bX, bR, depth)
+    bodies = (body, bX, bR, ref)
     ncells = cell_start.shape[0] - 1
     for ch in prange(nchunk):
-        axt, axg, nax_, cbuf = _search_buffers(ncells)
+        axt, axg = _scratch(ncells)
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
@@ -274,309 +151,86 @@ def _rates_pass(n, nchunk, pos, vel, h, m, kind, rho, T, chi, par, S, C, acc, de
 
 
 @njit(parallel=True, cache=False)
-def _buffer_state(n, nchunk, pos, vel, h, m, kind, rho, T, e, acc, dedt, fields, par, dim, lo, length, periodic, csize,
-                  ncell, cell_start, hmax, hmax_all, eps_k):
-    """Open top (physics.boundary): every buffer particle takes the fluid's density, temperature
-    and velocity at the plane below it (Shepard interpolation over the fluid particles around
-    the point of the plane under it: zero normal gradient), its h from that density, and no rates
-    of its own.  With a pressure outlet (P_TOP_PRESSURE > 0) the density is instead the vapour
-    density of that pressure at the interpolated temperature.  ``fields`` is (rho, T, v) stacked."""
-    ncells = cell_start.shape[0] - 1
+def _buffer_state(n, nchunk, fields, grid, par, dim, hmax_all, eps_k):
+    """The open top's buffer: passes.buffer_particle for every particle."""
+    ncells = grid[5].shape[0] - 1
     per = n // nchunk + 1
-    nax = int(par[P.P_NORMAL_AXIS])
-    top = par[P.P_TOP_POS]
-    cv = par[P.P_CV]
-    p_out = par[P.P_TOP_PRESSURE]
     for ch in prange(nchunk):
-        axt, axg, nax_, cbuf = _search_buffers(ncells)
-        out = np.empty(5)
+        axt, axg = _scratch(ncells)
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
-            if kind[a] != P.KIND_BUFFER:
-                continue
-            xq = pos[0, a]
-            yq = pos[1, a]
-            zq = pos[2, a]
-            if nax == 0:
-                xq = top
-            elif nax == 1:
-                yq = top
-            else:
-                zq = top
-            sw = _fluid_shepard(xq, yq, zq, h[a], fields, out, pos, h, m, rho, kind, dim, lo, length, periodic, csize,
-                                ncell, cell_start, hmax, hmax_all, axt, axg, nax_, cbuf)
-            if sw > 0.0:
-                rho[a] = out[0]
-                T[a] = out[1]
-                if p_out > 0.0:  # pressure outlet: the density that gives p_out at this temperature
-                    rho[a] = phys.vdw_vapour_density(p_out, T[a], par[P.P_ALPHA], par[P.P_BETA], par[P.P_KBAR])
-                e[a] = cv * T[a]
-                vel[0, a] = out[2]
-                vel[1, a] = out[3]
-                vel[2, a] = out[4]
-                h[a] = phys.smoothing_length_from_density(m[a], rho[a], eps_k, dim)
-            for d in range(3):
-                acc[d, a] = 0.0
-            dedt[a] = 0.0
+            phys.buffer_particle(a, fields, grid, par, dim, hmax_all, eps_k, axt, axg)
 
 
 @njit(parallel=True, cache=False)
-def _points_sample(npts, nchunk, ppos, pstate, ph, out_u, out_rho, out_mu, n, pos, vel, h, m, kind, rho, par, dim,
-                   lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all, eps_k):
-    """Fluid velocity, density and viscosity at each suspended point particle: Shepard
-    interpolation sum_b (m_b/rho_b) W(r, h_p) f_b / sum_b (m_b/rho_b) W(r, h_p) over the fluid, a
-    gather with the particle's own sampling length h_p = eps_k (m/rho)^(1/d) of the density it
-    saw last (so a particle in the liquid searches a liquid neighbourhood, not the vapour's reach);
-    h_p doubles until the kernel holds a fluid particle.  Normalised, so no images are needed at
-    the wall."""
-    ncells = cell_start.shape[0] - 1
+def _points_sample(npts, nchunk, pts, fluid, grid, par, dim, hmax_all, eps_k):
+    """Fluid velocity, density and viscosity at each point particle (passes.points_sample_particle)."""
+    ncells = grid[5].shape[0] - 1
     per = npts // nchunk + 1
     for ch in prange(nchunk):
-        axt, axg, nax_, cbuf = _search_buffers(ncells)
+        axt, axg = _scratch(ncells)
         a0 = ch * per
         a1 = min(npts, a0 + per)
         for p in range(a0, a1):
-            if pstate[p] != 0:
-                continue
-            xq = ppos[0, p]
-            yq = ppos[1, p]
-            zq = ppos[2, p]
-            hp = ph[p]
-            sw = 0.0
-            for attempt in range(8):
-                nc = _stencil(xq, yq, zq, hp, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0, hmax_all, lo, length, periodic,
-                              csize, ncell, cell_start, hmax, axt, axg, nax_, cbuf)
-                sw = 0.0
-                sr = 0.0
-                s0 = 0.0
-                s1 = 0.0
-                s2 = 0.0
-                mm = 0.0
-                for ic in range(nc):
-                    cell = cbuf[ic]
-                    for b in range(cell_start[cell], cell_start[cell + 1]):
-                        if kind[b] == P.KIND_BUFFER:
-                            continue
-                        dx, dy, dz, r2 = phys.separation(xq, yq, zq, pos, b, length, periodic)
-                        if r2 < 4.0 * hp * hp:
-                            w = m[b] / rho[b] * phys.kernel_hyperbolic_w(math.sqrt(r2), hp, dim)
-                            sw += w
-                            sr += w * rho[b]
-                            s0 += w * vel[0, b]
-                            s1 += w * vel[1, b]
-                            s2 += w * vel[2, b]
-                            mm = m[b]
-                if sw > 0.0:
-                    break
-                hp *= 2.0
-            if sw > 0.0:
-                out_rho[p] = sr / sw
-                out_u[0, p] = s0 / sw
-                out_u[1, p] = s1 / sw
-                out_u[2, p] = s2 / sw
-                ph[p] = phys.smoothing_length_from_density(mm, out_rho[p], eps_k, dim)
-            else:  # no fluid within reach (cannot happen inside the box): no drag
-                out_rho[p] = 0.0
-                out_u[0, p] = 0.0
-                out_u[1, p] = 0.0
-                out_u[2, p] = 0.0
-            out_mu[p] = phys.blend_phase(out_rho[p], par[P.P_ETA_V], par[P.P_ETA_L], par[P.P_RHO_V_REF],
-                                         par[P.P_RHO_L_REF])
+            phys.points_sample_particle(p, pts, fluid, grid, par, dim, hmax_all, eps_k, axt, axg)
 
 
 @njit(parallel=True, cache=False)
-def _points_surface(npts, nchunk, ppos, pstate, hs, out_rs, out_grad, pos, m, kind, par, dim, lo, length, periodic,
-                    csize, ncell, cell_start, hmax, hmax_all):
-    """The fluid's summation density rho_s(x) = sum_b m_b W(|x - x_b|, h_s) at each suspended point
-    particle, wall images included, and its gradient: the field whose level set rho_s = rho_mid is
-    the liquid's surface for confinement (physics.particles.surface_return).  One fixed length h_s
-    (the liquid's smoothing length) resolves the surface at the liquid's spacing; a Shepard average
-    of the particles' densities, as the drag samples, is no use there: outside the liquid its few,
-    sparse vapour neighbours leave it near the liquid's value up to a kernel's reach away."""
-    ncells = cell_start.shape[0] - 1
+def _points_surface(npts, nchunk, pts, fluid, grid, par, dim, hs, hmax_all):
+    """The fluid's summation density and its gradient at each point particle
+    (passes.points_surface_particle)."""
+    ncells = grid[5].shape[0] - 1
     per = npts // nchunk + 1
-    nax = int(par[P.P_NORMAL_AXIS])
     for ch in prange(nchunk):
-        axt, axg, nax_, cbuf = _search_buffers(ncells)
+        axt, axg = _scratch(ncells)
         a0 = ch * per
         a1 = min(npts, a0 + per)
         for p in range(a0, a1):
-            if pstate[p] != 0:
-                continue
-            rs = 0.0
-            g0 = 0.0
-            g1 = 0.0
-            g2 = 0.0
-            for img in range(2):
-                ok, xq, yq, zq = phys.image_query(img, ppos[0, p], ppos[1, p], ppos[2, p], nax, par, 2.0 * hs)
-                if not ok:
-                    continue
-                nc = _stencil(xq, yq, zq, hs, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0, hmax_all, lo, length, periodic,
-                              csize, ncell, cell_start, hmax, axt, axg, nax_, cbuf)
-                for ic in range(nc):
-                    cell = cbuf[ic]
-                    for b in range(cell_start[cell], cell_start[cell + 1]):
-                        if kind[b] == P.KIND_BUFFER:
-                            continue
-                        dx, dy, dz, r2 = phys.separation(xq, yq, zq, pos, b, length, periodic)
-                        if r2 < 4.0 * hs * hs:
-                            dx, dy, dz = phys.flip(img, nax, dx, dy, dz)
-                            r = math.sqrt(r2)
-                            w, dw = phys.kernel_hyperbolic_w_dwdr(r, hs, dim)
-                            rs += m[b] * w
-                            if r > 0.0:
-                                fg = m[b] * dw / r
-                                g0 += fg * dx
-                                g1 += fg * dy
-                                g2 += fg * dz
-            out_rs[p] = rs
-            out_grad[0, p] = g0
-            out_grad[1, p] = g1
-            out_grad[2, p] = g2
+            phys.points_surface_particle(p, pts, fluid, grid, par, dim, hs, hmax_all, axt, axg)
 
 
 @njit(parallel=True, cache=False)
-def _points_update(npts, ppos, pvel, pstate, pevent_t, u, rho_f, mu_f, d_p, rho_p, g, dt, t0, dim, nax, wall, wall_pos,
-                   top, top_pos, lo, length, periodic, confine, liquid, rho_s, grad, h_s, rho_mid, release):
-    """Advance every suspended point particle over dt by the exact relaxation (physics.particles);
-    a particle that reaches the wall (height <= its radius) deposits there, frozen, at the time it
-    touched; one that crosses the open top escapes.  States: 0 suspended, 1 deposited, 2 escaped.
-
-    With confinement, a particle held by the liquid (its summation density rho_s >= rho_mid) that
-    now finds rho_s < rho_mid is first put back on the liquid's surface (surface_return) and
-    moves with the fluid there; if no surface is within its kernel's reach the liquid has gone:
-    within ``release`` of the wall it is left there, deposited (at this step's start), elsewhere
-    it is free and drifts with the vapour."""
+def _points_update(npts, pts, g, dt, t0, dim, geom, confine, h_s, rho_mid, release):
+    """Every point particle over dt (passes.points_update_particle)."""
     for p in prange(npts):
-        if pstate[p] != 0:
-            continue
-        r_p = 0.5 * d_p[p]
-        if confine:
-            if rho_s[p] >= rho_mid:
-                liquid[p] = True
-            elif liquid[p]:
-                ok, sx, sy, sz = phys.surface_return(rho_s[p], rho_mid, grad[0, p], grad[1, p], grad[2, p], h_s)
-                if ok:
-                    ppos[0, p] += sx
-                    ppos[1, p] += sy
-                    ppos[2, p] += sz
-                    for d in range(3):
-                        pvel[d, p] = u[d, p]
-                else:
-                    liquid[p] = False
-                    if wall and ppos[nax, p] - wall_pos <= release:
-                        ppos[nax, p] = wall_pos + r_p
-                        for d in range(3):
-                            pvel[d, p] = 0.0
-                        pstate[p] = 1
-                        pevent_t[p] = t0
-                        continue
-                if wall and ppos[nax, p] - wall_pos <= r_p:
-                    ppos[nax, p] = wall_pos + r_p
-                    for d in range(3):
-                        pvel[d, p] = 0.0
-                    pstate[p] = 1
-                    pevent_t[p] = t0
-                    continue
-        if rho_f[p] > 0.0:
-            sx = u[0, p] - pvel[0, p]
-            sy = u[1, p] - pvel[1, p]
-            sz = u[2, p] - pvel[2, p]
-            slip = math.sqrt(sx * sx + sy * sy + sz * sz)
-            tau = phys.drag_response_time(rho_p[p], d_p[p], rho_f[p], mu_f[p], slip)
-        else:
-            tau = 1e300
-        y_old = ppos[nax, p]
-        d0 = 0.0
-        d1 = 0.0
-        d2 = 0.0
-        for d in range(dim):
-            if tau < 1e299:
-                vn, dd = phys.relax_exact(pvel[d, p], u[d, p], g[d], tau, dt)
-            else:
-                vn = pvel[d, p] + g[d] * dt
-                dd = pvel[d, p] * dt + 0.5 * g[d] * dt * dt
-            pvel[d, p] = vn
-            if d == 0:
-                d0 = dd
-            elif d == 1:
-                d1 = dd
-            else:
-                d2 = dd
-        dn = d0 if nax == 0 else (d1 if nax == 1 else d2)
-        y_new = y_old + dn
-        frac = 1.0
-        event = 0
-        if wall and y_new - wall_pos <= r_p:
-            # touched the wall during the step: stop where the path reaches height r_p
-            if dn < 0.0 and y_old - wall_pos > r_p:
-                frac = (y_old - wall_pos - r_p) / (-dn)
-            else:
-                frac = 0.0
-            event = 1
-        elif top and y_new >= top_pos:
-            frac = (top_pos - y_old) / dn if dn > 0.0 else 0.0
-            event = 2
-        for d in range(dim):
-            x = ppos[d, p] + frac * (d0 if d == 0 else (d1 if d == 1 else d2))
-            if periodic[d]:
-                y = x - lo[d]
-                y -= length[d] * math.floor(y / length[d])
-                if y >= length[d]:
-                    y -= length[d]
-                x = lo[d] + y
-            ppos[d, p] = x
-        if event == 1:
-            ppos[nax, p] = wall_pos + r_p
-            for d in range(3):
-                pvel[d, p] = 0.0
-        if event != 0:
-            pstate[p] = event
-            pevent_t[p] = t0 + frac * dt
+        phys.points_update_particle(p, pts, g, dt, t0, dim, geom, confine, h_s, rho_mid, release)
 
 
-@njit(inline="always")
-def _fluid_shepard(xq, yq, zq, hq, F, out, pos, h, m, rho, kind, dim, lo, length, periodic, csize, ncell, cell_start,
-                   hmax, hmax_all, axt, axg, nax_, cbuf):
-    """Shepard average over the fluid particles around a point, each with its pair's kernel
-    W(r, (h_q + h_b)/2): out[k] = sum_b V_b W F[k, b] / sum_b V_b W (V_b = m_b/rho_b).  Returns
-    the weight sum (0: no fluid in reach, out untouched).  Used wherever the fluid's state is
-    carried somewhere else (the buffer above the open top)."""
-    nf = F.shape[0]
-    nc = _stencil(xq, yq, zq, hq, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, hmax_all, lo, length, periodic,
-                  csize, ncell, cell_start, hmax, axt, axg, nax_, cbuf)
-    sw = 0.0
-    acc = np.zeros(nf)
-    for ic in range(nc):
-        cell = cbuf[ic]
-        for b in range(cell_start[cell], cell_start[cell + 1]):
-            if kind[b] != P.KIND_FLUID:
-                continue
-            dx, dy, dz, r2 = phys.separation(xq, yq, zq, pos, b, length, periodic)
-            sup = hq + h[b]
-            if r2 < sup * sup:
-                w = m[b] / rho[b] * phys.kernel_hyperbolic_w(math.sqrt(r2), 0.5 * sup, dim)
-                sw += w
-                for k in range(nf):
-                    acc[k] += w * F[k, b]
-    if sw > 0.0:
-        for k in range(nf):
-            out[k] = acc[k] / sw
-    return sw
-
-
-@njit(parallel=True, cache=True)
-def _freeze_buffer(n, kind, acc, dedt, q_wall, p_wall, p_top, kbuf):
+@njit(parallel=True, cache=False)
+def _freeze_buffer(n, kind, acc, dedt, q_wall, p_wall, p_top):
     for a in prange(n):
-        if kind[a] == kbuf:
-            acc[0, a] = 0.0
-            acc[1, a] = 0.0
-            acc[2, a] = 0.0
-            dedt[a] = 0.0
-            q_wall[a] = 0.0
-            p_wall[a] = 0.0
-            p_top[a] = 0.0
+        phys.freeze_buffer_particle(a, kind, acc, dedt, q_wall, p_wall, p_top)
+
+
+@njit(parallel=True, cache=False)
+def _child_place(n, pos, vel, body, ref, Q, X, V, omega, dim, lo, length, periodic):
+    for c in prange(n):
+        phys.child_place_particle(c, pos, vel, body, ref, Q, X, V, omega, dim, lo, length, periodic)
+
+
+@njit(parallel=True, cache=False)
+def _child_velocity(n, out, body, ref, Q, V, omega):
+    for c in prange(n):
+        phys.child_velocity_particle(c, out, body, ref, Q, V, omega)
+
+
+@njit(cache=False)
+def _child_reduce(n, body, ref, Q, m, acc, g, force, torque):
+    """Each body's force and torque, its children summed in particle order (serial: a scatter)."""
+    force[:] = 0.0
+    torque[:] = 0.0
+    for c in range(n):
+        B = body[c]
+        if B < 0:
+            continue
+        f = phys.child_load(c, body, ref, Q, m, acc, g[0], g[1], g[2])
+        force[0, B] += f[0]
+        force[1, B] += f[1]
+        force[2, B] += f[2]
+        torque[0, B] += f[3]
+        torque[1, B] += f[4]
+        torque[2, B] += f[5]
 
 
 @njit(parallel=True, cache=False)
@@ -606,85 +260,31 @@ def _step_limit(n, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, therm, for
 # --------------------------------------------------------------------------------------
 # backend object
 # --------------------------------------------------------------------------------------
-class CPUBackend:
-    """The CPU path.  Entry points (identical on every backend): ``sort``, ``density``,
-    ``rates``, ``kick``, ``drift``, ``predict``, ``step_limits``."""
+class CPUBackend(Backend):
+    """The CPU path: its state is the host State itself (upload/download do nothing)."""
 
     name = "cpu"
-    precision = "float64"
 
-    def __init__(self, domain, par: np.ndarray, dim: int, eps_k: float, threads: int | None = None):
+    def __init__(self, domain, par: np.ndarray, dim: int, eps_k: float, threads: int | None = None,
+                 precision: str = "float64"):
         if threads is not None:
             numba.set_num_threads(int(threads))
+        super().__init__(domain, par, dim, eps_k, precision)
         self.threads = numba.get_num_threads()
-        self.dim = dim
-        self.eps_k = float(eps_k)
-        self.par = np.ascontiguousarray(par, dtype=np.float64)
-        self.lo = np.ascontiguousarray(domain.lo, dtype=np.float64)
-        self.length = np.ascontiguousarray(domain.length, dtype=np.float64)
-        self.periodic = np.ascontiguousarray(domain.periodic, dtype=np.bool_)
-        self.korteweg = bool(self.par[P.P_KORTEWEG] != 0.0)
-        self.conduction = not (self.par[P.P_ISOTHERMAL] > 0.5)
-        self.grad_h = bool(self.par[P.P_GRAD_H] > 0.5 and int(self.par[P.P_LR_MODE]) == P.LR_ADAPTIVE)
-        self.open_top = bool(self.par[P.P_TOP] > 0.5)
-        #: the rigid bodies (set by the sim; None without): their centres and radii place the
-        #: fluid-child pairs' no-slip extrapolation
-        self.bodies = None
-        self.lb = np.array(long_bound(int(self.par[P.P_LR_MODE]), self.par[P.P_LR_FACTOR], self.par[P.P_LR_LENGTH]))
-        self.stage_seconds: dict[str, float] = {}
-        self.pair_counts: dict[str, int] = {}
         self._grid = None
-        #: cell size policy: "smallest" support (default) or "largest" (one cell size set by the
-        #: largest reach, the textbook choice; kept to measure the difference, scripts/bench_neighbours.py)
-        self.cell_policy = "smallest"
-        #: the reach check of every density pass (unit tests of pair sums in tiny boxes turn it off)
-        self.reach_check = True
-
-    # ---- bookkeeping -----------------------------------------------------------------
-    def _tick(self, stage, t0):
-        self.stage_seconds[stage] = self.stage_seconds.get(stage, 0.0) + time.perf_counter() - t0
+        self.vel_pred = np.zeros((3, 0))
+        self.e_pred = np.zeros(0)
 
     def _count(self, stage, pairs, n):
-        self.pair_counts[stage] = self.pair_counts.get(stage, 0) + int(pairs[:n].sum())
-
-    def reach(self, h_max: float) -> float:
-        """Largest pair distance any pass can need for the given largest h."""
-        k = max(2.0, self.lb[0] + self.lb[1]) * h_max
-        return max(k, self.lb[2])
-
-    def check_reach(self, state, h_max: float | None = None) -> None:
-        """Error out if a pair could interact through more than one periodic image."""
-        n = state.n
-        r = self.reach(float(state.h[:n].max()) if h_max is None else h_max)
-        for d in range(self.dim):
-            if self.periodic[d] and r >= 0.5 * self.length[d]:
-                from ..errors import SimulationError
-
-                raise SimulationError(
-                    f"interaction reach {r:.4g} exceeds half the periodic box ({0.5 * self.length[d]:.4g}) "
-                    f"along axis {'xyz'[d]}: enlarge the box or refine the vapour"
-                )
+        self._add_pairs(stage, int(pairs[:n].sum()))
 
     # ---- stages ----------------------------------------------------------------------
     def sort(self, state) -> None:
         """Rebuild the cell list and reorder the particle arrays by cell."""
         t0 = time.perf_counter()
         n = state.n
-        h_min = float(state.h[:n].min())
-        csize = np.ones(3)
-        ncell = np.ones(3, np.int64)
-        target = 2.0 * h_min if self.cell_policy == "smallest" else self.reach(float(state.h[:n].max()))
-        for _ in range(60):
-            for d in range(3):
-                if d < self.dim:
-                    ncell[d] = max(1, int(self.length[d] / target))
-                    csize[d] = self.length[d] / ncell[d]
-                else:
-                    ncell[d] = 1
-                    csize[d] = 1.0
-            if ncell.prod() <= 2 * n + 64:  # O(N) memory, whatever the spread of h
-                break
-            target *= 1.25
+        csize, ncell = self.grid_shape(n, float(state.h[:n].min()),
+                                       float(state.h[:n].max()) if self.cell_policy != "smallest" else 0.0)
         ncells = int(ncell.prod())
         cell_id = np.empty(n, np.int64)
         _cell_ids(n, state.pos, self.lo, csize, ncell, cell_id)
@@ -694,6 +294,10 @@ class CPUBackend:
         state.permute(order)
         self._grid = (csize, ncell, cell_start, np.empty(ncells))
         self._tick("neighbours", t0)
+
+    def _grid_tuple(self):
+        csize, ncell, cell_start, hmax = self._grid
+        return (self.lo, self.length, self.periodic, csize, ncell, cell_start, hmax)
 
     def _refresh_hmax(self, state):
         csize, ncell, cell_start, hmax = self._grid
@@ -718,41 +322,51 @@ class CPUBackend:
                           self.par, self.dim, self.eps_k, update_h)
         self._tick("density", t0)
 
-    def temperature(self, state, e) -> None:
-        """T (and u) from a given thermal energy (the step's predicted e, or the state's own)."""
+    def _pred(self, state):
+        if self.vel_pred.shape[1] < state.capacity:
+            self.vel_pred = np.zeros((3, state.capacity))
+            self.e_pred = np.zeros(state.capacity)
+        return self.vel_pred, self.e_pred
+
+    def temperature(self, state, e=None) -> None:
+        """T (and u) from a thermal energy: the state's own (``e`` None), the step's predicted one
+        (``e`` = "predicted", from :meth:`predict`) or a given array."""
         n = state.n
+        e = state.e if e is None else (self._pred(state)[1] if isinstance(e, str) else e)
         _state_update(n, state.rho, state.rho_lr, state.drho_dh, e, state.u, state.T, state.h, state.m, self.par,
                       self.dim, self.eps_k, False)
 
-    def rates(self, state, vel) -> None:
-        """Gradients then rates, with velocities ``vel`` (the step's predicted velocity)."""
+    def _bodies_arrays(self):
+        b = self.bodies
+        if b is None:
+            return np.zeros((3, 1)), np.zeros(1)
+        return b.X, b.radius
+
+    def rates(self, state, vel=None) -> None:
+        """Gradients then rates, with velocities ``vel``: the state's (None), the step's predicted
+        ones ("predicted", from :meth:`predict`) or a given array."""
         n = state.n
-        csize, ncell, cell_start, hmax = self._grid
+        vel = state.vel if vel is None else (self._pred(state)[0] if isinstance(vel, str) else vel)
         hmax_all = self._refresh_hmax(state)
+        grid = self._grid_tuple()
         t0 = time.perf_counter()
-        bodies = self.bodies
-        if bodies is not None:
-            bX, bR = bodies.X, bodies.radius
-            depth = np.zeros(n)
-            ch = state.body[:n] >= 0
-            depth[ch] = bR[state.body[:n][ch]] - np.sqrt(np.sum(state.ref[:, :n][:, ch] ** 2, axis=0))
-        else:
-            bX, bR, depth = np.zeros((3, 1)), np.zeros(1), np.zeros(1)
-        _gradient_pass(n, _chunks(n), state.pos, state.kind, state.h, state.m, state.rho, state.T, state.drho_dh,
-                       state.zeta, state.chi, self.par, state.S, state.C, state.grad_rho, state.lap_rho, state.pairs,
-                       self.dim, self.lo, self.length, self.periodic, csize, ncell, cell_start, hmax, hmax_all,
-                       self.korteweg, self.lb, self.grad_h)
+        _gradient_pass(n, _chunks(n), (state.pos, state.kind, state.h, state.m, state.rho, state.T, state.drho_dh,
+                                       state.zeta),
+                       (state.chi, state.S, state.C, state.grad_rho, state.lap_rho, state.pairs), grid, self.par,
+                       self.dim, hmax_all, self.korteweg, self.lb, self.grad_h)
         self._count("gradients", state.pairs, n)
         self._tick("gradients", t0)
         t0 = time.perf_counter()
-        _rates_pass(n, _chunks(n), state.pos, vel, state.h, state.m, state.kind, state.rho, state.T, state.chi, self.par, state.S,
-                    state.C, state.acc, state.dedt, state.dudt, state.q_wall, state.p_wall, state.p_top, state.p_solid,
-                    state.pairs, self.dim, self.lo, self.length, self.periodic, csize, ncell,
+        bX, bR = self._bodies_arrays()
+        csize, ncell, cell_start, hmax = self._grid
+        _rates_pass(n, _chunks(n), state.pos, vel, state.h, state.m, state.kind, state.rho, state.T, state.chi, self.par,
+                    state.S, state.C, state.acc, state.dedt, state.dudt, state.q_wall, state.p_wall, state.p_top,
+                    state.p_solid, state.pairs, self.dim, self.lo, self.length, self.periodic, csize, ncell,
                     cell_start, hmax, hmax_all, self.korteweg, self.lb, self.conduction, self.grad_h, state.body,
-                    bX, bR, depth)
+                    bX, bR, state.ref)
         self._count("rates", state.pairs, n)
         if self.open_top:
-            _freeze_buffer(n, state.kind, state.acc, state.dedt, state.q_wall, state.p_wall, state.p_top, P.KIND_BUFFER)
+            _freeze_buffer(n, state.kind, state.acc, state.dedt, state.q_wall, state.p_wall, state.p_top)
         self._tick("rates", t0)
 
     def buffer(self, state) -> None:
@@ -762,35 +376,35 @@ class CPUBackend:
             return
         t0 = time.perf_counter()
         n = state.n
-        csize, ncell, cell_start, hmax = self._grid
-        fields = np.vstack([state.rho[None, :n], state.T[None, :n], state.vel[:, :n]])
-        _buffer_state(n, _chunks(n), state.pos, state.vel, state.h, state.m, state.kind, state.rho, state.T, state.e,
-                      state.acc, state.dedt, fields, self.par, self.dim, self.lo, self.length, self.periodic, csize,
-                      ncell, cell_start, hmax, self._refresh_hmax(state), self.eps_k)
+        hmax_all = self._refresh_hmax(state)
+        _buffer_state(n, _chunks(n), (state.pos, state.vel, state.h, state.m, state.kind, state.rho, state.T, state.e,
+                                      state.acc, state.dedt), self._grid_tuple(), self.par, self.dim, hmax_all,
+                      self.eps_k)
         self._tick("boundaries", t0)
 
     def points_sample(self, state, pts) -> None:
-        """Fluid velocity, density and viscosity at the suspended point particles."""
+        """Fluid velocity, density and viscosity at the suspended point particles (and, with
+        confinement, the fluid's summation density and its gradient there)."""
         t0 = time.perf_counter()
-        csize, ncell, cell_start, hmax = self._grid
-        _points_sample(pts.n, _chunks(pts.n), pts.pos, pts.state, pts.h, pts.u, pts.rho_f, pts.mu_f, state.n,
-                       state.pos, state.vel, state.h, state.m, state.kind, state.rho, self.par, self.dim, self.lo,
-                       self.length, self.periodic, csize, ncell, cell_start, hmax, self._refresh_hmax(state), self.eps_k)
+        hmax_all = self._refresh_hmax(state)
+        grid = self._grid_tuple()
+        _points_sample(pts.n, _chunks(pts.n), (pts.pos, pts.state, pts.h, pts.u, pts.rho_f, pts.mu_f),
+                       (state.pos, state.vel, state.h, state.m, state.kind, state.rho), grid, self.par, self.dim,
+                       hmax_all, self.eps_k)
         if pts.confine:
-            _points_surface(pts.n, _chunks(pts.n), pts.pos, pts.state, float(pts.h_surface), pts.rho_s,
-                            pts.grad_rho, state.pos, state.m, state.kind, self.par, self.dim, self.lo, self.length,
-                            self.periodic, csize, ncell, cell_start, hmax, self._refresh_hmax(state))
+            _points_surface(pts.n, _chunks(pts.n), (pts.pos, pts.state, pts.rho_s, pts.grad_rho),
+                            (state.pos, state.m, state.kind), grid, self.par, self.dim, float(pts.h_surface), hmax_all)
         self._tick("particles", t0)
 
     def points_update(self, pts, dt: float, t0: float, domain) -> None:
         """Advance the point particles over dt (drag, gravity, deposition, escape)."""
         tt = time.perf_counter()
         g = np.ascontiguousarray(self.par[P.P_GX: P.P_GX + 3])
-        _points_update(pts.n, pts.pos, pts.vel, pts.state, pts.event_time, pts.u, pts.rho_f, pts.mu_f, pts.diameter,
-                       pts.density, g, dt, t0, self.dim, self.dim - 1, bool(domain.wall), domain.wall_pos,
-                       bool(domain.top), domain.top_pos, self.lo, self.length, self.periodic, bool(pts.confine),
-                       pts.liquid, pts.rho_s, pts.grad_rho, float(pts.h_surface), float(pts.rho_mid),
-                       float(pts.release_height))
+        geom = (self.dim - 1, bool(domain.wall), float(domain.wall_pos), bool(domain.top), float(domain.top_pos),
+                self.lo, self.length, self.periodic)
+        _points_update(pts.n, (pts.pos, pts.vel, pts.state, pts.event_time, pts.u, pts.rho_f, pts.mu_f, pts.diameter,
+                               pts.density, pts.liquid, pts.rho_s, pts.grad_rho), g, dt, t0, self.dim, geom,
+                       bool(pts.confine), float(pts.h_surface), float(pts.rho_mid), float(pts.release_height))
         self._tick("particles", tt)
 
     def kick(self, state, dt: float) -> None:
@@ -798,7 +412,10 @@ class CPUBackend:
         _kick(state.n, state.vel, state.acc, state.e, state.dedt, dt, self.dim, self.conduction)
         self._tick("integrate", t0)
 
-    def predict(self, state, dt: float, vel_out, e_out) -> None:
+    def predict(self, state, dt: float) -> None:
+        """The predicted v*, e* (v + dt a, e + dt de/dt) into the backend's own arrays, for
+        ``rates(state, "predicted")`` and ``temperature(state, "predicted")``."""
+        vel_out, e_out = self._pred(state)
         _predict(state.n, state.vel, state.acc, state.e, state.dedt, dt, self.dim, vel_out, e_out)
 
     def drift(self, state, dt: float) -> None:
@@ -818,3 +435,48 @@ class CPUBackend:
         i = int(np.argmin(out))
         self.limit_index = i  # the particle that sets the step (named if the step falls below its floor)
         return float(out[i])
+
+    # ---- rigid bodies' children -------------------------------------------------------
+    def bodies_place(self, state, bodies) -> None:
+        """Children's positions and velocities from their bodies' (rigid) motion."""
+        _child_place(state.n, state.pos, state.vel, state.body, state.ref, bodies.Q, bodies.X, bodies.V,
+                     bodies.omega, self.dim, self.lo, self.length, self.periodic)
+
+    def bodies_velocity(self, state, bodies, target=None, V=None, omega=None) -> None:
+        """Children's velocities (of the state, or the predicted ones: ``target`` "predicted") from
+        body velocities V, omega (the bodies' own by default)."""
+        out = state.vel if target is None else self._pred(state)[0]
+        _child_velocity(state.n, out, state.body, state.ref, bodies.Q, bodies.V if V is None else V,
+                        bodies.omega if omega is None else omega)
+
+    def bodies_reduce(self, state, bodies, g) -> None:
+        """Force and torque of the fluid on each body, from its children's accelerations."""
+        _child_reduce(state.n, state.body, state.ref, bodies.Q, state.m, state.acc, np.ascontiguousarray(g),
+                      bodies.force, bodies.torque)
+
+    # ---- the run's reductions -----------------------------------------------------------
+    def book_sums(self, state, g) -> tuple:
+        """Over the box (buffer excluded): sum q_wall, sum p_wall, sum p_top, the fluid's
+        sum m g.v and its sum p_solid (what Simulation books, per unit time)."""
+        n = state.n
+        box = state.kind[:n] != P.KIND_BUFFER
+        fluid = state.kind[:n] == P.KIND_FLUID
+        gv = float(np.sum((state.m[:n] * (g @ state.vel[:, :n]))[fluid])) if np.any(g) else 0.0
+        return (float(state.q_wall[:n][box].sum()), float(state.p_wall[:n][box].sum()),
+                float(state.p_top[:n][box].sum()), gv, float(state.p_solid[:n][fluid].sum()))
+
+    def probe(self, state) -> tuple[float, float]:
+        """(a sum that is finite only if every rate and state value is, the smallest T)."""
+        n = state.n
+        s = float(np.sum(state.acc[:, :n]) + np.sum(state.dudt[:n]) + np.sum(state.rho[:n]) + np.sum(state.pos[:, :n])
+                  + np.sum(state.vel[:, :n]) + np.sum(state.e[:n]) + np.sum(state.T[:n]))
+        return s, float(state.T[:n].min()) if n else np.inf
+
+    def extent(self, state) -> tuple[np.ndarray, np.ndarray]:
+        """Per axis, the smallest and largest coordinate of the live particles."""
+        n = state.n
+        return state.pos[:, :n].min(axis=1), state.pos[:, :n].max(axis=1)
+
+    def damp(self, state, factor: float) -> None:
+        """v *= factor (the relaxation's damping)."""
+        state.vel[:, : state.n] *= factor

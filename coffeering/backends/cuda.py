@@ -1,29 +1,42 @@
-"""CUDA backend (issue 5, in progress): one thread per particle over the same pass bodies as the
-CPU (backends/passes.py) and the same physics, compiled with ``numba.cuda.jit(device=True)``.
+"""CUDA backend: the loop shells of every stage as ``numba.cuda`` kernels, over the same pass
+bodies (backends/passes.py) and physics as the CPU, compiled with
+``numba.cuda.jit(device=True, inline=True)``.  Nothing physical is written here.
 
-What exists: the device build of the physics and pass bodies, kernels for the density pass, the
-rates pass, the state update, the kicks, the drift and the step limit, and host helpers that run them on arrays
-(:func:`density_on_device`, :func:`launch`), checked against the CPU passes under
-the Numba CUDA simulator (tests/test_cuda_parity.py) and compiled to PTX without a GPU
-(tests/test_cuda_ptx.py).  What does not exist yet: the other passes as kernels, the device cell
-sort, device-resident state, the rigid-body and point-particle stages, and so a ``cuda`` backend
-a run can select (:func:`coffeering.backends.select_backend` says so).
+The particle state lives on the device for the whole run (:class:`CUDABackend`): the host
+State is brought up to date only when the Simulation reads it (output, a failed check's
+message, the open top's exchange, which runs on the host on the steps that have one:
+``top_pending`` tells from a device reduction).  Per step the host reads only scalars: the
+smallest and largest h (the cell grid), the largest h per cell (the reach), pair counts, the
+run's checks and books, and the step limit.
 
-Nothing physical is written here: the kernels are loop shells.
+Neighbour search on the device: cell ids, a count per cell with atomics, a chunked prefix sum,
+a fill with atomics and then each cell's list put back in particle order (an insertion sort
+per cell), so the order is exactly the CPU's stable counting sort; then every carried array is
+gathered into that order.
+
+Strategies (numerics.gpu_strategy): ``gather``, one thread per particle gathering over its
+neighbours (the CPU's loop, a thread per particle).  ``tiles`` (cells staged through shared
+memory) is not written yet: asking for it is a one-line error.
 """
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from numba import cuda
 
+from ..physics import params as P
 from ..physics.compile import compile_physics
+from ..state import PERSISTENT, WORK
 from . import passes
+from .base import Backend
 
 THREADS = 128  # threads per block of the per-particle kernels
 #: per-thread scratch of the neighbour search: cells per axis within a particle's reach
 #: (check_scratch tells the host when a case needs more)
 AXIS_CELLS = 64
+SCAN_CHUNKS = 1024  # threads of the prefix sum over the cells
 
 #: the physics and the pass bodies compiled as CUDA device functions.  Kernels below are plain
 #: module-level functions (the simulator swaps the module globals they name) wrapped by cuda.jit
@@ -42,9 +55,12 @@ def usable() -> tuple[bool, str]:
         return False, f"the CUDA driver failed: {exc}"
 
 
+# --------------------------------------------------------------------------------------
+# kernels: loop shells, one thread per particle (or cell, or point particle)
+# --------------------------------------------------------------------------------------
 def density_kernel(a0, a1, pos, h, m, kind, rho, rho_lr, drho_dh, zeta, par, pairs, dim, lo, length, periodic, csize,
                    ncell, cell_start, hmax, hmax_all, lb0, lb1, lb2):
-    """The density pass, one thread per particle (passes.density_particle)."""
+    """The density pass (passes.density_particle)."""
     a = a0 + cuda.grid(1)
     if a < a1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
@@ -90,34 +106,295 @@ def step_limit_kernel(a0, a1, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc,
 
 def rates_kernel(a0, a1, pos, vel, h, m, kind, rho, T, chi, par, S, C, acc, dedt, dudt, q_wall, p_wall, p_top, p_solid,
                  pairs, dim, lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, l1, l2, e0,
-                 conduction, grad_h, body, bX, bR, depth):
-    """The rates pass, one thread per particle (passes.rates_particle)."""
+                 conduction, grad_h, body, bX, bR, ref):
+    """The rates pass (passes.rates_particle)."""
     a = a0 + cuda.grid(1)
     if a < a1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
         axg = cuda.local.array((3, AXIS_CELLS), np.float64)
         dev.rates_particle(a, (pos, vel, h, m, kind, rho, T, chi, S, C),
                            (acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs),
-                           (lo, length, periodic, csize, ncell, cell_start, hmax), (body, bX, bR, depth), par, dim,
+                           (lo, length, periodic, csize, ncell, cell_start, hmax), (body, bX, bR, ref), par, dim,
                            hmax_all, l1, l2, e0, korteweg, conduction, grad_h, axt, axg)
 
 
-KERNELS = {"density": density_kernel, "rates": rates_kernel, "state_update": state_update_kernel, "kick": kick_kernel,
-           "predict": predict_kernel, "drift": drift_kernel, "step_limit": step_limit_kernel}
+def gradient_kernel(a0, a1, pos, kind, h, m, rho, T, drho_dh, zeta, chi, S, C, grad_rho, lap_rho, pairs, par, dim, lo,
+                    length, periodic, csize, ncell, cell_start, hmax, hmax_all, l1, l2, e0, korteweg, grad_h):
+    """The gradient pass (passes.gradient_particle)."""
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        axt = cuda.local.array((3, AXIS_CELLS), np.int64)
+        axg = cuda.local.array((3, AXIS_CELLS), np.float64)
+        dev.gradient_particle(a, (pos, kind, h, m, rho, T, drho_dh, zeta), (chi, S, C, grad_rho, lap_rho, pairs),
+                              (lo, length, periodic, csize, ncell, cell_start, hmax), par, dim, hmax_all, l1, l2, e0,
+                              korteweg, grad_h, axt, axg)
+
+
+def buffer_kernel(a0, a1, pos, vel, h, m, kind, rho, T, e, acc, dedt, par, dim, lo, length, periodic, csize, ncell,
+                  cell_start, hmax, hmax_all, eps_k):
+    """The open top's buffer (passes.buffer_particle)."""
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        axt = cuda.local.array((3, AXIS_CELLS), np.int64)
+        axg = cuda.local.array((3, AXIS_CELLS), np.float64)
+        dev.buffer_particle(a, (pos, vel, h, m, kind, rho, T, e, acc, dedt),
+                            (lo, length, periodic, csize, ncell, cell_start, hmax), par, dim, hmax_all, eps_k, axt, axg)
+
+
+def freeze_kernel(a0, a1, kind, acc, dedt, q_wall, p_wall, p_top):
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        dev.freeze_buffer_particle(a, kind, acc, dedt, q_wall, p_wall, p_top)
+
+
+def points_sample_kernel(p0, p1, ppos, pstate, ph, out_u, out_rho, out_mu, pos, vel, h, m, kind, rho, par, dim, lo,
+                         length, periodic, csize, ncell, cell_start, hmax, hmax_all, eps_k):
+    p = p0 + cuda.grid(1)
+    if p < p1:
+        axt = cuda.local.array((3, AXIS_CELLS), np.int64)
+        axg = cuda.local.array((3, AXIS_CELLS), np.float64)
+        dev.points_sample_particle(p, (ppos, pstate, ph, out_u, out_rho, out_mu), (pos, vel, h, m, kind, rho),
+                                   (lo, length, periodic, csize, ncell, cell_start, hmax), par, dim, hmax_all, eps_k,
+                                   axt, axg)
+
+
+def points_surface_kernel(p0, p1, ppos, pstate, out_rs, out_grad, pos, m, kind, par, dim, lo, length, periodic, csize,
+                          ncell, cell_start, hmax, hs, hmax_all):
+    p = p0 + cuda.grid(1)
+    if p < p1:
+        axt = cuda.local.array((3, AXIS_CELLS), np.int64)
+        axg = cuda.local.array((3, AXIS_CELLS), np.float64)
+        dev.points_surface_particle(p, (ppos, pstate, out_rs, out_grad), (pos, m, kind),
+                                    (lo, length, periodic, csize, ncell, cell_start, hmax), par, dim, hs, hmax_all,
+                                    axt, axg)
+
+
+def points_update_kernel(p0, p1, ppos, pvel, pstate, pevent_t, u, rho_f, mu_f, d_p, rho_p, liquid, rho_s, grad, g, dt,
+                         t0, dim, nax, wall, wall_pos, top, top_pos, lo, length, periodic, confine, h_s, rho_mid,
+                         release):
+    p = p0 + cuda.grid(1)
+    if p < p1:
+        dev.points_update_particle(p, (ppos, pvel, pstate, pevent_t, u, rho_f, mu_f, d_p, rho_p, liquid, rho_s, grad),
+                                   g, dt, t0, dim, (nax, wall, wall_pos, top, top_pos, lo, length, periodic), confine,
+                                   h_s, rho_mid, release)
+
+
+def child_place_kernel(a0, a1, pos, vel, body, ref, Q, X, V, omega, dim, lo, length, periodic):
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        dev.child_place_particle(a, pos, vel, body, ref, Q, X, V, omega, dim, lo, length, periodic)
+
+
+def child_velocity_kernel(a0, a1, out, body, ref, Q, V, omega):
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        dev.child_velocity_particle(a, out, body, ref, Q, V, omega)
+
+
+def child_reduce_kernel(a0, a1, body, ref, Q, m, acc, gx, gy, gz, force, torque):
+    """Each child's force and torque added to its body's (atomics: a true scatter, DESIGN.md)."""
+    a = a0 + cuda.grid(1)
+    if a < a1 and body[a] >= 0:
+        B = body[a]
+        f = dev.child_load(a, body, ref, Q, m, acc, gx, gy, gz)
+        cuda.atomic.add(force, (0, B), f[0])
+        cuda.atomic.add(force, (1, B), f[1])
+        cuda.atomic.add(force, (2, B), f[2])
+        cuda.atomic.add(torque, (0, B), f[3])
+        cuda.atomic.add(torque, (1, B), f[4])
+        cuda.atomic.add(torque, (2, B), f[5])
+
+
+# ---- the cell sort ---------------------------------------------------------------------------
+def cell_ids_kernel(a0, a1, pos, lo, csize, ncell, cell_id):
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        cell_id[a] = dev.cell_of(pos[0, a], pos[1, a], pos[2, a], lo, csize, ncell)
+
+
+def cell_count_kernel(a0, a1, cell_id, counts):
+    """counts[c + 1] += 1 per particle in cell c (counts zeroed first)."""
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        cuda.atomic.add(counts, cell_id[a] + 1, 1)
+
+
+def scan_chunks_kernel(k, total, chunk, counts, sums):
+    """Prefix sum, first pass: each thread sums its chunk of ``counts``."""
+    t = cuda.grid(1)
+    if t < k:
+        s = 0
+        for i in range(t * chunk, min(total, (t + 1) * chunk)):
+            s += counts[i]
+        sums[t] = s
+
+
+def scan_offsets_kernel(k, sums):
+    """Prefix sum, second pass (one thread): the chunks' exclusive offsets."""
+    if cuda.grid(1) == 0:
+        run = 0
+        for t in range(k):
+            s = sums[t]
+            sums[t] = run
+            run += s
+
+
+def scan_apply_kernel(k, total, chunk, counts, sums):
+    """Prefix sum, last pass: each chunk's inclusive sums, from its offset (counts -> cell_start)."""
+    t = cuda.grid(1)
+    if t < k:
+        run = sums[t]
+        for i in range(t * chunk, min(total, (t + 1) * chunk)):
+            run += counts[i]
+            counts[i] = run
+
+
+def cell_fill_kernel(a0, a1, cell_id, cell_start, fill, order):
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        c = cell_id[a]
+        slot = cuda.atomic.add(fill, c, 1)
+        order[cell_start[c] + slot] = a
+
+
+def cell_order_kernel(c0, c1, cell_start, order):
+    """Each cell's particles back in particle order (the atomics fill them in any order): the
+    stable counting sort of the CPU, exactly."""
+    c = c0 + cuda.grid(1)
+    if c < c1:
+        for i in range(cell_start[c] + 1, cell_start[c + 1]):
+            v = order[i]
+            j = i - 1
+            while j >= cell_start[c] and order[j] > v:
+                order[j + 1] = order[j]
+                j -= 1
+            order[j + 1] = v
+
+
+def cell_hmax_kernel(c0, c1, cell_start, h, hmax):
+    c = c0 + cuda.grid(1)
+    if c < c1:
+        hmax[c] = dev.cell_hmax(c, cell_start, h)
+
+
+def gather1_kernel(a0, a1, src, dst, order):
+    """dst[i] = src[order[i]]."""
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        dst[a] = src[order[a]]
+
+
+def gather2_kernel(a0, a1, src, dst, order):
+    """dst[k, i] = src[k, order[i]] for every row k."""
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        for k in range(src.shape[0]):
+            dst[k, a] = src[k, order[a]]
+
+
+# ---- the run's reductions, per particle (summed by cuda.reduce) ----------------------------------
+def probe_kernel(a0, a1, acc, dudt, rho, pos, vel, e, T, out):
+    """A value finite only if every rate and state value of the particle is."""
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        out[a] = (acc[0, a] + acc[1, a] + acc[2, a] + dudt[a] + rho[a] + pos[0, a] + pos[1, a] + pos[2, a]
+                  + vel[0, a] + vel[1, a] + vel[2, a] + e[a] + T[a])
+
+
+def books_kernel(a0, a1, kind, m, vel, q_wall, p_wall, p_top, p_solid, gx, gy, gz, out):
+    """Per particle, what the Simulation books: q_wall, p_wall, p_top over the box; m g.v and
+    p_solid over the fluid."""
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        box = kind[a] != P.KIND_BUFFER
+        fluid = kind[a] == P.KIND_FLUID
+        out[0, a] = q_wall[a] if box else 0.0
+        out[1, a] = p_wall[a] if box else 0.0
+        out[2, a] = p_top[a] if box else 0.0
+        out[3, a] = m[a] * (gx * vel[0, a] + gy * vel[1, a] + gz * vel[2, a]) if fluid else 0.0
+        out[4, a] = p_solid[a] if fluid else 0.0
+
+
+def top_flags_kernel(a0, a1, pos, vel, kind, nax, top, edge, inflow, out):
+    """1 where the open top's exchange has work: a fluid particle at or above the plane, a buffer
+    particle below it or beyond the buffer layer, or (with inflow) a buffer particle moving in."""
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        y = pos[nax, a]
+        buf = kind[a] == P.KIND_BUFFER
+        f = 0
+        if (not buf) and y >= top:
+            f = 1
+        if buf and (y < top or y >= edge or (inflow and vel[nax, a] < 0.0)):
+            f = 1
+        out[a] = f
+
+
+def damp_kernel(a0, a1, vel, factor):
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        vel[0, a] *= factor
+        vel[1, a] *= factor
+        vel[2, a] *= factor
+
+
+def fill_kernel(a0, a1, arr, value):
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        arr[a] = value
+
+
+KERNELS = {name[: -len("_kernel")]: fn for name, fn in list(globals().items()) if name.endswith("_kernel")}
 
 _V = "float64[::1]"
 _M = "float64[:, ::1]"
-#: numba signatures of the kernels (the PTX compile check compiles each with these)
+_I = "int64[::1]"
+_G = f"{_V}, {_V}, boolean[::1], {_V}, {_I}, {_I}, {_V}"  # lo, length, periodic, csize, ncell, cell_start, hmax
+#: numba signatures of the kernels in float64 (the PTX compile check compiles each with these)
 SIGNATURES = {
+    "density": f"void(int64, int64, {_M}, {_V}, {_V}, int32[::1], {_V}, {_V}, {_V}, {_V}, {_V}, {_I}, int64, "
+               f"{_G}, float64, float64, float64, float64)",
     "state_update": f"void(int64, int64, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, int64, float64, boolean)",
     "kick": f"void(int64, int64, {_M}, {_M}, {_V}, {_V}, float64, int64, boolean)",
     "predict": f"void(int64, int64, {_M}, {_M}, {_V}, {_V}, float64, int64, {_M}, {_V})",
     "drift": f"void(int64, int64, {_M}, {_M}, float64, int64, {_V}, {_V}, boolean[::1])",
-    "rates": f"void(int64, int64, {_M}, {_M}, {_V}, {_V}, int32[::1], {_V}, {_V}, {_V}, {_V}, {_M}, {_M}, {_M}, {_V}, {_V}, "
-             f"{_V}, {_V}, {_V}, {_V}, int64[::1], int64, {_V}, {_V}, boolean[::1], {_V}, int64[::1], int64[::1], "
-             f"{_V}, float64, boolean, float64, float64, float64, boolean, boolean, int64[::1], {_M}, {_V}, {_V})",
     "step_limit": f"void(int64, int64, {_V}, {_V}, {_V}, {_M}, {_M}, {_M}, {_V}, {_V}, {_V}, float64, float64, float64, "
                   f"float64, float64, {_V})",
+    "rates": f"void(int64, int64, {_M}, {_M}, {_V}, {_V}, int32[::1], {_V}, {_V}, {_V}, {_V}, {_M}, {_M}, {_M}, {_V}, {_V}, "
+             f"{_V}, {_V}, {_V}, {_V}, {_I}, int64, {_G}, float64, boolean, float64, float64, float64, boolean, "
+             f"boolean, {_I}, {_M}, {_V}, {_M})",
+    "gradient": f"void(int64, int64, {_M}, int32[::1], {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_M}, {_M}, {_M}, {_V}, "
+                f"{_I}, {_V}, int64, {_G}, float64, float64, float64, float64, boolean, boolean)",
+    "buffer": f"void(int64, int64, {_M}, {_M}, {_V}, {_V}, int32[::1], {_V}, {_V}, {_V}, {_M}, {_V}, {_V}, int64, {_G}, "
+              f"float64, float64)",
+    "freeze": f"void(int64, int64, int32[::1], {_M}, {_V}, {_V}, {_V}, {_V})",
+    "points_sample": f"void(int64, int64, {_M}, int8[::1], {_V}, {_M}, {_V}, {_V}, {_M}, {_M}, {_V}, {_V}, int32[::1], "
+                     f"{_V}, {_V}, int64, {_G}, float64, float64)",
+    "points_surface": f"void(int64, int64, {_M}, int8[::1], {_V}, {_M}, {_M}, {_V}, int32[::1], {_V}, int64, {_G}, "
+                      f"float64, float64)",
+    "points_update": f"void(int64, int64, {_M}, {_M}, int8[::1], {_V}, {_M}, {_V}, {_V}, {_V}, {_V}, boolean[::1], {_V}, "
+                     f"{_M}, {_V}, float64, float64, int64, int64, boolean, float64, boolean, float64, {_V}, {_V}, "
+                     f"boolean[::1], boolean, float64, float64, float64)",
+    "child_place": f"void(int64, int64, {_M}, {_M}, {_I}, {_M}, float64[:, :, ::1], {_M}, {_M}, {_M}, int64, {_V}, {_V}, "
+                   f"boolean[::1])",
+    "child_velocity": f"void(int64, int64, {_M}, {_I}, {_M}, float64[:, :, ::1], {_M}, {_M})",
+    "child_reduce": f"void(int64, int64, {_I}, {_M}, float64[:, :, ::1], {_V}, {_M}, float64, float64, float64, {_M}, "
+                    f"{_M})",
+    "cell_ids": f"void(int64, int64, {_M}, {_V}, {_V}, {_I}, {_I})",
+    "cell_count": f"void(int64, int64, {_I}, {_I})",
+    "scan_chunks": f"void(int64, int64, int64, {_I}, {_I})",
+    "scan_offsets": f"void(int64, {_I})",
+    "scan_apply": f"void(int64, int64, int64, {_I}, {_I})",
+    "cell_fill": f"void(int64, int64, {_I}, {_I}, {_I}, {_I})",
+    "cell_order": f"void(int64, int64, {_I}, {_I})",
+    "cell_hmax": f"void(int64, int64, {_I}, {_V}, {_V})",
+    "gather1": f"void(int64, int64, {_V}, {_V}, {_I})",
+    "gather2": f"void(int64, int64, {_M}, {_M}, {_I})",
+    "probe": f"void(int64, int64, {_M}, {_V}, {_V}, {_M}, {_M}, {_V}, {_V}, {_V})",
+    "books": f"void(int64, int64, int32[::1], {_V}, {_M}, {_V}, {_V}, {_V}, {_V}, float64, float64, float64, {_M})",
+    "top_flags": f"void(int64, int64, {_M}, {_M}, int32[::1], int64, float64, float64, boolean, int32[::1])",
+    "damp": f"void(int64, int64, {_M}, float64)",
+    "fill": f"void(int64, int64, {_I}, int64)",
 }
 
 
@@ -134,10 +411,16 @@ def check_scratch(ncell, csize, periodic, reach: float) -> None:
 
 
 def kernel(name: str):
-    """Kernel ``name`` wrapped by cuda.jit (once)."""
+    """Kernel ``name`` wrapped by cuda.jit (once; compiled for each set of argument types)."""
     if name not in _kernels:
         _kernels[name] = cuda.jit(KERNELS[name])
     return _kernels[name]
+
+
+def _go(name: str, a0: int, a1: int, *args) -> None:
+    """Kernel ``name`` over items [a0, a1), one thread each."""
+    if a1 > a0:
+        kernel(name)[max(1, (a1 - a0 + THREADS - 1) // THREADS), THREADS](a0, a1, *args)
 
 
 def launch(name: str, a0: int, a1: int, *args) -> None:
@@ -145,16 +428,10 @@ def launch(name: str, a0: int, a1: int, *args) -> None:
     to the device and back into itself afterwards (so in-place updates land on the host arrays).
     A test and parity helper: a run keeps its state on the device."""
     dargs = [cuda.to_device(np.ascontiguousarray(a)) if isinstance(a, np.ndarray) else a for a in args]
-    blocks = max(1, (a1 - a0 + THREADS - 1) // THREADS)
-    kernel(name)[blocks, THREADS](a0, a1, *dargs)
+    _go(name, a0, a1, *dargs)
     for a, d in zip(args, dargs):
         if isinstance(a, np.ndarray):
             a[...] = d.copy_to_host()
-
-
-SIGNATURES["density"] = (f"void(int64, int64, {_M}, {_V}, {_V}, int32[::1], {_V}, {_V}, {_V}, {_V}, {_V}, "
-                         f"int64[::1], int64, {_V}, {_V}, boolean[::1], {_V}, int64[::1], int64[::1], {_V}, float64, "
-                         f"float64, float64, float64)")
 
 
 def density_on_device(n, pos, h, m, kind, par, dim, lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all, lb):
@@ -165,3 +442,336 @@ def density_on_device(n, pos, h, m, kind, par, dim, lo, length, periodic, csize,
     launch("density", 0, n, np.ascontiguousarray(pos), h, m, kind, *out[:4], par, out[4], dim, lo, length, periodic,
            csize, ncell, cell_start, hmax, hmax_all, lb[0], lb[1], lb[2])
     return tuple(out)
+
+
+# reductions to one host scalar (numba's tree reduction; ``init`` takes part in it)
+_sum = cuda.reduce(lambda a, b: a + b)
+_min = cuda.reduce(lambda a, b: a if a < b else b)
+_max = cuda.reduce(lambda a, b: a if a > b else b)
+
+#: the point particles' arrays the device holds
+POINT_ARRAYS = ("pos", "vel", "state", "event_time", "u", "rho_f", "mu_f", "diameter", "density", "liquid", "rho_s",
+                "grad_rho", "h")
+
+
+# --------------------------------------------------------------------------------------
+# backend object
+# --------------------------------------------------------------------------------------
+class CUDABackend(Backend):
+    """The GPU path: the particle state resident on the device (module doc)."""
+
+    name = "cuda"
+
+    def __init__(self, domain, par: np.ndarray, dim: int, eps_k: float, precision: str = "float64",
+                 strategy: str = "gather"):
+        from ..errors import ConfigError
+
+        if strategy != "gather":
+            raise ConfigError(f"numerics.gpu_strategy: '{strategy}' is not written yet (the cell tiles through "
+                              f"shared memory); use gather")
+        super().__init__(domain, par, dim, eps_k, precision)
+        self.strategy = strategy
+        self.threads = 1  # host threads (the run summary's)
+        self.fdtype = np.float32 if precision == "float32" else np.float64
+        self.d: dict = {}  # name -> device array, every per-particle array of the State
+        self._spare: dict = {}  # the gather's second copy of the carried arrays
+        self.cap = 0
+        self.pd: dict = {}  # the point particles' arrays
+        self._par_host = None
+        self._dpar = None
+        self._dlo = cuda.to_device(self.lo)
+        self._dlength = cuda.to_device(self.length)
+        self._dperiodic = cuda.to_device(self.periodic)
+        self._grid = None
+        self._cells_cap = -1
+        self.host_copies = 0  # whole-state copies to the host (output and host-side events)
+
+    # ---- device arrays ------------------------------------------------------------------
+    def _cast(self, arr):
+        if arr.dtype == np.float64:
+            return np.ascontiguousarray(arr, self.fdtype)
+        return np.ascontiguousarray(arr)
+
+    def _par(self):
+        """The parameter vector on the device (uploaded again when the host's has changed: the
+        relaxation and a restore change it)."""
+        if self._par_host is None or not np.array_equal(self._par_host, self.par):
+            self._par_host = self.par.copy()
+            self._dpar = cuda.to_device(self.par)
+        return self._dpar
+
+    def upload(self, state) -> None:
+        names = PERSISTENT + WORK + ("pairs",)
+        if state.capacity != self.cap:
+            self.cap = state.capacity
+            self.d = {k: cuda.to_device(self._cast(getattr(state, k))) for k in names}
+            self._spare = {k: cuda.device_array_like(self.d[k]) for k in PERSISTENT}
+            f = self.fdtype
+            self.vel_pred = cuda.device_array((3, self.cap), f)
+            self.e_pred = cuda.device_array(self.cap, f)
+            self._dt_out = cuda.device_array(self.cap, f)
+            self._scratch = cuda.device_array(self.cap, np.float64)
+            self._books = cuda.device_array((5, self.cap), np.float64)
+            self._flags = cuda.device_array(self.cap, np.int32)
+            self._cell_id = cuda.device_array(self.cap, np.int64)
+            self._order = cuda.device_array(self.cap, np.int64)
+        else:
+            for k in names:
+                self.d[k].copy_to_device(self._cast(getattr(state, k)))
+
+    def download(self, state, names=None) -> None:
+        if state.capacity < self.cap:
+            state.reserve(self.cap)
+        for k in names or (PERSISTENT + WORK + ("pairs",)):
+            getattr(state, k)[...] = self.d[k].copy_to_host()
+        if names is None:
+            self.host_copies += 1
+
+    def points_upload(self, pts) -> None:
+        self.pd = {k: cuda.to_device(self._cast(getattr(pts, k))) for k in POINT_ARRAYS}
+
+    def points_download(self, pts) -> None:
+        for k in POINT_ARRAYS:
+            getattr(pts, k)[...] = self.pd[k].copy_to_host()
+
+    def _count(self, stage, n):
+        if n:
+            self._add_pairs(stage, int(_sum(self.d["pairs"][:n], init=0)))
+
+    # ---- stages ----------------------------------------------------------------------
+    def sort(self, state) -> None:
+        """Rebuild the cell list on the device and reorder the particle arrays by cell."""
+        t0 = time.perf_counter()
+        n = state.n
+        d = self.d
+        h_min = float(_min(d["h"][:n], init=np.inf))
+        h_max = float(_max(d["h"][:n], init=0.0)) if self.cell_policy != "smallest" else 0.0
+        csize, ncell = self.grid_shape(n, h_min, h_max)
+        ncells = int(ncell.prod())
+        if ncells + 1 > self._cells_cap:
+            self._cells_cap = 2 * (ncells + 1)
+            self._cell_start = cuda.device_array(self._cells_cap, np.int64)
+            self._fill = cuda.device_array(self._cells_cap, np.int64)
+            self._hmax = cuda.device_array(self._cells_cap, np.float64)
+            self._sums = cuda.device_array(SCAN_CHUNKS, np.int64)
+        dcs, dnc = cuda.to_device(csize), cuda.to_device(ncell)
+        cell_id, order, start, fill = self._cell_id, self._order, self._cell_start, self._fill
+        _go("cell_ids", 0, n, d["pos"], self._dlo, dcs, dnc, cell_id)
+        _go("fill", 0, ncells + 1, start, 0)
+        _go("cell_count", 0, n, cell_id, start)
+        total = ncells + 1
+        k = min(SCAN_CHUNKS, total)
+        chunk = (total + k - 1) // k
+        blocks = (k + THREADS - 1) // THREADS
+        kernel("scan_chunks")[blocks, THREADS](k, total, chunk, start, self._sums)
+        kernel("scan_offsets")[1, 1](k, self._sums)
+        kernel("scan_apply")[blocks, THREADS](k, total, chunk, start, self._sums)
+        _go("fill", 0, ncells, fill, 0)
+        _go("cell_fill", 0, n, cell_id, start, fill, order)
+        _go("cell_order", 0, ncells, start, order)
+        for name in PERSISTENT:
+            src, dst = d[name], self._spare[name]
+            _go("gather1" if src.ndim == 1 else "gather2", 0, n, src, dst, order)
+            d[name], self._spare[name] = dst, src
+        self._grid = (csize, ncell, dcs, dnc, start[: ncells + 1], self._hmax[:ncells])
+        self._tick("neighbours", t0)
+
+    def _grid_args(self):
+        csize, ncell, dcs, dnc, start, hmax = self._grid
+        return (self._dlo, self._dlength, self._dperiodic, dcs, dnc, start, hmax)
+
+    def _refresh_hmax(self, state):
+        csize, ncell, dcs, dnc, start, hmax = self._grid
+        nc = hmax.shape[0]
+        _go("cell_hmax", 0, nc, start, self.d["h"], hmax)
+        hmax_all = float(_max(hmax, init=0.0)) if nc else 0.0
+        check_scratch(ncell, csize, self.periodic, self.reach(hmax_all))
+        return hmax_all
+
+    def density(self, state, update_h: bool = True, iterations: int = 1) -> None:
+        t0 = time.perf_counter()
+        n = state.n
+        d = self.d
+        par = self._par()
+        for _ in range(max(1, iterations)):
+            hmax_all = self._refresh_hmax(state)
+            _go("density", 0, n, d["pos"], d["h"], d["m"], d["kind"], d["rho"], d["rho_lr"], d["drho_dh"], d["zeta"],
+                par, d["pairs"], self.dim, *self._grid_args(), hmax_all, *self.lb)
+            self._count("density", n)
+            if self.reach_check:
+                self.check_reach(state, hmax_all)
+            _go("state_update", 0, n, d["rho"], d["rho_lr"], d["drho_dh"], d["e"], d["u"], d["T"], d["h"], d["m"], par,
+                self.dim, self.eps_k, update_h)
+        self._tick("density", t0)
+
+    def temperature(self, state, e=None) -> None:
+        d = self.d
+        e = d["e"] if e is None else self.e_pred  # "predicted"
+        _go("state_update", 0, state.n, d["rho"], d["rho_lr"], d["drho_dh"], e, d["u"], d["T"], d["h"], d["m"],
+            self._par(), self.dim, self.eps_k, False)
+
+    def _bodies_arrays(self):
+        b = self.bodies
+        if b is None:
+            return cuda.to_device(np.zeros((3, 1))), cuda.to_device(np.zeros(1))
+        return cuda.to_device(np.ascontiguousarray(b.X)), cuda.to_device(np.ascontiguousarray(b.radius))
+
+    def rates(self, state, vel=None) -> None:
+        n = state.n
+        d = self.d
+        par = self._par()
+        vel = d["vel"] if vel is None else self.vel_pred  # "predicted"
+        hmax_all = self._refresh_hmax(state)
+        grid = self._grid_args()
+        t0 = time.perf_counter()
+        l1, l2, e0 = self.lb if self.korteweg else (0.0, 0.0, 0.0)
+        _go("gradient", 0, n, d["pos"], d["kind"], d["h"], d["m"], d["rho"], d["T"], d["drho_dh"], d["zeta"], d["chi"],
+            d["S"], d["C"], d["grad_rho"], d["lap_rho"], d["pairs"], par, self.dim, *grid, hmax_all, l1, l2, e0,
+            self.korteweg, self.grad_h)
+        self._count("gradients", n)
+        self._tick("gradients", t0)
+        t0 = time.perf_counter()
+        bX, bR = self._bodies_arrays()
+        _go("rates", 0, n, d["pos"], vel, d["h"], d["m"], d["kind"], d["rho"], d["T"], d["chi"], par, d["S"], d["C"],
+            d["acc"], d["dedt"], d["dudt"], d["q_wall"], d["p_wall"], d["p_top"], d["p_solid"], d["pairs"], self.dim,
+            *grid, hmax_all, self.korteweg, *self.lb, self.conduction, self.grad_h, d["body"], bX, bR, d["ref"])
+        self._count("rates", n)
+        if self.open_top:
+            _go("freeze", 0, n, d["kind"], d["acc"], d["dedt"], d["q_wall"], d["p_wall"], d["p_top"])
+        self._tick("rates", t0)
+
+    def buffer(self, state) -> None:
+        if not self.open_top:
+            return
+        t0 = time.perf_counter()
+        d = self.d
+        hmax_all = self._refresh_hmax(state)
+        _go("buffer", 0, state.n, d["pos"], d["vel"], d["h"], d["m"], d["kind"], d["rho"], d["T"], d["e"], d["acc"],
+            d["dedt"], self._par(), self.dim, *self._grid_args(), hmax_all, self.eps_k)
+        self._tick("boundaries", t0)
+
+    def points_sample(self, state, pts) -> None:
+        t0 = time.perf_counter()
+        d, q = self.d, self.pd
+        par = self._par()
+        hmax_all = self._refresh_hmax(state)
+        grid = self._grid_args()
+        _go("points_sample", 0, pts.n, q["pos"], q["state"], q["h"], q["u"], q["rho_f"], q["mu_f"], d["pos"], d["vel"],
+            d["h"], d["m"], d["kind"], d["rho"], par, self.dim, *grid, hmax_all, self.eps_k)
+        if pts.confine:
+            _go("points_surface", 0, pts.n, q["pos"], q["state"], q["rho_s"], q["grad_rho"], d["pos"], d["m"],
+                d["kind"], par, self.dim, *grid, float(pts.h_surface), hmax_all)
+        self._tick("particles", t0)
+
+    def points_update(self, pts, dt: float, t0: float, domain) -> None:
+        """Advance the point particles over dt; their states come back to the host (a byte each),
+        and every point array when one of them changed (the run records the event)."""
+        tt = time.perf_counter()
+        q = self.pd
+        g = cuda.to_device(np.ascontiguousarray(self.par[P.P_GX: P.P_GX + 3]))
+        _go("points_update", 0, pts.n, q["pos"], q["vel"], q["state"], q["event_time"], q["u"], q["rho_f"], q["mu_f"],
+            q["diameter"], q["density"], q["liquid"], q["rho_s"], q["grad_rho"], g, dt, t0, self.dim, self.dim - 1,
+            bool(domain.wall), float(domain.wall_pos), bool(domain.top), float(domain.top_pos), self._dlo,
+            self._dlength, self._dperiodic, bool(pts.confine), float(pts.h_surface), float(pts.rho_mid),
+            float(pts.release_height))
+        new = q["state"].copy_to_host()
+        if not np.array_equal(new, pts.state):
+            self.points_download(pts)
+        self._tick("particles", tt)
+
+    def kick(self, state, dt: float) -> None:
+        t0 = time.perf_counter()
+        d = self.d
+        _go("kick", 0, state.n, d["vel"], d["acc"], d["e"], d["dedt"], dt, self.dim, self.conduction)
+        self._tick("integrate", t0)
+
+    def predict(self, state, dt: float) -> None:
+        d = self.d
+        _go("predict", 0, state.n, d["vel"], d["acc"], d["e"], d["dedt"], dt, self.dim, self.vel_pred, self.e_pred)
+
+    def drift(self, state, dt: float) -> None:
+        t0 = time.perf_counter()
+        d = self.d
+        _go("drift", 0, state.n, d["pos"], d["vel"], dt, self.dim, self._dlo, self._dlength, self._dperiodic)
+        self._tick("integrate", t0)
+
+    def step_limits(self, state, numerics) -> float:
+        n = state.n
+        if n == 0:
+            return float("inf")
+        d = self.d
+        therm = numerics.thermal_safety if self.conduction else 0.0
+        cool = numerics.cooling_safety if self.conduction else 0.0
+        _go("step_limit", 0, n, d["h"], d["rho"], d["T"], d["vel"], d["acc"], d["pos"], d["e"], d["dedt"], self._par(),
+            numerics.cfl, numerics.viscous_safety, therm, numerics.force_safety, cool, self._dt_out)
+        self._limit_n = n
+        return float(_min(self._dt_out[:n], init=np.inf))
+
+    @property
+    def limit_index(self):
+        """The particle that set the last step limit (read from the device when asked: a failed step)."""
+        n = getattr(self, "_limit_n", 0)
+        return int(np.argmin(self._dt_out.copy_to_host()[:n])) if n else None
+
+    @limit_index.setter
+    def limit_index(self, value):  # the base class's initial None
+        pass
+
+    # ---- rigid bodies' children -------------------------------------------------------
+    def _body_motion(self, bodies, V=None, omega=None):
+        return (cuda.to_device(np.ascontiguousarray(bodies.Q)),
+                cuda.to_device(np.ascontiguousarray(bodies.V if V is None else V)),
+                cuda.to_device(np.ascontiguousarray(bodies.omega if omega is None else omega)))
+
+    def bodies_place(self, state, bodies) -> None:
+        d = self.d
+        Q, V, W = self._body_motion(bodies)
+        _go("child_place", 0, state.n, d["pos"], d["vel"], d["body"], d["ref"], Q,
+            cuda.to_device(np.ascontiguousarray(bodies.X)), V, W, self.dim, self._dlo, self._dlength, self._dperiodic)
+
+    def bodies_velocity(self, state, bodies, target=None, V=None, omega=None) -> None:
+        d = self.d
+        Q, V, W = self._body_motion(bodies, V, omega)
+        _go("child_velocity", 0, state.n, d["vel"] if target is None else self.vel_pred, d["body"], d["ref"], Q, V, W)
+
+    def bodies_reduce(self, state, bodies, g) -> None:
+        d = self.d
+        force = cuda.to_device(np.zeros((3, bodies.n)))
+        torque = cuda.to_device(np.zeros((3, bodies.n)))
+        _go("child_reduce", 0, state.n, d["body"], d["ref"], cuda.to_device(np.ascontiguousarray(bodies.Q)), d["m"],
+            d["acc"], float(g[0]), float(g[1]), float(g[2]), force, torque)
+        bodies.force[...] = force.copy_to_host()
+        bodies.torque[...] = torque.copy_to_host()
+
+    # ---- the run's reductions -----------------------------------------------------------
+    def book_sums(self, state, g) -> tuple:
+        n = state.n
+        d = self.d
+        _go("books", 0, n, d["kind"], d["m"], d["vel"], d["q_wall"], d["p_wall"], d["p_top"], d["p_solid"],
+            float(g[0]), float(g[1]), float(g[2]), self._books)
+        return tuple(float(_sum(self._books[k][:n], init=0.0)) if n else 0.0 for k in range(5))
+
+    def probe(self, state) -> tuple[float, float]:
+        n = state.n
+        if n == 0:
+            return 0.0, np.inf
+        d = self.d
+        _go("probe", 0, n, d["acc"], d["dudt"], d["rho"], d["pos"], d["vel"], d["e"], d["T"], self._scratch)
+        return float(_sum(self._scratch[:n], init=0.0)), float(_min(d["T"][:n], init=np.inf))
+
+    def extent(self, state) -> tuple[np.ndarray, np.ndarray]:
+        n = state.n
+        pos = self.d["pos"]
+        lo = np.array([float(_min(pos[k][:n], init=np.inf)) for k in range(3)])
+        hi = np.array([float(_max(pos[k][:n], init=-np.inf)) for k in range(3)])
+        return lo, hi
+
+    def damp(self, state, factor: float) -> None:
+        _go("damp", 0, state.n, self.d["vel"], factor)
+
+    def top_pending(self, state, domain, inflow: bool) -> bool:
+        n = state.n
+        d = self.d
+        _go("top_flags", 0, n, d["pos"], d["vel"], d["kind"], self.dim - 1, float(domain.top_pos),
+            float(domain.top_pos + domain.buffer), bool(inflow), self._flags)
+        return n > 0 and int(_max(self._flags[:n], init=0)) > 0

@@ -27,19 +27,23 @@ import math
 
 from ..physics.boundary import (image_stress, mirror_coordinate, mirror_tensor, noslip_factor, wall_image_temperature,
                                 wall_repulsion)
-from ..physics.eos import vdw_internal_energy, vdw_pressure_repulsive, vdw_sound_speed_bound
-from ..physics.kernels import kernel_hyperbolic_dwdh, kernel_hyperbolic_dwdr, kernel_hyperbolic_w
-from ..physics.pairs import (heat_flux_cleary, long_range_pair, pair_cohesion_rate, pair_stress_rate,
-                             smoothing_length_newton, step_limit, viscous_pair)
-from ..physics.params import (IMG_NONE, IMG_WALL, KIND_BUFFER, KIND_RIGID, P_ALPHA, P_BETA, P_COND_EPS, P_CV, P_ETA_L,
-                              P_ETA_V, P_GX, P_GY, P_GZ, P_ISOTHERMAL, P_KAPPA_L, P_KAPPA_V, P_KBAR, P_LR_FACTOR,
-                              P_LR_LENGTH, P_LR_MODE, P_NORMAL_AXIS, P_NOSLIP_BETA, P_RHO_L_REF, P_RHO_V_REF, P_T_HOLD,
-                              P_WALL, P_WALL_D, P_WALL_POS, P_WALL_R0, P_WALL_T, P_WALL_W)
+from ..physics.eos import vdw_internal_energy, vdw_pressure_repulsive, vdw_sound_speed_bound, vdw_vapour_density
+from ..physics.kernels import (kernel_hyperbolic_dwdh, kernel_hyperbolic_dwdr, kernel_hyperbolic_w,
+                               kernel_hyperbolic_w_dwdr)
+from ..physics.pairs import (cohesion_grad_h, density_gradient_pair, heat_flux_cleary, laplacian_pair, long_range_pair,
+                             pair_cohesion_rate, pair_stress_rate, smoothing_length_from_density,
+                             smoothing_length_newton, step_limit, stress_long, stress_pressure, viscous_pair)
+from ..physics.particles import drag_response_time, relax_exact, surface_return
+from ..physics.params import (IMG_NONE, IMG_WALL, KIND_BUFFER, KIND_FLUID, KIND_RIGID, P_ALPHA, P_BETA, P_COND_EPS,
+                              P_CV, P_ETA_L, P_ETA_V, P_GX, P_GY, P_GZ, P_ISOTHERMAL, P_KAPPA_L, P_KAPPA_V, P_KBAR,
+                              P_KORTEWEG, P_LR_FACTOR, P_LR_LENGTH, P_LR_MODE, P_NORMAL_AXIS, P_NOSLIP_BETA,
+                              P_RHO_L_REF, P_RHO_V_REF, P_T_HOLD, P_TOP_POS, P_TOP_PRESSURE, P_WALL, P_WALL_D,
+                              P_WALL_POS, P_WALL_R0, P_WALL_T, P_WALL_W)
 from ..physics.transport import blend_phase
 
 #: small helpers of the innermost loops, inlined in numba IR on the CPU (physics.compile)
 INLINE = ("axis_gap", "pair_bound", "cell_in_reach", "min_image", "image_query", "separation", "flip",
-          "kick_particle", "predict_particle", "drift_particle", "state_update_particle")
+          "stencil_lists", "visit_cell", "cell_of", "child_offset", "freeze_buffer_particle", "kick_particle", "predict_particle", "drift_particle", "state_update_particle")
 
 
 def axis_gap(o, f, c):
@@ -64,7 +68,9 @@ def axis_list(d, x, lo, c, n, reach, periodic, axt, axg):
     their gaps, in increasing order; return their count.  A periodic axis whose stencil would
     wrap onto itself is scanned once, cell by cell, at each cell's nearest image, so no pair is
     counted twice.  axt, axg: scratch (3, K) arrays of the loop shell (NumPy on the CPU,
-    cuda.local.array on the GPU; the shell checks that K holds every list)."""
+    cuda.local.array on the GPU; the shell checks that K holds every list of the pair passes:
+    a list longer than K, possible only for a point particle whose sampling length has doubled
+    past the grid, is cut at K rather than written past the scratch)."""
     k = int(math.floor((x - lo) / c))
     if k < 0:
         k = 0
@@ -83,7 +89,7 @@ def axis_list(d, x, lo, c, n, reach, periodic, axt, axg):
                 g = g2
             if g3 < g:
                 g = g3
-            if g < reach:
+            if g < reach and cnt < axt.shape[1]:
                 axt[d, cnt] = t
                 axg[d, cnt] = g
                 cnt += 1
@@ -95,7 +101,7 @@ def axis_list(d, x, lo, c, n, reach, periodic, axt, axg):
             elif t < 0 or t >= n:
                 continue
             g = axis_gap(o, f, c)
-            if g < reach:
+            if g < reach and cnt < axt.shape[1]:
                 axt[d, cnt] = t
                 axg[d, cnt] = g
                 cnt += 1
@@ -247,7 +253,7 @@ def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, l1, l2, e0,
     pos, vel, h, m, kind, rho, T, chi, S, C = fields
     acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs = out
     lo, length, periodic, csize, ncell, cell_start, hmax = grid
-    body, bX, bR, depth = bodies
+    body, bX, bR, ref = bodies
     alpha = par[P_ALPHA]
     beta = par[P_BETA]
     kbar = par[P_KBAR]
@@ -381,8 +387,10 @@ def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, l1, l2, e0,
                                     cx = min_image(pos[0, fi] - bX[0, B], length[0], periodic[0])
                                     cy = min_image(pos[1, fi] - bX[1, B], length[1], periodic[1])
                                     cz = min_image(pos[2, fi] - bX[2, B], length[2], periodic[2])
+                                    # the child's depth below its body's surface, R_B - |r0_c|
+                                    depth = bR[B] - math.sqrt(ref[0, ci] ** 2 + ref[1, ci] ** 2 + ref[2, ci] ** 2)
                                     bf = noslip_factor(math.sqrt(cx * cx + cy * cy + cz * cz) - bR[B],
-                                                            depth[ci], par[P_NOSLIP_BETA])
+                                                            depth, par[P_NOSLIP_BETA])
                                     share = 1.0
                                 f = (f[0] + bf * fv[0], f[1] + bf * fv[1], f[2] + bf * fv[2],
                                      f[3] + share * bf * fv[3])
@@ -529,3 +537,479 @@ def step_limit_particle(a, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, th
             if dg < dt:
                 dt = dg
     return dt
+
+
+# ---- the stencil as one flat loop (the passes below) ----------------------------------------
+def stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg):
+    """The three per-axis cell lists of a query point (axis_list); their counts."""
+    ncx = axis_list(0, xq, lo[0], csize[0], ncell[0], reach, periodic[0], axt, axg)
+    ncy = axis_list(1, yq, lo[1], csize[1], ncell[1], reach, periodic[1], axt, axg)
+    ncz = axis_list(2, zq, lo[2], csize[2], ncell[2], reach, periodic[2], axt, axg)
+    return ncx, ncy, ncz
+
+
+def visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, k1, k2, c0, l1, l2, e0):
+    """Cell j of a stencil, j = jx + ncx (jy + ncy jz) (x fastest: the order of the nested loops of
+    density_particle), or -1 when it is empty or out of the pair bound (cell_in_reach).  A pass
+    loops ``for j in range(ncx * ncy * ncz)``."""
+    jx = j % ncx
+    jyz = j // ncx
+    jy = jyz % ncy
+    jz = jyz // ncy
+    gx = axg[0, jx]
+    gy = axg[1, jy]
+    gz = axg[2, jz]
+    cell = axt[0, jx] + ncell[0] * (axt[1, jy] + ncell[1] * axt[2, jz])
+    if cell_in_reach(cell, cell_start, hmax, ha, k1, k2, c0, l1, l2, e0, gx * gx + (gy * gy + gz * gz)):
+        return cell
+    return -1
+
+
+def cell_of(x, y, z, lo, csize, ncell):
+    """The cell holding a point (clamped into the grid: the run's domain check stops a particle
+    that has left a non-periodic box before the cells are built)."""
+    c = 0
+    stride = 1
+    xs = (x, y, z)
+    for d in range(3):
+        k = int(math.floor((xs[d] - lo[d]) / csize[d]))
+        if k < 0:
+            k = 0
+        elif k >= ncell[d]:
+            k = ncell[d] - 1
+        c += k * stride
+        stride *= ncell[d]
+    return c
+
+
+def cell_hmax(c, cell_start, h):
+    """The largest h in cell c (0 for an empty cell)."""
+    mx = 0.0
+    for j in range(cell_start[c], cell_start[c + 1]):
+        if h[j] > mx:
+            mx = h[j]
+    return mx
+
+
+# ---- gradients (per-particle stresses) -----------------------------------------------------
+def gradient_particle(a, fields, out, grid, par, dim, hmax_all, l1, l2, e0, korteweg, grad_h, axt, axg):
+    """Per particle: the short-range pressure stress S = -p_r/rho^2 I (with the grad-h term chi of
+    the adaptive cohesion); with Korteweg, grad rho and lap rho over the long range (wall images
+    included) -> long stress C = M_H/rho^2 (l1, l2, e0: the long-range bound, zero without
+    Korteweg).  The viscous stress is not a per-particle tensor: the rates pass applies it
+    pairwise (physics.pairs.viscous_pair).
+
+    Rigid children carry their own pressure, p_r of their summation density and temperature, as
+    they carry their own cohesion: in every conservative term a child is a fluid particle.  The
+    fluid's pressure extrapolated into them (Adami, Hu & Adams 2012; coffeering before the
+    shared pass bodies) is inconsistent at the liquid's surface, where a child facing the vapour kept the
+    liquid's large repulsive pressure without the cohesion that balances it: bodies at the surface
+    were thrown out of the drop (|V| to 270 against a liquid rms velocity of 1-20; with their own
+    pressure they move with the liquid, |V| ~ 1-2).  The drag costs little: 2D disc at Re = 1,
+    D/dx = 10, t = 40: -10.0 % against -9.5 % (a child's pressure from the Shepard average of the
+    fluid's density, tried too, gave -9.6 % and also kept the bodies in the drop)."""
+    pos, kind, h, m, rho, T, drho_dh, zeta = fields
+    chi_out, S, C, grad_rho, lap_rho, pairs = out
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
+    alpha = par[P_ALPHA]
+    lfac = par[P_LR_FACTOR]
+    ha = h[a]
+    rhoa = rho[a]
+    chi = 0.0
+    if grad_h:
+        chi = cohesion_grad_h(alpha, lfac, zeta[a], ha, rhoa, drho_dh[a], dim)
+    chi_out[a] = chi
+    s = stress_pressure(rhoa, T[a], par[P_BETA], par[P_KBAR], chi)
+    S[0, a] = s[0]
+    S[1, a] = s[1]
+    S[2, a] = s[2]
+    S[3, a] = s[3]
+    S[4, a] = s[4]
+    S[5, a] = s[5]
+    if not korteweg:
+        pairs[a] = 0
+        return
+    eps = par[P_COND_EPS]
+    mode = int(par[P_LR_MODE])
+    llen = par[P_LR_LENGTH]
+    nax = int(par[P_NORMAL_AXIS])
+    reach = pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
+    gr0 = 0.0
+    gr1 = 0.0
+    gr2 = 0.0
+    lap = 0.0
+    cnt = 0
+    for img in range(2):
+        ok, xq, yq, zq = image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
+        if not ok:
+            continue
+        ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
+        for j in range(ncx * ncy * ncz):
+            cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, 1.0, 1.0, 0.0, l1, l2, e0)
+            if cell < 0:
+                continue
+            for b in range(cell_start[cell], cell_start[cell + 1]):
+                if img == IMG_NONE and b == a:
+                    continue
+                dx, dy, dz, r2 = separation(xq, yq, zq, pos, b, length, periodic)
+                dx, dy, dz = flip(img, nax, dx, dy, dz)
+                Hab = long_range_pair(ha, h[b], mode, lfac, llen)
+                if r2 < 4.0 * Hab * Hab and r2 > 0.0:
+                    r = math.sqrt(r2)
+                    fr = kernel_hyperbolic_dwdr(r, Hab, dim) / r
+                    vol_b = m[b] / rho[b]
+                    g = density_gradient_pair(vol_b, rho[b] - rhoa, fr * dx, fr * dy, fr * dz)
+                    gr0 += g[0]
+                    gr1 += g[1]
+                    gr2 += g[2]
+                    lap += laplacian_pair(vol_b, rhoa, rho[b], fr * r2, r2, Hab * Hab, eps)
+                    cnt += 1
+    pairs[a] = cnt
+    grad_rho[0, a] = gr0
+    grad_rho[1, a] = gr1
+    grad_rho[2, a] = gr2
+    lap_rho[a] = lap
+    cc = stress_long(rhoa, gr0, gr1, gr2, lap, par[P_KORTEWEG], alpha)
+    C[0, a] = cc[0]
+    C[1, a] = cc[1]
+    C[2, a] = cc[2]
+    C[3, a] = cc[3]
+    C[4, a] = cc[4]
+    C[5, a] = cc[5]
+
+
+# ---- the open top's buffer -------------------------------------------------------------------
+def buffer_particle(a, fields, grid, par, dim, hmax_all, eps_k, axt, axg):
+    """Open top (physics.boundary): a buffer particle takes the fluid's density, temperature and
+    velocity at the plane below it (zero normal gradient): a Shepard average over the fluid
+    particles around the point of the plane under it, each with its pair's kernel
+    W(r, (h_q + h_b)/2); then its h from that density, and no rates of its own.  With a pressure
+    outlet (P_TOP_PRESSURE > 0) the density is instead the vapour density of that pressure at the
+    interpolated temperature.  Only fluid particles are read and only buffer particles written,
+    so the particles of a pass can run in any order."""
+    pos, vel, h, m, kind, rho, T, e, acc, dedt = fields
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
+    if kind[a] != KIND_BUFFER:
+        return
+    nax = int(par[P_NORMAL_AXIS])
+    top = par[P_TOP_POS]
+    xq = top if nax == 0 else pos[0, a]
+    yq = top if nax == 1 else pos[1, a]
+    zq = top if nax == 2 else pos[2, a]
+    hq = h[a]
+    reach = pair_bound(hq, hmax_all, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0)
+    ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
+    sw = 0.0
+    s_rho = 0.0
+    s_T = 0.0
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    for j in range(ncx * ncy * ncz):
+        cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, hq, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0)
+        if cell < 0:
+            continue
+        for b in range(cell_start[cell], cell_start[cell + 1]):
+            if kind[b] != KIND_FLUID:
+                continue
+            dx, dy, dz, r2 = separation(xq, yq, zq, pos, b, length, periodic)
+            sup = hq + h[b]
+            if r2 < sup * sup:
+                w = m[b] / rho[b] * kernel_hyperbolic_w(math.sqrt(r2), 0.5 * sup, dim)
+                sw += w
+                s_rho += w * rho[b]
+                s_T += w * T[b]
+                s0 += w * vel[0, b]
+                s1 += w * vel[1, b]
+                s2 += w * vel[2, b]
+    if sw > 0.0:
+        rho[a] = s_rho / sw
+        T[a] = s_T / sw
+        if par[P_TOP_PRESSURE] > 0.0:  # pressure outlet: the density that gives p_out at this temperature
+            rho[a] = vdw_vapour_density(par[P_TOP_PRESSURE], T[a], par[P_ALPHA], par[P_BETA], par[P_KBAR])
+        e[a] = par[P_CV] * T[a]
+        vel[0, a] = s0 / sw
+        vel[1, a] = s1 / sw
+        vel[2, a] = s2 / sw
+        h[a] = smoothing_length_from_density(m[a], rho[a], eps_k, dim)
+    acc[0, a] = 0.0
+    acc[1, a] = 0.0
+    acc[2, a] = 0.0
+    dedt[a] = 0.0
+
+
+def freeze_buffer_particle(a, kind, acc, dedt, q_wall, p_wall, p_top):
+    """A buffer particle above the open top has no rates of its own (its state is the plane's)."""
+    if kind[a] == KIND_BUFFER:
+        acc[0, a] = 0.0
+        acc[1, a] = 0.0
+        acc[2, a] = 0.0
+        dedt[a] = 0.0
+        q_wall[a] = 0.0
+        p_wall[a] = 0.0
+        p_top[a] = 0.0
+
+
+# ---- point particles -------------------------------------------------------------------------
+def points_sample_particle(p, pts, fluid, grid, par, dim, hmax_all, eps_k, axt, axg):
+    """Fluid velocity, density and viscosity at a suspended point particle: Shepard interpolation
+    sum_b (m_b/rho_b) W(r, h_p) f_b / sum_b (m_b/rho_b) W(r, h_p) over the fluid, a gather with the
+    particle's own sampling length h_p = eps_k (m/rho)^(1/d) of the density it saw last (so a
+    particle in the liquid searches a liquid neighbourhood, not the vapour's reach); h_p doubles
+    until the kernel holds a fluid particle.  Normalised, so no images are needed at the wall."""
+    ppos, pstate, ph, out_u, out_rho, out_mu = pts
+    pos, vel, h, m, kind, rho = fluid
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
+    if pstate[p] != 0:
+        return
+    xq = ppos[0, p]
+    yq = ppos[1, p]
+    zq = ppos[2, p]
+    hp = ph[p]
+    sw = 0.0
+    sr = 0.0
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    mm = 0.0
+    for attempt in range(8):
+        reach = 2.0 * hp
+        ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
+        sw = 0.0
+        sr = 0.0
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        mm = 0.0
+        for j in range(ncx * ncy * ncz):
+            cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, hp, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            if cell < 0:
+                continue
+            for b in range(cell_start[cell], cell_start[cell + 1]):
+                if kind[b] == KIND_BUFFER:
+                    continue
+                dx, dy, dz, r2 = separation(xq, yq, zq, pos, b, length, periodic)
+                if r2 < 4.0 * hp * hp:
+                    w = m[b] / rho[b] * kernel_hyperbolic_w(math.sqrt(r2), hp, dim)
+                    sw += w
+                    sr += w * rho[b]
+                    s0 += w * vel[0, b]
+                    s1 += w * vel[1, b]
+                    s2 += w * vel[2, b]
+                    mm = m[b]
+        if sw > 0.0:
+            break
+        hp *= 2.0
+    if sw > 0.0:
+        out_rho[p] = sr / sw
+        out_u[0, p] = s0 / sw
+        out_u[1, p] = s1 / sw
+        out_u[2, p] = s2 / sw
+        ph[p] = smoothing_length_from_density(mm, out_rho[p], eps_k, dim)
+    else:  # no fluid within reach (cannot happen inside the box): no drag
+        out_rho[p] = 0.0
+        out_u[0, p] = 0.0
+        out_u[1, p] = 0.0
+        out_u[2, p] = 0.0
+    out_mu[p] = blend_phase(out_rho[p], par[P_ETA_V], par[P_ETA_L], par[P_RHO_V_REF], par[P_RHO_L_REF])
+
+
+def points_surface_particle(p, pts, fluid, grid, par, dim, hs, hmax_all, axt, axg):
+    """The fluid's summation density rho_s(x) = sum_b m_b W(|x - x_b|, h_s) at a suspended point
+    particle, wall images included, and its gradient: the field whose level set rho_s = rho_mid is
+    the liquid's surface for confinement (physics.particles.surface_return).  One fixed length h_s
+    (the liquid's smoothing length) resolves the surface at the liquid's spacing; a Shepard average
+    of the particles' densities, as the drag samples, is no use there: outside the liquid its few,
+    sparse vapour neighbours leave it near the liquid's value up to a kernel's reach away."""
+    ppos, pstate, out_rs, out_grad = pts
+    pos, m, kind = fluid
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
+    if pstate[p] != 0:
+        return
+    nax = int(par[P_NORMAL_AXIS])
+    rs = 0.0
+    g0 = 0.0
+    g1 = 0.0
+    g2 = 0.0
+    for img in range(2):
+        ok, xq, yq, zq = image_query(img, ppos[0, p], ppos[1, p], ppos[2, p], nax, par, 2.0 * hs)
+        if not ok:
+            continue
+        ncx, ncy, ncz = stencil_lists(xq, yq, zq, 2.0 * hs, lo, csize, ncell, periodic, axt, axg)
+        for j in range(ncx * ncy * ncz):
+            cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, hs, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            if cell < 0:
+                continue
+            for b in range(cell_start[cell], cell_start[cell + 1]):
+                if kind[b] == KIND_BUFFER:
+                    continue
+                dx, dy, dz, r2 = separation(xq, yq, zq, pos, b, length, periodic)
+                if r2 < 4.0 * hs * hs:
+                    dx, dy, dz = flip(img, nax, dx, dy, dz)
+                    r = math.sqrt(r2)
+                    w, dw = kernel_hyperbolic_w_dwdr(r, hs, dim)
+                    rs += m[b] * w
+                    if r > 0.0:
+                        fg = m[b] * dw / r
+                        g0 += fg * dx
+                        g1 += fg * dy
+                        g2 += fg * dz
+    out_rs[p] = rs
+    out_grad[0, p] = g0
+    out_grad[1, p] = g1
+    out_grad[2, p] = g2
+
+
+def _deposit(p, ppos, pvel, pstate, pevent_t, nax, wall_pos, r_p, t):
+    """Point particle p deposits: on the wall (height r_p), at rest, at time t."""
+    ppos[nax, p] = wall_pos + r_p
+    pvel[0, p] = 0.0
+    pvel[1, p] = 0.0
+    pvel[2, p] = 0.0
+    pstate[p] = 1
+    pevent_t[p] = t
+
+
+def points_update_particle(p, pts, g, dt, t0, dim, geom, confine, h_s, rho_mid, release):
+    """Advance a suspended point particle over dt by the exact relaxation (physics.particles); a
+    particle that reaches the wall (height <= its radius) deposits there, frozen, at the time it
+    touched; one that crosses the open top escapes.  States: 0 suspended, 1 deposited, 2 escaped.
+
+    With confinement, a particle held by the liquid (its summation density rho_s >= rho_mid) that
+    now finds rho_s < rho_mid is first put back on the liquid's surface (surface_return) and
+    moves with the fluid there; if no surface is within its kernel's reach the liquid has gone:
+    within ``release`` of the wall it is left there, deposited (at this step's start), elsewhere
+    it is free and drifts with the vapour.  geom: (normal axis, wall?, wall position, top?, top
+    position, lo, length, periodic)."""
+    ppos, pvel, pstate, pevent_t, u, rho_f, mu_f, d_p, rho_p, liquid, rho_s, grad = pts
+    nax, wall, wall_pos, top, top_pos, lo, length, periodic = geom
+    if pstate[p] != 0:
+        return
+    r_p = 0.5 * d_p[p]
+    if confine:
+        if rho_s[p] >= rho_mid:
+            liquid[p] = True
+        elif liquid[p]:
+            ok, sx, sy, sz = surface_return(rho_s[p], rho_mid, grad[0, p], grad[1, p], grad[2, p], h_s)
+            if ok:
+                ppos[0, p] += sx
+                ppos[1, p] += sy
+                ppos[2, p] += sz
+                pvel[0, p] = u[0, p]
+                pvel[1, p] = u[1, p]
+                pvel[2, p] = u[2, p]
+            else:
+                liquid[p] = False
+                if wall and ppos[nax, p] - wall_pos <= release:
+                    _deposit(p, ppos, pvel, pstate, pevent_t, nax, wall_pos, r_p, t0)
+                    return
+            if wall and ppos[nax, p] - wall_pos <= r_p:
+                _deposit(p, ppos, pvel, pstate, pevent_t, nax, wall_pos, r_p, t0)
+                return
+    if rho_f[p] > 0.0:
+        sx = u[0, p] - pvel[0, p]
+        sy = u[1, p] - pvel[1, p]
+        sz = u[2, p] - pvel[2, p]
+        slip = math.sqrt(sx * sx + sy * sy + sz * sz)
+        tau = drag_response_time(rho_p[p], d_p[p], rho_f[p], mu_f[p], slip)
+    else:
+        tau = 1e300
+    y_old = ppos[nax, p]
+    d0 = 0.0
+    d1 = 0.0
+    d2 = 0.0
+    for d in range(dim):
+        if tau < 1e299:
+            vn, dd = relax_exact(pvel[d, p], u[d, p], g[d], tau, dt)
+        else:
+            vn = pvel[d, p] + g[d] * dt
+            dd = pvel[d, p] * dt + 0.5 * g[d] * dt * dt
+        pvel[d, p] = vn
+        if d == 0:
+            d0 = dd
+        elif d == 1:
+            d1 = dd
+        else:
+            d2 = dd
+    dn = d0 if nax == 0 else (d1 if nax == 1 else d2)
+    y_new = y_old + dn
+    frac = 1.0
+    event = 0
+    if wall and y_new - wall_pos <= r_p:
+        # touched the wall during the step: stop where the path reaches height r_p
+        if dn < 0.0 and y_old - wall_pos > r_p:
+            frac = (y_old - wall_pos - r_p) / (-dn)
+        else:
+            frac = 0.0
+        event = 1
+    elif top and y_new >= top_pos:
+        frac = (top_pos - y_old) / dn if dn > 0.0 else 0.0
+        event = 2
+    for d in range(dim):
+        x = ppos[d, p] + frac * (d0 if d == 0 else (d1 if d == 1 else d2))
+        if periodic[d]:
+            y = x - lo[d]
+            y -= length[d] * math.floor(y / length[d])
+            if y >= length[d]:
+                y -= length[d]
+            x = lo[d] + y
+        ppos[d, p] = x
+    if event == 1:
+        ppos[nax, p] = wall_pos + r_p
+        pvel[0, p] = 0.0
+        pvel[1, p] = 0.0
+        pvel[2, p] = 0.0
+    if event != 0:
+        pstate[p] = event
+        pevent_t[p] = t0 + frac * dt
+
+
+# ---- rigid bodies' children ------------------------------------------------------------------
+def child_offset(c, body, ref, Q):
+    """A child's offset from its body's centre in the lab frame, Q_B r0_c."""
+    B = body[c]
+    r0 = ref[0, c]
+    r1 = ref[1, c]
+    r2 = ref[2, c]
+    return (Q[B, 0, 0] * r0 + Q[B, 0, 1] * r1 + Q[B, 0, 2] * r2,
+            Q[B, 1, 0] * r0 + Q[B, 1, 1] * r1 + Q[B, 1, 2] * r2,
+            Q[B, 2, 0] * r0 + Q[B, 2, 1] * r1 + Q[B, 2, 2] * r2)
+
+
+def child_velocity_particle(c, out, body, ref, Q, V, omega):
+    """out_c = V_B + omega_B x r_c: a child moves with its body (nothing for a fluid particle)."""
+    if body[c] < 0:
+        return
+    B = body[c]
+    rx, ry, rz = child_offset(c, body, ref, Q)
+    out[0, c] = V[0, B] + (omega[1, B] * rz - omega[2, B] * ry)
+    out[1, c] = V[1, B] + (omega[2, B] * rx - omega[0, B] * rz)
+    out[2, c] = V[2, B] + (omega[0, B] * ry - omega[1, B] * rx)
+
+
+def child_place_particle(c, pos, vel, body, ref, Q, X, V, omega, dim, lo, length, periodic):
+    """A child's position X_B + r_c (wrapped on periodic axes) and velocity from its body's."""
+    if body[c] < 0:
+        return
+    B = body[c]
+    r = child_offset(c, body, ref, Q)
+    for d in range(3):
+        x = X[d, B] + r[d]
+        if d < dim and periodic[d]:
+            y = x - lo[d]
+            y -= length[d] * math.floor(y / length[d])
+            if y >= length[d]:
+                y -= length[d]
+            x = lo[d] + y
+        pos[d, c] = x
+    child_velocity_particle(c, vel, body, ref, Q, V, omega)
+
+
+def child_load(c, body, ref, Q, m, acc, gx, gy, gz):
+    """The force m_c (a_c - g) the fluid puts on a child and its torque r_c x f about the body's
+    centre (the body force is the body's own, not the fluid's)."""
+    rx, ry, rz = child_offset(c, body, ref, Q)
+    fx = m[c] * (acc[0, c] - gx)
+    fy = m[c] * (acc[1, c] - gy)
+    fz = m[c] * (acc[2, c] - gz)
+    return fx, fy, fz, ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx
