@@ -170,6 +170,8 @@ class Simulation:
                                       precision=case.numerics.precision, strategy=case.numerics.gpu_strategy,
                                       allow_simulator=self.allow_simulator)
         st = self._state
+        if case.numerics.precision == "float32":
+            st.cast(np.float32)
         self.backend.bodies = self.bodies
         if self.restore_from is not None:
             from .io.checkpoint import restore

@@ -104,6 +104,14 @@ class State:
         self.p_solid = np.zeros(n)
         self.pairs = np.zeros(n, np.int64)
 
+    def cast(self, dtype) -> None:
+        """Every floating-point per-particle array in ``dtype`` (numerics.precision: float32 halves
+        the memory and the bandwidth of the passes; the pair sums still run in float64 registers)."""
+        for name in PERSISTENT + WORK:
+            arr = getattr(self, name)
+            if arr is not None and arr.dtype.kind == "f" and arr.dtype != dtype:
+                setattr(self, name, np.ascontiguousarray(arr, dtype))
+
     @property
     def capacity(self) -> int:
         return self.pos.shape[1]

@@ -11,6 +11,18 @@ neighbour pass of a step: density (short and long range), gradients (short range
 (short and long range).
 
     python scripts/bench.py [--steps-2d 20] [--steps-3d 4] [--threads 1,2] [--out bench_out/bench.json]
+
+The GPU (``--backend cuda``): the study's 3D case (configs/superheat_0.1.yaml: a drop of D = 8 on
+the heated wall with an open top), with 2000 of its 8000 point particles and none of its 14 rigid
+bodies (at the coarse sizes the drop cannot hold them all; both cost little beside the fluid), at
+the particle counts of ``--sizes`` (dx from N ~ dx^-3, N as built is reported), every precision of ``--precisions``
+and every strategy written (``gather``; ``tiles`` is not), in one process so each kernel
+compiles once per precision.  The single-core CPU reference is measured on the same machine at
+``--cpu-size`` particles (one thread) and extrapolated per pair interaction to each size (the
+JSON says so: ``cpu_reference``); speed-up = CPU seconds per step / GPU seconds per step.
+
+    python scripts/bench.py --backend cuda [--sizes 1e4,3.2e4,1e5,3.2e5] [--precisions float64,float32]
+                            [--steps 5] [--cpu-size 1e4] [--out bench_out/bench_cuda.json]
 """
 
 from __future__ import annotations
@@ -56,8 +68,92 @@ def one(name: str, threads: int, steps: int, overrides: list[str]) -> dict:
     }
 
 
+STUDY_3D = ROOT / "configs" / "superheat_0.1.yaml"
+STUDY_N, STUDY_DX = 130_000, 0.25  # its particle count at its resolution (configs/superheat_0.1.yaml)
+
+
+def one_study(size: float, steps: int, backend: str, precision: str, threads: int | None = None) -> dict:
+    """The study's 3D case at about ``size`` particles: seconds per step and pairs per second."""
+    import time
+
+    from coffeering.config import load_case
+    from coffeering.sim import Simulation, timed_run
+
+    dx = STUDY_DX * (STUDY_N / float(size)) ** (1.0 / 3.0)
+    case = load_case(STUDY_3D, ["initial.relax_steps=0", "particles.rigid=[]", "particles.points.count=2000", f"case.dx={dx:.5f}", f"numerics.backend={backend}",
+                                f"numerics.precision={precision}"])
+    t0 = time.perf_counter()
+    sim = Simulation(case, threads=threads)
+    sim.run(steps=1)  # compiles every kernel and warms up
+    build = time.perf_counter() - t0
+    rec = timed_run(sim, steps)
+    n = sim.state.n
+    return {"backend": sim.backend.name, "precision": precision, "strategy": getattr(sim.backend, "strategy", None),
+            "dx": dx, "n_particles": n, "steps": steps, "build_and_first_step_s": build,
+            "seconds_per_step": rec["wall_seconds"] / steps, "pair_interactions_per_s": rec["pair_interactions_per_s"],
+            "pairs_per_step": rec["pairs_per_step"], "stage_seconds": rec["stage_seconds"],
+            "host_copies": getattr(sim.backend, "host_copies", 0)}
+
+
+def bench_cuda(a) -> None:
+    """The GPU benchmark (module doc)."""
+    sizes = [float(x) for x in a.sizes.split(",")]
+    rows = []
+    cmd = [sys.executable, __file__, "--one-study", str(float(a.cpu_size)), str(a.steps), "cpu", "float64"]
+    out = subprocess.run(cmd, capture_output=True, text=True, check=False, env=dict(os.environ, NUMBA_NUM_THREADS="1"))
+    if out.returncode != 0:
+        sys.exit(f"CPU reference failed:\n{out.stderr[-3000:]}")
+    cpu = json.loads(out.stdout.strip().splitlines()[-1])
+    cpu_pairs_per_s = cpu["pair_interactions_per_s"]
+    print(f"cpu 1 thread N={cpu['n_particles']}: {cpu['seconds_per_step']:.3f} s/step, {cpu_pairs_per_s:.3g} pairs/s",
+          flush=True)
+    for prec in a.precisions.split(","):
+        for size in sizes:
+            r = one_study(size, a.steps, "cuda", prec)
+            cpu_s = r["pairs_per_step"] / cpu_pairs_per_s  # the single core's time per step, per pair
+            r["cpu_seconds_per_step_extrapolated"] = cpu_s
+            r["speedup_vs_one_core"] = cpu_s / r["seconds_per_step"]
+            rows.append(r)
+            print(f"cuda {prec} gather N={r['n_particles']:7d}: {r['seconds_per_step'] * 1e3:.2f} ms/step, "
+                  f"{r['pair_interactions_per_s']:.3g} pairs/s, speed-up {r['speedup_vs_one_core']:.0f}x "
+                  f"(host copies {r['host_copies']})", flush=True)
+    rec = {"cpu_reference": {**cpu, "how": "measured on one thread at cpu_size particles; extrapolated per pair "
+                                           "interaction to each size"},
+           "strategies_written": ["gather"], "strategies_missing": ["tiles"], "cases": rows}
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    a.out.write_text(json.dumps(rec, indent=2))
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+        for prec in a.precisions.split(","):
+            rs = [r for r in rows if r["precision"] == prec]
+            ns = [r["n_particles"] for r in rs]
+            ax[0].loglog(ns, [r["speedup_vs_one_core"] for r in rs], "o-", label=f"gather, {prec}")
+            ax[1].loglog(ns, [r["pair_interactions_per_s"] for r in rs], "o-", label=f"gather, {prec}")
+        ax[0].set(xlabel="particles", ylabel="speed-up over one CPU core (per-pair extrapolation)")
+        ax[1].set(xlabel="particles", ylabel="pair interactions per second")
+        for x in ax:
+            x.legend()
+            x.grid(True, which="both", alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(a.out.with_suffix(".png"), dpi=120)
+    except ImportError:
+        print("matplotlib missing: no plot")
+    print(f"wrote {a.out}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--backend", default="cpu", choices=("cpu", "cuda"))
+    ap.add_argument("--sizes", default="1e4,3.2e4,1e5,3.2e5", help="cuda: particle counts (comma-separated)")
+    ap.add_argument("--precisions", default="float64,float32", help="cuda: precisions (comma-separated)")
+    ap.add_argument("--steps", type=int, default=5, help="cuda: timed steps per size")
+    ap.add_argument("--cpu-size", type=float, default=1e4, help="cuda: particles of the one-core CPU reference")
+    ap.add_argument("--one-study", nargs=4, metavar=("SIZE", "STEPS", "BACKEND", "PRECISION"), help=argparse.SUPPRESS)
     ap.add_argument("--steps-2d", type=int, default=20)
     ap.add_argument("--steps-3d", type=int, default=4)
     ap.add_argument("--threads", default=f"1,{os.cpu_count()}", help="comma-separated thread counts")
@@ -66,6 +162,15 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=ROOT / "bench_out" / "bench.json")
     ap.add_argument("--one", nargs=3, metavar=("CASE", "THREADS", "STEPS"), help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.one_study:
+        print(json.dumps(one_study(float(a.one_study[0]), int(a.one_study[1]), a.one_study[2], a.one_study[3],
+                                   threads=1 if a.one_study[2] == "cpu" else None)))
+        return
+    if a.backend == "cuda":
+        if a.out == ROOT / "bench_out" / "bench.json":
+            a.out = ROOT / "bench_out" / "bench_cuda.json"
+        bench_cuda(a)
+        return
     if a.one:
         print(json.dumps(one(a.one[0], int(a.one[1]), int(a.one[2]), a.set)))
         return

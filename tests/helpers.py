@@ -68,9 +68,11 @@ def tiny_case_file(path, every=10, ckpt=5):
     return path
 
 
-def run_under_cudasim(script: str, timeout: int = 900):
-    """Run ``script`` in a subprocess under the Numba CUDA simulator (NUMBA_ENABLE_CUDASIM must
-    be set before numba is imported); skips when numba has no CUDA target.  Returns the result."""
+def run_under_cudasim(script: str, timeout: int = 900, args=()):
+    """Run ``script`` (with ``args``) in a subprocess under the Numba CUDA simulator
+    (NUMBA_ENABLE_CUDASIM must be set before numba is imported), or on the real GPU when
+    COFFEERING_CUDA_TESTS=gpu (scripts/gpu_check.sh); skips when numba has no CUDA target.
+    Returns the result."""
     import os
     import subprocess
     import sys
@@ -81,5 +83,7 @@ def run_under_cudasim(script: str, timeout: int = 900):
         import numba.cuda  # noqa: F401
     except Exception as exc:  # pragma: no cover - numba without its CUDA target
         pytest.skip(f"numba.cuda unavailable: {exc}")
-    env = dict(os.environ, NUMBA_ENABLE_CUDASIM="1")
-    return subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=timeout)
+    # scripts/gpu_check.sh runs the same tests on a real GPU: COFFEERING_CUDA_TESTS=gpu
+    real = os.environ.get("COFFEERING_CUDA_TESTS") == "gpu"
+    env = dict(os.environ) if real else dict(os.environ, NUMBA_ENABLE_CUDASIM="1")
+    return subprocess.run([sys.executable, "-c", script, *args], env=env, capture_output=True, text=True, timeout=timeout)

@@ -71,3 +71,32 @@ def test_isothermal_mode_holds_temperature():
     assert np.allclose(sim.state.T[: sim.state.n], 0.65)
     f = sim.case.fluid
     np.testing.assert_allclose(sim.state.u, sim.case.cv() * 0.65 - f.alpha * sim.state.rho_lr, rtol=1e-12)
+
+
+def test_float32_precision_stores_float32_and_follows_the_float64_run():
+    """numerics.precision float32: the particle arrays are float32, and over 40 steps of an
+    isolated drop the run stays with the float64 one (total energy within 1e-5 relative, the
+    particles within 1e-3 of a particle spacing), while momentum is still conserved to float32
+    round-off of the pair sums (they run in float64 registers)."""
+    runs = {}
+    for prec in ("float64", "float32"):
+        case = small_drop(initial={"rho_liquid": "binodal", "relax_steps": 0},
+                          numerics={"precision": prec})
+        sim = Simulation(case)
+        e0 = sim.totals()
+        o = np.argsort(sim.state.pid[: sim.state.n])
+        start = sim.state.pos[:, : sim.state.n][:, o].astype(np.float64)
+        sim.run(steps=40)
+        st = sim.state
+        o = np.argsort(st.pid[: st.n])
+        runs[prec] = (st.pos[:, : st.n][:, o].astype(np.float64), sim.totals(), e0, st, start)
+    p64, t64, e64, s64, start = runs["float64"]
+    p32, t32, e32, s32, _ = runs["float32"]
+    moved = np.abs(p64 - start).max()
+    print("moved", moved, "float32 - float64", np.abs(p32 - p64).max(), "energy",
+          abs(t32["total_energy"] - t64["total_energy"]) / abs(t64["total_energy"]))
+    assert s32.pos.dtype == np.float32 and s32.rho.dtype == np.float32 and s64.pos.dtype == np.float64
+    assert abs(t32["total_energy"] - t64["total_energy"]) < 1e-5 * abs(t64["total_energy"])
+    assert np.abs(p32 - p64).max() < 1e-3 * 0.25 < 0.1 * moved  # the particles do move
+    assert np.abs(t64["momentum"]).max() < 1e-9 * s64.momentum_scale()
+    assert np.abs(t32["momentum"] - e32["momentum"]).max() < 1e-5 * s32.momentum_scale()

@@ -32,7 +32,14 @@ from ..state import PERSISTENT, WORK
 from . import passes
 from .base import Backend
 
-THREADS = 128  # threads per block of the per-particle kernels
+import os as _os
+
+from numba import config as _numba_config
+
+#: threads per block of the per-particle kernels.  The Numba CUDA simulator runs each thread as a
+#: Python thread and takes a lock around every device-function call: 128 threads contend for it
+#: and a parity run took 1.3 to 15 minutes (the same run), so it gets few threads per block
+THREADS = int(_os.environ.get("COFFEERING_CUDA_THREADS", 4 if _numba_config.ENABLE_CUDASIM else 128))
 #: per-thread scratch of the neighbour search: cells per axis within a particle's reach
 #: (check_scratch tells the host when a case needs more)
 AXIS_CELLS = 64
