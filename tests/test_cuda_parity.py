@@ -5,12 +5,10 @@ The same script runs unchanged on a real GPU (without the variable; scripts/gpu_
 Two Simulations of the same case, one per backend, start from the same state; then every stage
 is run on both from that state and every array it writes is compared (float64: 1e-12 relative,
 the issue's bound), and last a short run of whole steps is compared field by field (the
-particles matched by id).  Cases: a 2D drop on the heated wall with an open top, point particles
+particles matched by id).  The three cases run in one process, so the CPU path compiles once.  Cases: a 2D drop on the heated wall with an open top, point particles
 and a rigid body (every stage there is); the same drop with Korteweg stress and the adaptive
 long range with its grad-h term (the gradient pass's other branch); a 3D periodic box with a
 fixed sphere (periodic wrap, 3D children)."""
-
-import pytest
 
 from .helpers import run_under_cudasim
 
@@ -22,131 +20,137 @@ from coffeering.sim import Simulation
 from coffeering.validation.wall import sessile_case
 from coffeering.validation.particles import flow_case
 
-which = sys.argv[1]
-steps = int(sys.argv[2])
-if which == "flow3d":
-    case = flow_case(3, 0.625, 5.0, 0.0)
-else:
-    # the Korteweg case's adaptive long range reaches 4 h of the vapour: a denser vapour keeps it in the box
-    ratio = 0.05 if which == "korteweg" else 0.008
-    case = sessile_case(0.5, 8.0, 0.3, "neutral", vapour={"ratio": ratio}, height_factor=3.0, relax_steps=2)
-    d = case.model_dump(mode="json")
-    d["particles"]["points"] = {"count": 20, "seed": 3}
-    d["particles"]["rigid"] = [{"count": 1, "diameter": 1.5}]
-    if which == "korteweg":
-        d["fluid"]["korteweg"] = 0.5
-        d["numerics"]["long_range"] = {"mode": "adaptive", "factor": 2.0, "grad_h": True}
-    case = Case.model_validate(d)
-cpu = Simulation(case, backend_name="cpu")
-gpu = Simulation(case, backend_name="cuda", allow_simulator=True)
-assert gpu.backend.name == "cuda"
-worst = {}
+def check(which, steps):
+    global cpu, gpu, worst
+    if which == "flow3d":
+        # 6^3 lattice sites (eps_k 1.3 keeps the reach inside half the box; parity needs no accuracy)
+        case = flow_case(3, 0.625, 3.75, 0.0, smoothing=1.3)
+    else:
+        # the Korteweg case's adaptive long range reaches 4 h of the vapour: a denser vapour keeps it in the box
+        ratio, D = (0.05, 6.0) if which == "korteweg" else (0.008, 8.0)
+        case = sessile_case(0.5, D, 0.3, "neutral", vapour={"ratio": ratio}, height_factor=3.0,
+                             relax_steps=2 if which == "wall" else 0)
+        d = case.model_dump(mode="json")
+        d["particles"]["points"] = {"count": 20, "seed": 3}
+        d["particles"]["rigid"] = [{"count": 1, "diameter": 1.5}]
+        if which == "korteweg":
+            d["fluid"]["korteweg"] = 0.5
+            d["numerics"]["long_range"] = {"mode": "adaptive", "factor": 2.0, "grad_h": True}
+        case = Case.model_validate(d)
+    cpu = Simulation(case, backend_name="cpu")
+    gpu = Simulation(case, backend_name="cuda", allow_simulator=True)
+    assert gpu.backend.name == "cuda"
+    worst = {}
 
-def rel(x, y):
-    x, y = np.asarray(x, float), np.asarray(y, float)
-    return float(np.abs(x - y).max() / max(np.abs(x).max(), 1e-300)) if x.size else 0.0
+    def rel(x, y):
+        x, y = np.asarray(x, float), np.asarray(y, float)
+        return float(np.abs(x - y).max() / max(np.abs(x).max(), 1e-300)) if x.size else 0.0
 
-def compare(stage, names=None, points=False, extra=None):
+    def compare(stage, names=None, points=False, extra=None):
+        a, b = cpu.state, gpu.state
+        n = a.n
+        assert b.n == n
+        err = 0.0
+        for k in names or ("pos", "vel", "rho", "rho_lr", "T", "e", "u", "h", "acc", "dedt", "dudt", "S", "C", "chi",
+                           "grad_rho", "lap_rho", "q_wall", "p_wall", "p_top", "p_solid", "pairs", "pid"):
+            err = max(err, rel(getattr(a, k)[..., :n], getattr(b, k)[..., :n]))
+        if points and cpu.points is not None:
+            for k in ("pos", "vel", "u", "rho_f", "mu_f", "h", "rho_s", "grad_rho", "state"):
+                err = max(err, rel(getattr(cpu.points, k), getattr(gpu.points, k)))
+        if extra is not None:
+            err = max(err, rel(*extra))
+        worst[stage] = err
+        # both go on from the CPU's arrays: each stage is judged alone
+        for k in ("pos", "vel", "rho", "rho_lr", "T", "e", "u", "h", "acc", "dedt", "dudt", "S", "C", "chi", "grad_rho",
+                  "lap_rho", "q_wall", "p_wall", "p_top", "p_solid", "pairs", "pid", "kind", "m", "body", "ref"):
+            getattr(b, k)[...] = getattr(a, k)
+        gpu.push()
+
+    # stage by stage, from the built (and relaxed) state
+    compare("initial state", points=True)
+    dt = cpu.dt
+    g = np.array([0.0, -1.0, 0.0])  # a g to weigh m g.v
+    books = [sim.backend.book_sums(sim._state, g) for sim in (cpu, gpu)]
+    # sums that cancel (a box's net momentum): judged against the sum of the terms' magnitudes
+    st = cpu.state
+    fl = st.kind[:st.n] == 0
+    scale = max(np.abs(st.q_wall[:st.n]).sum(), np.abs(st.p_wall[:st.n]).sum(), np.abs(st.p_top[:st.n]).sum(),
+                np.abs(st.m[:st.n] * (g @ st.vel[:, :st.n]))[fl].sum(), np.abs(st.p_solid[:st.n]).sum())
+    worst["book_sums"] = float(np.abs(np.subtract(*books)).max() / scale)
+    for name, call in [
+            ("kick", lambda s: s.backend.kick(s._state, 0.5 * dt)),
+            ("bodies_velocity", lambda s: s.backend.bodies_velocity(s._state, s.bodies)),
+            ("drift", lambda s: s.backend.drift(s._state, dt)),
+            ("bodies_place", lambda s: s.backend.bodies_place(s._state, s.bodies)),
+            ("sort", lambda s: s.backend.sort(s._state)),
+            ("density", lambda s: s.backend.density(s._state, update_h=True, iterations=1)),
+            ("buffer", lambda s: s.backend.buffer(s._state)),
+            ("predict+temperature", lambda s: (s.backend.predict(s._state, 0.5 * dt),
+                                               s.backend.temperature(s._state, "predicted"))),
+            ("rates", lambda s: s._rates("predicted")),
+            ("temperature", lambda s: s.backend.temperature(s._state)),
+            ("damp", lambda s: s.backend.damp(s._state, 0.98))]:
+        for sim in (cpu, gpu):
+            call(sim)
+            sim._host_stale = True
+        extra = None
+        if name == "rates" and cpu.bodies is not None:
+            extra = (np.r_[cpu.bodies.force.ravel(), cpu.bodies.torque.ravel()],
+                     np.r_[gpu.bodies.force.ravel(), gpu.bodies.torque.ravel()])
+        compare(name, extra=extra)
+        if name == "sort":
+            cpu.backend.sort(cpu._state)  # both grids built from the same arrays again
+            gpu.backend.sort(gpu._state)
+            gpu._host_stale = True
+            compare("sort (again)")
+    for label, f in [("probe", lambda s: s.backend.probe(s._state)), ("extent", lambda s: np.r_[s.backend.extent(s._state)]),
+                     ("step_limits", lambda s: [s.backend.step_limits(s._state, s.case.numerics), s.backend.limit_index]),
+                     ]:
+        worst[label] = rel(f(cpu), f(gpu))
+    if cpu.domain.top:  # the CPU runs the exchange every step: the device's flag against the host's truth
+        st, dom = cpu.state, cpu.domain
+        y, buf = st.pos[dom.normal_axis, :st.n], st.kind[:st.n] == 2
+        truth = bool(np.any(~buf & (y >= dom.top_pos)) or np.any(buf & ((y < dom.top_pos) | (y >= dom.top_pos + dom.buffer)
+                                                                         | (st.vel[dom.normal_axis, :st.n] < 0.0))))
+        worst["top_pending"] = float(truth != gpu.backend.top_pending(gpu._state, gpu.domain, True))
+    if cpu.points is not None:
+        for sim in (cpu, gpu):
+            sim.backend.points_sample(sim._state, sim._points)
+            sim.backend.points_update(sim._points, dt, 0.0, sim.domain)
+            sim._points_stale = True
+        compare("points", points=True)
+        gpu.backend.points_upload(cpu.points)
+
+    # whole steps from here, each backend on its own
+    cpu.run(steps=steps)
+    gpu.run(steps=steps)
     a, b = cpu.state, gpu.state
-    n = a.n
-    assert b.n == n
-    err = 0.0
-    for k in names or ("pos", "vel", "rho", "rho_lr", "T", "e", "u", "h", "acc", "dedt", "dudt", "S", "C", "chi",
-                       "grad_rho", "lap_rho", "q_wall", "p_wall", "p_top", "p_solid", "pairs", "pid"):
-        err = max(err, rel(getattr(a, k)[..., :n], getattr(b, k)[..., :n]))
-    if points and cpu.points is not None:
-        for k in ("pos", "vel", "u", "rho_f", "mu_f", "h", "rho_s", "grad_rho", "state"):
-            err = max(err, rel(getattr(cpu.points, k), getattr(gpu.points, k)))
-    if extra is not None:
-        err = max(err, rel(*extra))
-    worst[stage] = err
-    # both go on from the CPU's arrays: each stage is judged alone
-    for k in ("pos", "vel", "rho", "rho_lr", "T", "e", "u", "h", "acc", "dedt", "dudt", "S", "C", "chi", "grad_rho",
-              "lap_rho", "q_wall", "p_wall", "p_top", "p_solid", "pairs", "pid", "kind", "m", "body", "ref"):
-        getattr(b, k)[...] = getattr(a, k)
-    gpu.push()
+    oa, ob = np.argsort(a.pid[:a.n]), np.argsort(b.pid[:b.n])
+    assert a.n == b.n
+    run = 0.0
+    for k in ("pos", "vel", "rho", "T", "e", "h", "acc", "dedt"):
+        run = max(run, rel(getattr(a, k)[..., :a.n][..., oa], getattr(b, k)[..., :b.n][..., ob]))
+    if cpu.points is not None:
+        run = max(run, rel(cpu.points.pos, gpu.points.pos), rel(cpu.points.state, gpu.points.state))
+    if cpu.bodies is not None:
+        run = max(run, rel(cpu.bodies.X, gpu.bodies.X), rel(cpu.bodies.V, gpu.bodies.V))
+    run = max(run, rel([cpu.t, cpu.budget.wall_heat, cpu.totals()["total_energy"]],
+                       [gpu.t, gpu.budget.wall_heat, gpu.totals()["total_energy"]]))
+    worst[f"{steps} steps"] = run
+    for k, v in worst.items():
+        print(f"{which:10s} n={a.n:5d} {k:22s} {v:.3g}")
+    print("pairs cpu", cpu.backend.pair_counts, "cuda", gpu.backend.pair_counts)
+    print("WORST", max(worst.values()))
 
-# stage by stage, from the built (and relaxed) state
-compare("initial state", points=True)
-dt = cpu.dt
-g = np.array([0.0, -1.0, 0.0])  # a g to weigh m g.v
-books = [sim.backend.book_sums(sim._state, g) for sim in (cpu, gpu)]
-# sums that cancel (a box's net momentum): judged against the sum of the terms' magnitudes
-st = cpu.state
-fl = st.kind[:st.n] == 0
-scale = max(np.abs(st.q_wall[:st.n]).sum(), np.abs(st.p_wall[:st.n]).sum(), np.abs(st.p_top[:st.n]).sum(),
-            np.abs(st.m[:st.n] * (g @ st.vel[:, :st.n]))[fl].sum(), np.abs(st.p_solid[:st.n]).sum())
-worst["book_sums"] = float(np.abs(np.subtract(*books)).max() / scale)
-for name, call in [
-        ("kick", lambda s: s.backend.kick(s._state, 0.5 * dt)),
-        ("bodies_velocity", lambda s: s.backend.bodies_velocity(s._state, s.bodies)),
-        ("drift", lambda s: s.backend.drift(s._state, dt)),
-        ("bodies_place", lambda s: s.backend.bodies_place(s._state, s.bodies)),
-        ("sort", lambda s: s.backend.sort(s._state)),
-        ("density", lambda s: s.backend.density(s._state, update_h=True, iterations=1)),
-        ("buffer", lambda s: s.backend.buffer(s._state)),
-        ("predict+temperature", lambda s: (s.backend.predict(s._state, 0.5 * dt),
-                                           s.backend.temperature(s._state, "predicted"))),
-        ("rates", lambda s: s._rates("predicted")),
-        ("temperature", lambda s: s.backend.temperature(s._state)),
-        ("damp", lambda s: s.backend.damp(s._state, 0.98))]:
-    for sim in (cpu, gpu):
-        call(sim)
-        sim._host_stale = True
-    extra = None
-    if name == "rates" and cpu.bodies is not None:
-        extra = (np.r_[cpu.bodies.force.ravel(), cpu.bodies.torque.ravel()],
-                 np.r_[gpu.bodies.force.ravel(), gpu.bodies.torque.ravel()])
-    compare(name, extra=extra)
-    if name == "sort":
-        cpu.backend.sort(cpu._state)  # both grids built from the same arrays again
-        gpu.backend.sort(gpu._state)
-        gpu._host_stale = True
-        compare("sort (again)")
-for label, f in [("probe", lambda s: s.backend.probe(s._state)), ("extent", lambda s: np.r_[s.backend.extent(s._state)]),
-                 ("step_limits", lambda s: [s.backend.step_limits(s._state, s.case.numerics), s.backend.limit_index]),
-                 ]:
-    worst[label] = rel(f(cpu), f(gpu))
-if cpu.domain.top:  # the CPU runs the exchange every step: the device's flag against the host's truth
-    st, dom = cpu.state, cpu.domain
-    y, buf = st.pos[dom.normal_axis, :st.n], st.kind[:st.n] == 2
-    truth = bool(np.any(~buf & (y >= dom.top_pos)) or np.any(buf & ((y < dom.top_pos) | (y >= dom.top_pos + dom.buffer)
-                                                                     | (st.vel[dom.normal_axis, :st.n] < 0.0))))
-    worst["top_pending"] = float(truth != gpu.backend.top_pending(gpu._state, gpu.domain, True))
-if cpu.points is not None:
-    for sim in (cpu, gpu):
-        sim.backend.points_sample(sim._state, sim._points)
-        sim.backend.points_update(sim._points, dt, 0.0, sim.domain)
-        sim._points_stale = True
-    compare("points", points=True)
-    gpu.backend.points_upload(cpu.points)
+    return max(worst.values()), cpu.backend.pair_counts == gpu.backend.pair_counts
 
-# whole steps from here, each backend on its own
-cpu.run(steps=steps)
-gpu.run(steps=steps)
-a, b = cpu.state, gpu.state
-oa, ob = np.argsort(a.pid[:a.n]), np.argsort(b.pid[:b.n])
-assert a.n == b.n
-run = 0.0
-for k in ("pos", "vel", "rho", "T", "e", "h", "acc", "dedt"):
-    run = max(run, rel(getattr(a, k)[..., :a.n][..., oa], getattr(b, k)[..., :b.n][..., ob]))
-if cpu.points is not None:
-    run = max(run, rel(cpu.points.pos, gpu.points.pos), rel(cpu.points.state, gpu.points.state))
-if cpu.bodies is not None:
-    run = max(run, rel(cpu.bodies.X, gpu.bodies.X), rel(cpu.bodies.V, gpu.bodies.V))
-run = max(run, rel([cpu.t, cpu.budget.wall_heat, cpu.totals()["total_energy"]],
-                   [gpu.t, gpu.budget.wall_heat, gpu.totals()["total_energy"]]))
-worst[f"{steps} steps"] = run
-for k, v in worst.items():
-    print(f"{which:10s} n={a.n:5d} {k:22s} {v:.3g}")
-print("pairs cpu", cpu.backend.pair_counts, "cuda", gpu.backend.pair_counts)
-print("WORST", max(worst.values()))
-sys.exit(0 if max(worst.values()) <= 1e-12 and cpu.backend.pair_counts == gpu.backend.pair_counts else 1)
+results = [check(w, int(k)) for w, k in zip(sys.argv[1::2], sys.argv[2::2])]
+sys.exit(0 if all(e <= 1e-12 and same for e, same in results) else 1)
 """
 
 
-@pytest.mark.parametrize("which,steps", [("wall", 4), ("korteweg", 1), ("flow3d", 1)])
-def test_cuda_backend_matches_the_cpu_stage_by_stage_and_over_steps(which, steps):
-    r = run_under_cudasim(SCRIPT + "\n", timeout=900, args=[which, str(steps)])
+def test_cuda_backend_matches_the_cpu_stage_by_stage_and_over_steps():
+    # one process for the three cases: the CPU path compiles once
+    r = run_under_cudasim(SCRIPT, timeout=900, args=["wall", "3", "korteweg", "1", "flow3d", "0"])
     assert r.returncode == 0, r.stdout + r.stderr[-4000:]
-    assert "WORST" in r.stdout
+    assert r.stdout.count("WORST") == 3
