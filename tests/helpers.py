@@ -51,7 +51,7 @@ STEPS = 60
 
 def tiny_case_file(path, every=10, ckpt=5):
     """A 2D drop on a heated wall with an open top, 20 point particles and one body (every part
-    of the state a checkpoint must carry), ~1,300 particles, 60 steps."""
+    of the state a checkpoint must carry), 180 particles, 60 steps."""
     import yaml
 
     from coffeering.validation.wall import sessile_case
