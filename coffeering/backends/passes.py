@@ -187,52 +187,36 @@ def density_particle(a, pos, h, m, kind, par, dim, lo, length, periodic, csize, 
     sh = 0.0
     sz = 0.0
     cnt = 0
-    nx = ncell[0]
-    ny = ncell[1]
-    nz = ncell[2]
     for img in range(2):
         ok, xq, yq, zq = image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
         if not ok:
             continue
         cf = wfac if img == IMG_WALL else 1.0
-        ncx = axis_list(0, xq, lo[0], csize[0], nx, reach, periodic[0], axt, axg)
-        ncy = axis_list(1, yq, lo[1], csize[1], ny, reach, periodic[1], axt, axg)
-        ncz = axis_list(2, zq, lo[2], csize[2], nz, reach, periodic[2], axt, axg)
-        for jz in range(ncz):
-            tz = axt[2, jz]
-            gz = axg[2, jz]
-            for jy in range(ncy):
-                ty = axt[1, jy]
-                gy = axg[1, jy]
-                gyz = gy * gy + gz * gz
-                base = nx * (ty + ny * tz)
-                for jx in range(ncx):
-                    tx = axt[0, jx]
-                    gx = axg[0, jx]
-                    cell = tx + base
-                    if not cell_in_reach(cell, cell_start, hmax, ha, 1.0, 1.0, 0.0, lb0, lb1, lb2,
-                                         gx * gx + gyz):
-                        continue
-                    for b in range(cell_start[cell], cell_start[cell + 1]):
-                        dx = min_image(xq - pos[0, b], length[0], periodic[0])
-                        dy = min_image(yq - pos[1, b], length[1], periodic[1])
-                        dz = min_image(zq - pos[2, b], length[2], periodic[2])
-                        r2 = dx * dx + dy * dy + dz * dz
-                        hb = h[b]
-                        sup = ha + hb
-                        Hab = long_range_pair(ha, hb, mode, lfac, llen)
-                        in_short = r2 < sup * sup
-                        in_long = r2 < 4.0 * Hab * Hab
-                        if in_short or in_long:
-                            r = math.sqrt(r2)
-                            cnt += 1
-                            if in_short:
-                                s += m[b] * kernel_hyperbolic_w(r, 0.5 * sup, dim)
-                                sh += 0.5 * m[b] * kernel_hyperbolic_dwdh(r, 0.5 * sup, dim)
-                            if in_long:
-                                if kind[b] != KIND_BUFFER or b == a:
-                                    sl += cf * m[b] * kernel_hyperbolic_w(r, Hab, dim)
-                                sz += cf * m[b] * kernel_hyperbolic_dwdh(r, Hab, dim)
+        ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
+        for j in range(ncx * ncy * ncz):
+            cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, 1.0, 1.0, 0.0, lb0, lb1, lb2)
+            if cell < 0:
+                continue
+            for b in range(cell_start[cell], cell_start[cell + 1]):
+                dx = min_image(xq - pos[0, b], length[0], periodic[0])
+                dy = min_image(yq - pos[1, b], length[1], periodic[1])
+                dz = min_image(zq - pos[2, b], length[2], periodic[2])
+                r2 = dx * dx + dy * dy + dz * dz
+                hb = h[b]
+                sup = ha + hb
+                Hab = long_range_pair(ha, hb, mode, lfac, llen)
+                in_short = r2 < sup * sup
+                in_long = r2 < 4.0 * Hab * Hab
+                if in_short or in_long:
+                    r = math.sqrt(r2)
+                    cnt += 1
+                    if in_short:
+                        s += m[b] * kernel_hyperbolic_w(r, 0.5 * sup, dim)
+                        sh += 0.5 * m[b] * kernel_hyperbolic_dwdh(r, 0.5 * sup, dim)
+                    if in_long:
+                        if kind[b] != KIND_BUFFER or b == a:
+                            sl += cf * m[b] * kernel_hyperbolic_w(r, Hab, dim)
+                        sz += cf * m[b] * kernel_hyperbolic_dwdh(r, Hab, dim)
     return s, sl, sh, sz, cnt - 1  # the self term is not a pair
 
 
@@ -273,9 +257,6 @@ def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, l1, l2, e0,
     nax = int(par[P_NORMAL_AXIS])
     wfac = par[P_WALL_W]
     T_wall = par[P_WALL_T]
-    nx = ncell[0]
-    ny = ncell[1]
-    nz = ncell[2]
     vxa = vel[0, a]
     vya = vel[1, a]
     vza = vel[2, a]
@@ -302,145 +283,132 @@ def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, l1, l2, e0,
         if not ok:
             continue
         cf = wfac if img == IMG_WALL else 1.0
-        ncx = axis_list(0, xq, lo[0], csize[0], nx, reach, periodic[0], axt, axg)
-        ncy = axis_list(1, yq, lo[1], csize[1], ny, reach, periodic[1], axt, axg)
-        ncz = axis_list(2, zq, lo[2], csize[2], nz, reach, periodic[2], axt, axg)
-        for jz in range(ncz):
-            tz = axt[2, jz]
-            gz_ = axg[2, jz]
-            for jy in range(ncy):
-                ty = axt[1, jy]
-                gy_ = axg[1, jy]
-                gyz = gy_ * gy_ + gz_ * gz_
-                base = nx * (ty + ny * tz)
-                for jx in range(ncx):
-                    tx = axt[0, jx]
-                    gx_ = axg[0, jx]
-                    cell = tx + base
-                    if not cell_in_reach(cell, cell_start, hmax, ha, 1.0, 1.0, 0.0, l1, l2, e0,
-                                         gx_ * gx_ + gyz):
-                        continue
-                    for b in range(cell_start[cell], cell_start[cell + 1]):
-                        if img == IMG_NONE and b == a:
-                            continue
-                        dx, dy, dz, r2 = separation(xq, yq, zq, pos, b, length, periodic)
-                        if r2 == 0.0:
-                            continue  # coincident particles exert no central force (direction undefined)
-                        dx, dy, dz = flip(img, nax, dx, dy, dz)
-                        hb = h[b]
-                        sup = ha + hb
-                        Hab = long_range_pair(ha, hb, mode, lfac, llen)
-                        in_short = r2 < sup * sup
-                        in_long = r2 < 4.0 * Hab * Hab
-                        if not (in_short or in_long):
-                            continue
-                        cnt += 1
-                        r = math.sqrt(r2)
-                        mb = m[b]
-                        # relative velocity in the work terms: the rate at which x_a - x_b' changes
-                        # (the geometric image velocity R v_b for a wall image, physics.boundary)
-                        vbx, vby, vbz = flip(img, nax, vel[0, b], vel[1, b], vel[2, b])
-                        vx = vxa - vbx
-                        vy = vya - vby
-                        vz = vza - vbz
-                        outside = kind[b] == KIND_BUFFER and kind[a] != KIND_BUFFER
-                        if in_short:
-                            hab = 0.5 * sup
-                            fr = kernel_hyperbolic_dwdr(r, hab, dim) / r
-                            gx = fr * dx
-                            gy = fr * dy
-                            gz = fr * dz
-                            Sb = (S[0, b], S[1, b], S[2, b], S[3, b], S[4, b], S[5, b])
-                            if img == IMG_WALL:
-                                rb = rho[b]
-                                s_iso = -vdw_pressure_repulsive(rb, T[b], beta, kbar) / (rb * rb)
-                                if grad_h:
-                                    s_iso -= chi[b]
-                                Sb = image_stress(Sb, s_iso, nax, img)
-                            f = pair_stress_rate(Sa, Sb, mb, vx, vy, vz, gx, gy, gz)
-                            if img == IMG_NONE and kind[b] == KIND_RIGID and kind[a] != KIND_RIGID:
-                                ps += mb * (vx * (Sb[0] * gx + Sb[3] * gy + Sb[4] * gz)
-                                            + vy * (Sb[3] * gx + Sb[1] * gy + Sb[5] * gz)
-                                            + vz * (Sb[4] * gx + Sb[5] * gy + Sb[2] * gz))
-                            if kind[a] != KIND_RIGID or kind[b] != KIND_RIGID:
-                                # viscous friction, pairwise (none inside or between rigid bodies)
-                                if img == IMG_WALL:  # no-slip image velocity -v_b
-                                    wx = vxa + vel[0, b]
-                                    wy = vya + vel[1, b]
-                                    wz = vza + vel[2, b]
-                                else:
-                                    wx = vx
-                                    wy = vy
-                                    wz = vz
-                                rhob = rho[b]
-                                fv = viscous_pair(mb, blend_phase(rhoa, etav, etal, rv, rl),
-                                                       blend_phase(rhob, etav, etal, rv, rl), rhoa, rhob,
-                                                       fr * r2, r2, hab, eps, dx, dy, dz, wx, wy, wz, dim)
-                                bf = 1.0
-                                share = 0.5  # each particle of a pair takes half its dissipation
-                                if img == IMG_NONE and (kind[a] == KIND_RIGID or kind[b] == KIND_RIGID):
-                                    # fluid-child: no-slip extrapolation into the body; the fluid
-                                    # particle takes all the heat (a child's e changes by conduction only)
-                                    fi = a if kind[b] == KIND_RIGID else b
-                                    ci = b if fi == a else a
-                                    B = body[ci]
-                                    cx = min_image(pos[0, fi] - bX[0, B], length[0], periodic[0])
-                                    cy = min_image(pos[1, fi] - bX[1, B], length[1], periodic[1])
-                                    cz = min_image(pos[2, fi] - bX[2, B], length[2], periodic[2])
-                                    # the child's depth below its body's surface, R_B - |r0_c|
-                                    depth = bR[B] - math.sqrt(ref[0, ci] ** 2 + ref[1, ci] ** 2 + ref[2, ci] ** 2)
-                                    bf = noslip_factor(math.sqrt(cx * cx + cy * cy + cz * cz) - bR[B],
-                                                            depth, par[P_NOSLIP_BETA])
-                                    share = 1.0
-                                f = (f[0] + bf * fv[0], f[1] + bf * fv[1], f[2] + bf * fv[2],
-                                     f[3] + share * bf * fv[3])
-                            ax += f[0]
-                            ay += f[1]
-                            az += f[2]
-                            # the grad-h part (chi) of S_a is cohesive work: it changes -alpha rho~
-                            # through dH/dt, not the thermal energy
-                            gv = mb * chia * (vx * gx + vy * gy + vz * gz)
-                            if kind[a] != KIND_RIGID:
-                                # a rigid child is not compressed: the work on it goes to its body's
-                                # motion, its thermal energy changes by conduction alone
-                                de += f[3] - gv
-                                dc += gv
-                            if img == IMG_WALL:
-                                pw += vxa * f[0] + vya * f[1] + vza * f[2] + f[3] - gv
-                            elif outside:
-                                pt += vxa * f[0] + vya * f[1] + vza * f[2] + f[3] - gv
-                            if conduction:
-                                rhob = rho[b]
-                                kappa_b = blend_phase(rhob, kv, kl, rv, rl)
-                                Tb = T[b]
-                                if img == IMG_WALL:
-                                    Tb = wall_image_temperature(T_wall, Tb)
-                                q = heat_flux_cleary(kappa_a, kappa_b, mb, rhoa, rhob, Ta, Tb, fr * r2, r2,
-                                                          hab, eps)
-                                de += q
-                                if img == IMG_WALL:
-                                    qw += q
-                                elif outside:
-                                    pt += q
-                        if in_long:
-                            fr = kernel_hyperbolic_dwdr(r, Hab, dim) / r
-                            gx = fr * dx
-                            gy = fr * dy
-                            gz = fr * dz
-                            if korteweg:
-                                Cb = (C[0, b], C[1, b], C[2, b], C[3, b], C[4, b], C[5, b])
-                                if img == IMG_WALL:
-                                    Cb = mirror_tensor(Cb, nax)
-                                f = pair_stress_rate(Ca, Cb, mb, vx, vy, vz, gx, gy, gz)
-                            else:
-                                f = pair_cohesion_rate(alpha, mb, vx, vy, vz, gx, gy, gz)
-                            ax += cf * f[0]
-                            ay += cf * f[1]
-                            az += cf * f[2]
-                            dc += cf * f[3]
-                            if outside:
-                                # rho~ of the box leaves the buffer out: this force is external
-                                pt += cf * (vxa * f[0] + vya * f[1] + vza * f[2])
+        ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
+        for j in range(ncx * ncy * ncz):
+            cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, 1.0, 1.0, 0.0, l1, l2, e0)
+            if cell < 0:
+                continue
+            for b in range(cell_start[cell], cell_start[cell + 1]):
+                if img == IMG_NONE and b == a:
+                    continue
+                dx, dy, dz, r2 = separation(xq, yq, zq, pos, b, length, periodic)
+                if r2 == 0.0:
+                    continue  # coincident particles exert no central force (direction undefined)
+                dx, dy, dz = flip(img, nax, dx, dy, dz)
+                hb = h[b]
+                sup = ha + hb
+                Hab = long_range_pair(ha, hb, mode, lfac, llen)
+                in_short = r2 < sup * sup
+                in_long = r2 < 4.0 * Hab * Hab
+                if not (in_short or in_long):
+                    continue
+                cnt += 1
+                r = math.sqrt(r2)
+                mb = m[b]
+                # relative velocity in the work terms: the rate at which x_a - x_b' changes
+                # (the geometric image velocity R v_b for a wall image, physics.boundary)
+                vbx, vby, vbz = flip(img, nax, vel[0, b], vel[1, b], vel[2, b])
+                vx = vxa - vbx
+                vy = vya - vby
+                vz = vza - vbz
+                outside = kind[b] == KIND_BUFFER and kind[a] != KIND_BUFFER
+                if in_short:
+                    hab = 0.5 * sup
+                    fr = kernel_hyperbolic_dwdr(r, hab, dim) / r
+                    gx = fr * dx
+                    gy = fr * dy
+                    gz = fr * dz
+                    Sb = (S[0, b], S[1, b], S[2, b], S[3, b], S[4, b], S[5, b])
+                    if img == IMG_WALL:
+                        rb = rho[b]
+                        s_iso = -vdw_pressure_repulsive(rb, T[b], beta, kbar) / (rb * rb)
+                        if grad_h:
+                            s_iso -= chi[b]
+                        Sb = image_stress(Sb, s_iso, nax, img)
+                    f = pair_stress_rate(Sa, Sb, mb, vx, vy, vz, gx, gy, gz)
+                    if img == IMG_NONE and kind[b] == KIND_RIGID and kind[a] != KIND_RIGID:
+                        ps += mb * (vx * (Sb[0] * gx + Sb[3] * gy + Sb[4] * gz)
+                                    + vy * (Sb[3] * gx + Sb[1] * gy + Sb[5] * gz)
+                                    + vz * (Sb[4] * gx + Sb[5] * gy + Sb[2] * gz))
+                    if kind[a] != KIND_RIGID or kind[b] != KIND_RIGID:
+                        # viscous friction, pairwise (none inside or between rigid bodies)
+                        if img == IMG_WALL:  # no-slip image velocity -v_b
+                            wx = vxa + vel[0, b]
+                            wy = vya + vel[1, b]
+                            wz = vza + vel[2, b]
+                        else:
+                            wx = vx
+                            wy = vy
+                            wz = vz
+                        rhob = rho[b]
+                        fv = viscous_pair(mb, blend_phase(rhoa, etav, etal, rv, rl),
+                                               blend_phase(rhob, etav, etal, rv, rl), rhoa, rhob,
+                                               fr * r2, r2, hab, eps, dx, dy, dz, wx, wy, wz, dim)
+                        bf = 1.0
+                        share = 0.5  # each particle of a pair takes half its dissipation
+                        if img == IMG_NONE and (kind[a] == KIND_RIGID or kind[b] == KIND_RIGID):
+                            # fluid-child: no-slip extrapolation into the body; the fluid
+                            # particle takes all the heat (a child's e changes by conduction only)
+                            fi = a if kind[b] == KIND_RIGID else b
+                            ci = b if fi == a else a
+                            B = body[ci]
+                            cx = min_image(pos[0, fi] - bX[0, B], length[0], periodic[0])
+                            cy = min_image(pos[1, fi] - bX[1, B], length[1], periodic[1])
+                            cz = min_image(pos[2, fi] - bX[2, B], length[2], periodic[2])
+                            # the child's depth below its body's surface, R_B - |r0_c|
+                            depth = bR[B] - math.sqrt(ref[0, ci] ** 2 + ref[1, ci] ** 2 + ref[2, ci] ** 2)
+                            bf = noslip_factor(math.sqrt(cx * cx + cy * cy + cz * cz) - bR[B],
+                                                    depth, par[P_NOSLIP_BETA])
+                            share = 1.0
+                        f = (f[0] + bf * fv[0], f[1] + bf * fv[1], f[2] + bf * fv[2],
+                             f[3] + share * bf * fv[3])
+                    ax += f[0]
+                    ay += f[1]
+                    az += f[2]
+                    # the grad-h part (chi) of S_a is cohesive work: it changes -alpha rho~
+                    # through dH/dt, not the thermal energy
+                    gv = mb * chia * (vx * gx + vy * gy + vz * gz)
+                    if kind[a] != KIND_RIGID:
+                        # a rigid child is not compressed: the work on it goes to its body's
+                        # motion, its thermal energy changes by conduction alone
+                        de += f[3] - gv
+                        dc += gv
+                    if img == IMG_WALL:
+                        pw += vxa * f[0] + vya * f[1] + vza * f[2] + f[3] - gv
+                    elif outside:
+                        pt += vxa * f[0] + vya * f[1] + vza * f[2] + f[3] - gv
+                    if conduction:
+                        rhob = rho[b]
+                        kappa_b = blend_phase(rhob, kv, kl, rv, rl)
+                        Tb = T[b]
+                        if img == IMG_WALL:
+                            Tb = wall_image_temperature(T_wall, Tb)
+                        q = heat_flux_cleary(kappa_a, kappa_b, mb, rhoa, rhob, Ta, Tb, fr * r2, r2,
+                                                  hab, eps)
+                        de += q
+                        if img == IMG_WALL:
+                            qw += q
+                        elif outside:
+                            pt += q
+                if in_long:
+                    fr = kernel_hyperbolic_dwdr(r, Hab, dim) / r
+                    gx = fr * dx
+                    gy = fr * dy
+                    gz = fr * dz
+                    if korteweg:
+                        Cb = (C[0, b], C[1, b], C[2, b], C[3, b], C[4, b], C[5, b])
+                        if img == IMG_WALL:
+                            Cb = mirror_tensor(Cb, nax)
+                        f = pair_stress_rate(Ca, Cb, mb, vx, vy, vz, gx, gy, gz)
+                    else:
+                        f = pair_cohesion_rate(alpha, mb, vx, vy, vz, gx, gy, gz)
+                    ax += cf * f[0]
+                    ay += cf * f[1]
+                    az += cf * f[2]
+                    dc += cf * f[3]
+                    if outside:
+                        # rho~ of the box leaves the buffer out: this force is external
+                        pt += cf * (vxa * f[0] + vya * f[1] + vza * f[2])
     if par[P_WALL] > 0.5:
         aw = wall_repulsion(pos[nax, a] - par[P_WALL_POS], par[P_WALL_R0], par[P_WALL_D])
         if aw != 0.0:
@@ -549,9 +517,9 @@ def stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg):
 
 
 def visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, k1, k2, c0, l1, l2, e0):
-    """Cell j of a stencil, j = jx + ncx (jy + ncy jz) (x fastest: the order of the nested loops of
-    density_particle), or -1 when it is empty or out of the pair bound (cell_in_reach).  A pass
-    loops ``for j in range(ncx * ncy * ncz)``."""
+    """Cell j of a stencil, j = jx + ncx (jy + ncy jz) (x fastest, then y, then z), or -1 when it
+    is empty or out of the pair bound (cell_in_reach).  Every pass loops
+    ``for j in range(ncx * ncy * ncz)`` over its query point's stencil_lists."""
     jx = j % ncx
     jyz = j // ncx
     jy = jyz % ncy
