@@ -430,27 +430,6 @@ def _go(name: str, a0: int, a1: int, *args) -> None:
         kernel(name)[max(1, (a1 - a0 + THREADS - 1) // THREADS), THREADS](a0, a1, *args)
 
 
-def launch(name: str, a0: int, a1: int, *args) -> None:
-    """Run kernel ``name`` over particles [a0, a1) on host arguments: every numpy array is copied
-    to the device and back into itself afterwards (so in-place updates land on the host arrays).
-    A test and parity helper: a run keeps its state on the device."""
-    dargs = [cuda.to_device(np.ascontiguousarray(a)) if isinstance(a, np.ndarray) else a for a in args]
-    _go(name, a0, a1, *dargs)
-    for a, d in zip(args, dargs):
-        if isinstance(a, np.ndarray):
-            a[...] = d.copy_to_host()
-
-
-def density_on_device(n, pos, h, m, kind, par, dim, lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all, lb):
-    """The density kernel on host arrays: (rho, rho_lr, drho_dh, zeta, pairs) of the first n
-    particles."""
-    check_scratch(ncell, csize, periodic, max(2.0 * hmax_all, lb[0] * hmax_all + lb[1] * hmax_all + lb[2]))
-    out = [np.zeros(n) for _ in range(4)] + [np.zeros(n, np.int64)]
-    launch("density", 0, n, np.ascontiguousarray(pos), h, m, kind, *out[:4], par, out[4], dim, lo, length, periodic,
-           csize, ncell, cell_start, hmax, hmax_all, lb[0], lb[1], lb[2])
-    return tuple(out)
-
-
 # reductions to one host scalar (numba's tree reduction; ``init`` takes part in it)
 _sum = cuda.reduce(lambda a, b: a + b)
 _min = cuda.reduce(lambda a, b: a if a < b else b)
