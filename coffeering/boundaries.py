@@ -77,11 +77,12 @@ def exchange_energies(sim, leaving: np.ndarray, entering: np.ndarray) -> tuple[f
     return out, inn
 
 
-def refill_sites(sim) -> list[tuple[int, np.ndarray]]:
+def refill_sites(sim, st=None) -> list[tuple[int, np.ndarray]]:
     """(donor, position) of each buffer particle to add at the buffer's outer edge: candidate
     points on a lattice of the buffer's spacing s, s/2 inside the edge, with no buffer particle
-    within top.inflow_gap * s, whose nearest buffer particle moves inwards."""
-    st = sim.state
+    within top.inflow_gap * s, whose nearest buffer particle moves inwards.  Reads only kind, m,
+    rho, pos and vel of ``st`` (default: the simulation's state)."""
+    st = sim.state if st is None else st
     dom = sim.domain
     dim = dom.dim
     nax = dom.normal_axis

@@ -239,8 +239,9 @@ class Numerics(Model):
     precision: Literal["float64", "float32"] = F("float64", "floating-point precision of the particle arrays and the "
                                                  "pair passes (float32: the GPU's fast path; the books and the "
                                                  "reductions stay in float64)", "1")
-    gpu_strategy: Literal["gather", "tiles"] = F("gather", "cuda: one thread per particle gathering over its "
-                                                 "neighbours (gather), or cells staged through shared memory "
+    gpu_strategy: Literal["gather", "tiles"] = F("gather", "cuda, the pair passes: one thread per particle "
+                                                 "gathering over its neighbours (gather), or a block per cell "
+                                                 "staging its stencil's particles through shared memory "
                                                  "(tiles)", "1")
     threads: int | None = F(None, "CPU threads; null: all cores (numba's default)", "1", ge=1)
 

@@ -156,6 +156,7 @@ class Simulation:
         self._host_stale = False
         self._points_stale = False
         self._points = None
+        self.refill_checks = 0  # steps whose open top needed only the refill scan's arrays on the host
         built = build_case(case)
         self.domain = built.domain
         self.info = built.info
@@ -367,16 +368,37 @@ class Simulation:
                 raise SimulationError(f"step {self.step + 1}: particle id {int(st.pid[i])} left the domain "
                                       f"({'xyz'[ax]} = {x[i]:.6g} outside [{lo:g}, {hi:g}]) at t = {self.t:.6g}")
 
+    def _open_top(self) -> None:
+        """The open top's exchange (boundaries.open_top_exchange) runs on the host copy, on the
+        steps the backend says it may have work.  When the only work may be the inflow's refill,
+        the few arrays the refill scan reads come to the host first, and the whole state makes
+        the round trip only if it finds a site (on a GPU most steps of an evaporating drop: the
+        buffer moves in every step, and a site opens only now and then)."""
+        from .backends.base import TOP_EXCHANGE, TOP_NONE, TOP_READS, TOP_REFILL
+        from .boundaries import open_top_exchange, refill_sites
+
+        be = self.backend
+        work = be.top_pending(self._state, self.domain, self.case.top.inflow)
+        if work == TOP_NONE:
+            return
+        if work == TOP_REFILL:
+            if self._host_stale:
+                be.download(self._state, TOP_READS)  # the rest of the host copy stays stale
+            self.refill_checks += 1
+            if not refill_sites(self, self._state):
+                return
+        elif work != TOP_EXCHANGE:
+            raise ValueError(f"top_pending: {work!r}")
+        open_top_exchange(self)  # on the host copy (brought up to date by self.state)
+        be.upload(self._state)
+
     def advance(self) -> StepInfo:
         """One kick–drift–kick step (see the module doc)."""
         st = self._state
         be = self.backend
         num = self.case.numerics
-        if self.domain.top and be.top_pending(st, self.domain, self.case.top.inflow):
-            from .boundaries import open_top_exchange
-
-            open_top_exchange(self)  # on the host copy (brought up to date by self.state)
-            be.upload(st)
+        if self.domain.top:
+            self._open_top()
         dt = self.dt
         bodies = self.bodies
         g = self.par[P.P_GX: P.P_GX + 3]

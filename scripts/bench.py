@@ -16,13 +16,13 @@ The GPU (``--backend cuda``): the study's 3D case (configs/superheat_0.1.yaml: a
 the heated wall with an open top), with 2000 of its 8000 point particles and none of its 14 rigid
 bodies (at the coarse sizes the drop cannot hold them all; both cost little beside the fluid), at
 the particle counts of ``--sizes`` (dx from N ~ dx^-3, N as built is reported), every precision of ``--precisions``
-and every strategy written (``gather``; ``tiles`` is not), in one process so each kernel
+and every strategy of ``--strategies`` (gather, tiles), in one process so each kernel
 compiles once per precision.  The single-core CPU reference is measured on the same machine at
 ``--cpu-size`` particles (one thread) and extrapolated per pair interaction to each size (the
 JSON says so: ``cpu_reference``); speed-up = CPU seconds per step / GPU seconds per step.
 
     python scripts/bench.py --backend cuda [--sizes 1e4,3.2e4,1e5,3.2e5] [--precisions float64,float32]
-                            [--steps 5] [--cpu-size 1e4] [--out bench_out/bench_cuda.json]
+                            [--strategies gather,tiles] [--steps 5] [--cpu-size 1e4] [--out bench_out/bench_cuda.json]
 """
 
 from __future__ import annotations
@@ -72,7 +72,8 @@ STUDY_3D = ROOT / "configs" / "superheat_0.1.yaml"
 STUDY_N, STUDY_DX = 130_000, 0.25  # its particle count at its resolution (configs/superheat_0.1.yaml)
 
 
-def one_study(size: float, steps: int, backend: str, precision: str, threads: int | None = None) -> dict:
+def one_study(size: float, steps: int, backend: str, precision: str, threads: int | None = None,
+              strategy: str = "gather") -> dict:
     """The study's 3D case at about ``size`` particles: seconds per step and pairs per second."""
     import time
 
@@ -81,7 +82,7 @@ def one_study(size: float, steps: int, backend: str, precision: str, threads: in
 
     dx = STUDY_DX * (STUDY_N / float(size)) ** (1.0 / 3.0)
     case = load_case(STUDY_3D, ["initial.relax_steps=0", "particles.rigid=[]", "particles.points.count=2000", f"case.dx={dx:.5f}", f"numerics.backend={backend}",
-                                f"numerics.precision={precision}"])
+                                f"numerics.precision={precision}", f"numerics.gpu_strategy={strategy}"])
     t0 = time.perf_counter()
     sim = Simulation(case, threads=threads)
     sim.run(steps=1)  # compiles every kernel and warms up
@@ -92,7 +93,15 @@ def one_study(size: float, steps: int, backend: str, precision: str, threads: in
             "dx": dx, "n_particles": n, "steps": steps, "build_and_first_step_s": build,
             "seconds_per_step": rec["wall_seconds"] / steps, "pair_interactions_per_s": rec["pair_interactions_per_s"],
             "pairs_per_step": rec["pairs_per_step"], "stage_seconds": rec["stage_seconds"],
-            "host_copies": getattr(sim.backend, "host_copies", 0)}
+            "host_copies": getattr(sim.backend, "host_copies", 0), "refill_checks": sim.refill_checks}
+
+
+def _write(out: Path, cpu: dict, strategies: list, rows: list) -> None:
+    rec = {"cpu_reference": {**cpu, "how": "measured on one thread at cpu_size particles; extrapolated per pair "
+                                           "interaction to each size"},
+           "strategies": strategies, "cases": rows}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(rec, indent=2))
 
 
 def bench_cuda(a) -> None:
@@ -107,21 +116,20 @@ def bench_cuda(a) -> None:
     cpu_pairs_per_s = cpu["pair_interactions_per_s"]
     print(f"cpu 1 thread N={cpu['n_particles']}: {cpu['seconds_per_step']:.3f} s/step, {cpu_pairs_per_s:.3g} pairs/s",
           flush=True)
+    strategies = a.strategies.split(",")
     for prec in a.precisions.split(","):
         for size in sizes:
-            r = one_study(size, a.steps, "cuda", prec)
-            cpu_s = r["pairs_per_step"] / cpu_pairs_per_s  # the single core's time per step, per pair
-            r["cpu_seconds_per_step_extrapolated"] = cpu_s
-            r["speedup_vs_one_core"] = cpu_s / r["seconds_per_step"]
-            rows.append(r)
-            print(f"cuda {prec} gather N={r['n_particles']:7d}: {r['seconds_per_step'] * 1e3:.2f} ms/step, "
-                  f"{r['pair_interactions_per_s']:.3g} pairs/s, speed-up {r['speedup_vs_one_core']:.0f}x "
-                  f"(host copies {r['host_copies']})", flush=True)
-    rec = {"cpu_reference": {**cpu, "how": "measured on one thread at cpu_size particles; extrapolated per pair "
-                                           "interaction to each size"},
-           "strategies_written": ["gather"], "strategies_missing": ["tiles"], "cases": rows}
-    a.out.parent.mkdir(parents=True, exist_ok=True)
-    a.out.write_text(json.dumps(rec, indent=2))
+            for strat in strategies:
+                r = one_study(size, a.steps, "cuda", prec, strategy=strat)
+                cpu_s = r["pairs_per_step"] / cpu_pairs_per_s  # the single core's time per step, per pair
+                r["cpu_seconds_per_step_extrapolated"] = cpu_s
+                r["speedup_vs_one_core"] = cpu_s / r["seconds_per_step"]
+                rows.append(r)
+                _write(a.out, cpu, strategies, rows)  # kept so far, should a time limit stop the run
+                print(f"cuda {prec} {strat} N={r['n_particles']:7d}: {r['seconds_per_step'] * 1e3:.2f} ms/step, "
+                      f"{r['pair_interactions_per_s']:.3g} pairs/s, speed-up {r['speedup_vs_one_core']:.0f}x "
+                      f"(host copies {r['host_copies']}, refill checks {r['refill_checks']})", flush=True)
+    _write(a.out, cpu, strategies, rows)
     try:
         import matplotlib
 
@@ -130,10 +138,11 @@ def bench_cuda(a) -> None:
 
         fig, ax = plt.subplots(1, 2, figsize=(10, 4))
         for prec in a.precisions.split(","):
-            rs = [r for r in rows if r["precision"] == prec]
-            ns = [r["n_particles"] for r in rs]
-            ax[0].loglog(ns, [r["speedup_vs_one_core"] for r in rs], "o-", label=f"gather, {prec}")
-            ax[1].loglog(ns, [r["pair_interactions_per_s"] for r in rs], "o-", label=f"gather, {prec}")
+            for strat in strategies:
+                rs = [r for r in rows if r["precision"] == prec and r["strategy"] == strat]
+                ns = [r["n_particles"] for r in rs]
+                ax[0].loglog(ns, [r["speedup_vs_one_core"] for r in rs], "o-", label=f"{strat}, {prec}")
+                ax[1].loglog(ns, [r["pair_interactions_per_s"] for r in rs], "o-", label=f"{strat}, {prec}")
         ax[0].set(xlabel="particles", ylabel="speed-up over one CPU core (per-pair extrapolation)")
         ax[1].set(xlabel="particles", ylabel="pair interactions per second")
         for x in ax:
@@ -151,6 +160,7 @@ def main() -> None:
     ap.add_argument("--backend", default="cpu", choices=("cpu", "cuda"))
     ap.add_argument("--sizes", default="1e4,3.2e4,1e5,3.2e5", help="cuda: particle counts (comma-separated)")
     ap.add_argument("--precisions", default="float64,float32", help="cuda: precisions (comma-separated)")
+    ap.add_argument("--strategies", default="gather,tiles", help="cuda: numerics.gpu_strategy values (comma-separated)")
     ap.add_argument("--steps", type=int, default=5, help="cuda: timed steps per size")
     ap.add_argument("--cpu-size", type=float, default=1e4, help="cuda: particles of the one-core CPU reference")
     ap.add_argument("--one-study", nargs=4, metavar=("SIZE", "STEPS", "BACKEND", "PRECISION"), help=argparse.SUPPRESS)

@@ -5,7 +5,9 @@
 #   2. runs the CUDA parity tests on the real GPU (tests/test_cuda_parity.py, unchanged: the
 #      variable COFFEERING_CUDA_TESTS=gpu makes them run without the simulator) and the PTX check;
 #   3. runs the GPU benchmark (scripts/bench.py --backend cuda): the study's 3D drop from 1e4 to
-#      3.2e5 particles, float64 and float32, with the one-core CPU reference of the same machine.
+#      3.2e5 particles, float32 then float64, both strategies (gather, tiles), with the one-core
+#      CPU reference of the same machine (the JSON is rewritten after each size: a time limit keeps
+#      what was measured).
 # Everything it writes goes to OUT_DIR (default $OUT, else gpu_check_out/): parity.log,
 # bench.log, bench_cuda.json, bench_cuda.png, nvidia-smi.txt.  Exit status: the first failure's.
 #     bash scripts/gpu_check.sh [OUT_DIR]
@@ -32,7 +34,7 @@ status=0
 COFFEERING_CUDA_TESTS=gpu timeout 300 python3 -m pytest -q -p no:cacheprovider tests/test_cuda_parity.py \
   tests/test_cuda_ptx.py 2>&1 | tee "$out/parity.log" || status=1
 echo "gpu_check: parity and PTX done after $(( $(date +%s) - t0 )) s (status $status)"
-timeout 360 python3 scripts/bench.py --backend cuda --sizes 1e4,3.2e4,1e5,3.2e5 --precisions float64,float32 \
-  --steps 5 --cpu-size 1e4 --out "$out/bench_cuda.json" 2>&1 | tee "$out/bench.log" || status=1
+timeout 360 python3 scripts/bench.py --backend cuda --sizes 1e4,3.2e4,1e5,3.2e5 --precisions float32,float64 \
+  --strategies gather,tiles --steps 5 --cpu-size 1e4 --out "$out/bench_cuda.json" 2>&1 | tee "$out/bench.log" || status=1
 echo "gpu_check: finished after $(( $(date +%s) - t0 )) s, status $status"
 exit $status

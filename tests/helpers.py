@@ -68,6 +68,49 @@ def tiny_case_file(path, every=10, ckpt=5):
     return path
 
 
+#: prepended to a script run under the simulator: Numba's simulator runs each block's threads as
+#: Python threads while its main thread polls them in a busy loop, so the poller and the block's
+#: threads contend for the GIL (each block, and each barrier, costs switch intervals: the tiles
+#: kernels' barriers made a 290-particle density pass take minutes).  This block manager starts
+#: the threads, lets them meet at a threading.Barrier in syncthreads and joins them; a thread that
+#: raises breaks the barrier, and its exception is raised as the simulator's would be.  It needs
+#: every thread of a block to reach the same barriers (as CUDA does: a kernel whose threads leave
+#: early before a barrier is wrong on a GPU too).
+SIM_FAST_BLOCKS = r"""
+import threading as _threading
+import numpy as _np
+from numba.cuda.simulator import kernel as _simk
+
+def _run_block(self, grid_point, *args):
+    barrier = _threading.Barrier(int(_np.prod(self._block_dim)))
+    threads = []
+    for block_point in _np.ndindex(*self._block_dim):
+        def target():
+            try:
+                self._f(*args)
+            except BaseException:
+                barrier.abort()
+                raise
+        t = _simk.BlockThread(target, self, grid_point, block_point, self._debug)
+        t._barrier = barrier
+        threads.append(t)
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    errors = [t.exception for t in threads if t.exception]
+    if errors:
+        first = [e for e in errors if not isinstance(e[0], _threading.BrokenBarrierError)] or errors
+        raise first[0][0].with_traceback(first[0][1])
+
+def _syncthreads(self):
+    self._barrier.wait()
+
+_simk.BlockManager.run = _run_block
+_simk.BlockThread.syncthreads = _syncthreads
+"""
+
+
 def run_under_cudasim(script: str, timeout: int = 900, args=()):
     """Run ``script`` (with ``args``) in a subprocess under the Numba CUDA simulator
     (NUMBA_ENABLE_CUDASIM must be set before numba is imported), or on the real GPU when
@@ -86,4 +129,6 @@ def run_under_cudasim(script: str, timeout: int = 900, args=()):
     # scripts/gpu_check.sh runs the same tests on a real GPU: COFFEERING_CUDA_TESTS=gpu
     real = os.environ.get("COFFEERING_CUDA_TESTS") == "gpu"
     env = dict(os.environ) if real else dict(os.environ, NUMBA_ENABLE_CUDASIM="1")
+    if not real:
+        script = SIM_FAST_BLOCKS + script
     return subprocess.run([sys.executable, "-c", script, *args], env=env, capture_output=True, text=True, timeout=timeout)

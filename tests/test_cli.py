@@ -88,7 +88,8 @@ def test_validate_all_quick_writes_the_report(tmp_path):
     """`validate --all --quick` (CI-sized, every case: the README gives its run time): every case
     writes its JSON and figure, report.md has a row per case with its verdict, run time, machine
     and version; the cases that pass on this code do (conservation to its formula-free limits:
-    momentum 1e-10, energy 0.5 %, mass exact), and the exit code says whether all passed."""
+    momentum 1e-10, energy 0.5 %, mass exact; the T = 0.6 film at the binodal), and the exit code
+    says whether all passed."""
     from coffeering import __version__
     from coffeering.validation import REGISTRY
 
@@ -107,6 +108,15 @@ def test_validate_all_quick_writes_the_report(tmp_path):
     assert cons["mass_change"] == 0.0
     for name in ("conservation", "drop_stability", "contact_angle", "droplet_flow", "deposition_pattern"):
         assert results[name]["passed"], name
+    # coexistence: at T = 0.6, the study's temperature, the default (fixed-range) film reaches the
+    # Maxwell binodal within the targets, 2 % for the liquid and 10 % for the vapour; at 0.7 and 0.8
+    # the vapour does not yet (the sparse vapour lacks its own mean-field cohesion: README)
+    # contact_angle: w = 1 is a symmetry plane (90 degrees); above 1 the drop spreads, below it beads up
+    angles = dict(zip(results["contact_angle"]["metrics"]["factors"], results["contact_angle"]["metrics"]["angles"]))
+    assert angles[0.75] > 100.0 and angles[1.5] < 80.0 and abs(angles[1.0] - 90.0) < 5.0
+    (film,) = [p for p in results["coexistence"]["points"] if p["T"] == 0.6 and p["dim"] == 2]
+    assert film["mode"] == "fixed" and film["steps"] == 3000
+    assert abs(film["err_l"]) < 0.02 and abs(film["err_v"]) < 0.10
     assert r.exit_code == (0 if all(d["passed"] for d in results.values()) else 1), r.output
 
 

@@ -8,7 +8,8 @@ the issue's bound), and last a short run of whole steps is compared field by fie
 particles matched by id).  The three cases run in one process, so the CPU path compiles once.  Cases: a 2D drop on the heated wall with an open top, point particles
 and a rigid body (every stage there is); the same drop with Korteweg stress and the adaptive
 long range with its grad-h term (the gradient pass's other branch); a 3D periodic box with a
-fixed sphere (periodic wrap, 3D children)."""
+fixed sphere (periodic wrap, 3D children); and the Korteweg drop again with the pair passes as
+cell tiles through shared memory (numerics.gpu_strategy: tiles), stage by stage."""
 
 from .helpers import run_under_cudasim
 
@@ -22,6 +23,7 @@ from coffeering.validation.particles import flow_case
 
 def check(which, steps):
     global cpu, gpu, worst
+    which, _, strategy = which.partition(":")  # "case:tiles" runs the GPU's pair passes as cell tiles
     if which == "flow3d":
         # 6^3 lattice sites (eps_k 1.3 keeps the reach inside half the box; parity needs no accuracy)
         case = flow_case(3, 0.625, 3.75, 0.0, smoothing=1.3)
@@ -40,6 +42,10 @@ def check(which, steps):
     cpu = Simulation(case, backend_name="cpu")
     gpu = Simulation(case, backend_name="cuda", allow_simulator=True)
     assert gpu.backend.name == "cuda"
+    if strategy:
+        # built by the gather (its relaxation's passes are the ones the stage checks repeat: under
+        # the simulator the tiles' barriers make every pair pass some ten times slower)
+        gpu.backend.strategy = strategy
     worst = {}
 
     def rel(x, y):
@@ -112,7 +118,7 @@ def check(which, steps):
         y, buf = st.pos[dom.normal_axis, :st.n], st.kind[:st.n] == 2
         truth = bool(np.any(~buf & (y >= dom.top_pos)) or np.any(buf & ((y < dom.top_pos) | (y >= dom.top_pos + dom.buffer)
                                                                          | (st.vel[dom.normal_axis, :st.n] < 0.0))))
-        worst["top_pending"] = float(truth != gpu.backend.top_pending(gpu._state, gpu.domain, True))
+        worst["top_pending"] = float(truth != bool(gpu.backend.top_pending(gpu._state, gpu.domain, True)))
     if cpu.points is not None:
         for sim in (cpu, gpu):
             sim.backend.points_sample(sim._state, sim._points)
@@ -138,7 +144,7 @@ def check(which, steps):
                        [gpu.t, gpu.budget.wall_heat, gpu.totals()["total_energy"]]))
     worst[f"{steps} steps"] = run
     for k, v in worst.items():
-        print(f"{which:10s} n={a.n:5d} {k:22s} {v:.3g}")
+        print(f"{which + ':' + (strategy or 'gather'):16s} n={a.n:5d} {k:22s} {v:.3g}")
     print("pairs cpu", cpu.backend.pair_counts, "cuda", gpu.backend.pair_counts)
     print("WORST", max(worst.values()))
 
@@ -150,7 +156,13 @@ sys.exit(0 if all(e <= 1e-12 and same for e, same in results) else 1)
 
 
 def test_cuda_backend_matches_the_cpu_stage_by_stage_and_over_steps():
-    # one process for the three cases: the CPU path compiles once
-    r = run_under_cudasim(SCRIPT, timeout=900, args=["wall", "3", "korteweg", "1", "flow3d", "0"])
-    assert r.returncode == 0, r.stdout + r.stderr[-4000:]
-    assert r.stdout.count("WORST") == 3
+    # two processes, one per strategy (the simulator runs on one core): the gather's three cases in
+    # one, so the CPU path compiles once, and the tiles' case beside it
+    from concurrent.futures import ThreadPoolExecutor
+
+    runs = [["wall", "3", "korteweg", "1", "flow3d", "0"], ["korteweg:tiles", "0"]]
+    with ThreadPoolExecutor(len(runs)) as pool:
+        results = list(pool.map(lambda args: run_under_cudasim(SCRIPT, timeout=900, args=args), runs))
+    for args, r in zip(runs, results):
+        assert r.returncode == 0, r.stdout + r.stderr[-4000:]
+        assert r.stdout.count("WORST") == len(args) // 2, r.stdout

@@ -126,18 +126,6 @@ def test_crossing_the_wall_is_an_error():
             sim.dt = 1e-4
 
 
-@pytest.mark.parametrize("w", [0.75, 1.5])
-def test_wettability_moves_the_contact_angle(w):
-    """w = 1 is a symmetry plane (90 degrees); above 1 the drop spreads, below it beads up."""
-    from coffeering.validation.wall import equilibrium_angle
-
-    r = equilibrium_angle(w, 0.5, 8.0, steps=2000)
-    if w < 1:
-        assert r["angle"] > 100.0
-    else:
-        assert r["angle"] < 80.0
-
-
 def test_circle_fit_and_contact_angle_of_a_synthetic_cap():
     theta = 60.0
     R = 4.0

@@ -20,6 +20,12 @@ def long_bound(mode: int, factor: float, length: float) -> tuple[float, float, f
     return (0.0, 0.0, 2.0 * length)
 
 
+#: Backend.top_pending's answers
+TOP_NONE, TOP_REFILL, TOP_EXCHANGE = 0, 1, 2
+#: the State arrays boundaries.refill_sites reads
+TOP_READS = ("kind", "m", "rho", "pos", "vel")
+
+
 class Backend:
     """The entry points a Simulation calls, identical on every backend: ``sort``, ``density``,
     ``buffer``, ``predict``, ``temperature``, ``rates``, ``kick``, ``drift``, ``step_limits``,
@@ -116,7 +122,10 @@ class Backend:
     def points_upload(self, pts) -> None:
         """The host Points' arrays become the backend's."""
 
-    def top_pending(self, state, domain, inflow: bool) -> bool:
-        """Whether the open top's exchange (boundaries.open_top_exchange, on the host) may have
-        work this step.  The host backend just runs it (it finds nothing to do cheaply)."""
-        return True
+    def top_pending(self, state, domain, inflow: bool) -> int:
+        """What the open top's exchange (boundaries.open_top_exchange, on the host) may have to do
+        this step: TOP_NONE, TOP_REFILL (only buffer particles moving inwards: the refill scan
+        may add particles at the buffer's edge, boundaries.refill_sites, which reads TOP_READS)
+        or TOP_EXCHANGE (a particle crosses the plane or leaves the buffer).  The host backend
+        just runs the exchange (it finds nothing to do cheaply)."""
+        return TOP_EXCHANGE

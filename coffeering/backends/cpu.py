@@ -37,8 +37,13 @@ from ..physics.compile import compile_physics
 from . import passes
 from .base import Backend
 
-# the physics and the pass bodies (backends/passes.py), compiled for the CPU, in one namespace
-phys = compile_physics(njit(cache=False), "cpu", extra=(passes,), inline_jit=njit(cache=False, inline="always"))
+# the physics and the pass bodies (backends/passes.py), compiled for the CPU, in one namespace.
+# Without the NRT (numba's reference counting): the bodies never allocate (their rule), and with
+# it every array handed to an inlined pair function, or taken from a tuple, cost an atomic
+# incref/decref per pair on counters both threads share (the rates pass ran 2.7x slower than
+# with the pair written inline; without the NRT it is faster than that was: the commit's numbers)
+phys = compile_physics(njit(cache=False, _nrt=False), "cpu", extra=(passes,),
+                      inline_jit=njit(cache=False, inline="always", _nrt=False))
 
 # --------------------------------------------------------------------------------------
 # cells

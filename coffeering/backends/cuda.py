@@ -5,7 +5,8 @@ bodies (backends/passes.py) and physics as the CPU, compiled with
 The particle state lives on the device for the whole run (:class:`CUDABackend`): the host
 State is brought up to date only when the Simulation reads it (output, a failed check's
 message, the open top's exchange, which runs on the host on the steps that have one:
-``top_pending`` tells from a device reduction).  Per step the host reads only scalars: the
+``top_pending`` tells from a device reduction, and when only the inflow's refill may have work,
+the refill scan's five arrays come to the host first: Simulation._open_top).  Per step the host reads only scalars: the
 smallest and largest h (the cell grid), the largest h per cell (the reach), pair counts, the
 run's checks and books, and the step limit.
 
@@ -14,9 +15,14 @@ a fill with atomics and then each cell's list put back in particle order (an ins
 per cell), so the order is exactly the CPU's stable counting sort; then every carried array is
 gathered into that order.
 
-Strategies (numerics.gpu_strategy): ``gather``, one thread per particle gathering over its
-neighbours (the CPU's loop, a thread per particle).  ``tiles`` (cells staged through shared
-memory) is not written yet: asking for it is a one-line error.
+Strategies of the pair passes (density, gradients, rates; numerics.gpu_strategy): ``gather``, one
+thread per particle gathering over its neighbours (the CPU's loop, a thread per particle), and
+``tiles``, one block per cell whose threads take the cell's particles and stage the particles of
+the whole cell's stencil through shared memory, a run of adjacent cells at a time
+(passes.tile_stencil, passes.row_run).  Both call the same pair functions (passes.*_pair) on the
+same pairs; only the order of each sum may differ.  Which is faster has not been measured on a
+GPU yet (scripts/bench.py --backend cuda times both): ``gather`` is the default.  The other
+passes (the open top's buffer, point particles, children) are per-item gathers in both.
 """
 
 from __future__ import annotations
@@ -43,6 +49,9 @@ THREADS = int(_os.environ.get("COFFEERING_CUDA_THREADS", 4 if _numba_config.ENAB
 #: per-thread scratch of the neighbour search: cells per axis within a particle's reach
 #: (check_scratch tells the host when a case needs more)
 AXIS_CELLS = 64
+#: threads per block of the tiles strategy, and the particles staged at a time: one warp (a
+#: liquid cell of side 2 h_min holds ~10 particles in 2D, ~30 in 3D; not yet tuned on a GPU)
+TILE = int(_os.environ.get("COFFEERING_CUDA_TILE", 4 if _numba_config.ENABLE_CUDASIM else 32))
 SCAN_CHUNKS = 1024  # threads of the prefix sum over the cells
 
 #: the physics and the pass bodies compiled as CUDA device functions.  Kernels below are plain
@@ -135,6 +144,222 @@ def gradient_kernel(a0, a1, pos, kind, h, m, rho, T, drho_dh, zeta, chi, S, C, g
         dev.gradient_particle(a, (pos, kind, h, m, rho, T, drho_dh, zeta), (chi, S, C, grad_rho, lap_rho, pairs),
                               (lo, length, periodic, csize, ncell, cell_start, hmax), par, dim, hmax_all, l1, l2, e0,
                               korteweg, grad_h, axt, axg)
+
+
+# ---- the pair passes as cell tiles through shared memory (numerics.gpu_strategy: tiles) --------
+# One block per cell: its threads take the cell's particles (TILE at a time) and, for every cell
+# of the whole cell's stencil (passes.tile_stencil), stage that cell's particles in shared memory
+# TILE at a time; each thread then adds the staged particles to its own sums with the same pair
+# function as the gather (passes.*_pair reading slot s of the staged arrays).  Every thread of a
+# block runs the same loops (the stencil is the cell's, not the particle's), so the barriers are
+# met by all; a thread past the cell's end stages and waits but adds nothing.
+
+@cuda.jit(device=True, inline=True)
+def _put1(src, dst, b, s):
+    """Particle b's entry of a per-particle array into slot s of its staged copy."""
+    dst[s] = src[b]
+
+
+@cuda.jit(device=True, inline=True)
+def _put2(src, dst, b, s):
+    """Particle b's column of a (k, n) array into column s of its staged copy."""
+    for r in range(src.shape[0]):
+        dst[r, s] = src[r, b]
+
+
+def density_tiles_kernel(c0, c1, pos, h, m, kind, rho, rho_lr, drho_dh, zeta, par, pairs, dim, lo, length, periodic,
+                         csize, ncell, cell_start, hmax, hmax_all, lb0, lb1, lb2):
+    """The density pass, tiles (passes.density_pair over staged neighbours)."""
+    c = c0 + cuda.blockIdx.x
+    if c >= c1 or cell_start[c] == cell_start[c + 1]:
+        return
+    t = cuda.threadIdx.x
+    axt = cuda.local.array((3, AXIS_CELLS), np.int64)
+    axg = cuda.local.array((3, AXIS_CELLS), np.float64)
+    sp = cuda.shared.array((3, TILE), np.float64)
+    sh = cuda.shared.array(TILE, np.float64)
+    sm = cuda.shared.array(TILE, np.float64)
+    sk = cuda.shared.array(TILE, np.int32)
+    src = (sp, sh, sm, sk)
+    mode = int(par[P.P_LR_MODE])
+    lfac = par[P.P_LR_FACTOR]
+    llen = par[P.P_LR_LENGTH]
+    for base in range(cell_start[c], cell_start[c + 1], TILE):
+        a = base + t
+        live = a < cell_start[c + 1]
+        ai = a if live else base
+        ha = h[ai]
+        q0, q1 = _queries(ai, pos, ha, hmax_all, lb0, lb1, lb2, par)
+        sums = (0.0, 0.0, 0.0, 0.0, 0)
+        cur = (-1, 0, 0, 0, 0, 0)
+        while True:
+            b0, b1, cur = dev.tile_next(cur, c, hmax[c], hmax_all, lb0, lb1, lb2, par, lo, csize, ncell, periodic,
+                                        cell_start, hmax, axt, axg)
+            if b0 < 0:
+                break
+            ok, xq, yq, zq, cf = q1 if cur[0] == 1 else q0
+            for nb in range(b0, b1, TILE):
+                k = min(TILE, b1 - nb)
+                if t < k:
+                    _put2(pos, sp, nb + t, t)
+                    _put1(h, sh, nb + t, t)
+                    _put1(m, sm, nb + t, t)
+                    _put1(kind, sk, nb + t, t)
+                cuda.syncthreads()
+                if live and ok:
+                    for s in range(k):
+                        p = dev.density_pair(ai, nb + s, s, src, xq, yq, zq, ha, cf, length, periodic, mode, lfac,
+                                             llen, dim)
+                        if p[4] or p[5]:
+                            sums = dev.density_add(sums, p)
+                cuda.syncthreads()
+        if live:
+            r, rl, rh, rz, cnt = dev.density_result(sums)
+            rho[a] = r
+            rho_lr[a] = rl
+            drho_dh[a] = rh
+            zeta[a] = rz
+            pairs[a] = cnt
+
+
+@cuda.jit(device=True, inline=True)
+def _queries(a, pos, ha, hmax_all, l1, l2, e0, par):
+    """Particle a's two query points, (ok, x, y, z, cohesive weight) for itself and its wall
+    image (passes.image_query, image_weight), within a's reach."""
+    reach = dev.pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
+    nax = int(par[P.P_NORMAL_AXIS])
+    ok0, x0, y0, z0 = dev.image_query(0, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
+    ok1, x1, y1, z1 = dev.image_query(1, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
+    return (ok0, x0, y0, z0, dev.image_weight(0, par)), (ok1, x1, y1, z1, dev.image_weight(1, par))
+
+
+def gradient_tiles_kernel(c0, c1, pos, kind, h, m, rho, T, drho_dh, zeta, chi, S, C, grad_rho, lap_rho, pairs, par,
+                          dim, lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all, l1, l2, e0, korteweg,
+                          grad_h):
+    """The gradient pass, tiles (passes.gradient_own, gradient_pair over staged neighbours, gradient_finish)."""
+    c = c0 + cuda.blockIdx.x
+    if c >= c1 or cell_start[c] == cell_start[c + 1]:
+        return
+    t = cuda.threadIdx.x
+    fields = (pos, kind, h, m, rho, T, drho_dh, zeta)
+    out = (chi, S, C, grad_rho, lap_rho, pairs)
+    for base in range(cell_start[c], cell_start[c + 1], TILE):
+        if base + t < cell_start[c + 1]:
+            dev.gradient_own(base + t, fields, out, par, dim, grad_h)
+            if not korteweg:
+                pairs[base + t] = 0
+    if not korteweg:
+        return
+    axt = cuda.local.array((3, AXIS_CELLS), np.int64)
+    axg = cuda.local.array((3, AXIS_CELLS), np.float64)
+    sp = cuda.shared.array((3, TILE), np.float64)
+    sh = cuda.shared.array(TILE, np.float64)
+    sm = cuda.shared.array(TILE, np.float64)
+    sr = cuda.shared.array(TILE, np.float64)
+    src = (sp, sh, sm, sr)
+    eps = par[P.P_COND_EPS]
+    mode = int(par[P.P_LR_MODE])
+    lfac = par[P.P_LR_FACTOR]
+    llen = par[P.P_LR_LENGTH]
+    nax = int(par[P.P_NORMAL_AXIS])
+    for base in range(cell_start[c], cell_start[c + 1], TILE):
+        a = base + t
+        live = a < cell_start[c + 1]
+        ai = a if live else base
+        ha = h[ai]
+        rhoa = rho[ai]
+        q0, q1 = _queries(ai, pos, ha, hmax_all, l1, l2, e0, par)
+        sums = (0.0, 0.0, 0.0, 0.0, 0)
+        cur = (-1, 0, 0, 0, 0, 0)
+        while True:
+            b0, b1, cur = dev.tile_next(cur, c, hmax[c], hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic,
+                                        cell_start, hmax, axt, axg)
+            if b0 < 0:
+                break
+            img = cur[0]
+            ok, xq, yq, zq, cf = q1 if img == 1 else q0
+            for nb in range(b0, b1, TILE):
+                k = min(TILE, b1 - nb)
+                if t < k:
+                    _put2(pos, sp, nb + t, t)
+                    _put1(h, sh, nb + t, t)
+                    _put1(m, sm, nb + t, t)
+                    _put1(rho, sr, nb + t, t)
+                cuda.syncthreads()
+                if live and ok:
+                    for s in range(k):
+                        sums = dev.gradient_pair(ai, nb + s, s, src, xq, yq, zq, img, ha, rhoa, nax, length, periodic,
+                                                 mode, lfac, llen, eps, dim, sums)
+                cuda.syncthreads()
+        if live:
+            dev.gradient_finish(a, sums, rhoa, out, par)
+
+
+def rates_tiles_kernel(c0, c1, pos, vel, h, m, kind, rho, T, chi, par, S, C, acc, dedt, dudt, q_wall, p_wall, p_top,
+                       p_solid, pairs, dim, lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg,
+                       l1, l2, e0, conduction, grad_h, body, bX, bR, ref):
+    """The rates pass, tiles (passes.rates_own, rates_pair over staged neighbours, rates_finish)."""
+    c = c0 + cuda.blockIdx.x
+    if c >= c1 or cell_start[c] == cell_start[c + 1]:
+        return
+    t = cuda.threadIdx.x
+    axt = cuda.local.array((3, AXIS_CELLS), np.int64)
+    axg = cuda.local.array((3, AXIS_CELLS), np.float64)
+    sp = cuda.shared.array((3, TILE), np.float64)
+    sv = cuda.shared.array((3, TILE), np.float64)
+    sh = cuda.shared.array(TILE, np.float64)
+    sm = cuda.shared.array(TILE, np.float64)
+    sk = cuda.shared.array(TILE, np.int32)
+    sr = cuda.shared.array(TILE, np.float64)
+    sT = cuda.shared.array(TILE, np.float64)
+    sc = cuda.shared.array(TILE, np.float64)
+    sS = cuda.shared.array((6, TILE), np.float64)
+    sC = cuda.shared.array((6, TILE), np.float64)
+    fields = (pos, vel, h, m, kind, rho, T, chi, S, C)
+    cst = dev.rates_constants(par)
+    for base in range(cell_start[c], cell_start[c + 1], TILE):
+        a = base + t
+        live = a < cell_start[c + 1]
+        ai = a if live else base
+        ad = dev.rates_own(ai, fields, par, korteweg, grad_h)
+        q0, q1 = _queries(ai, pos, ad[3], hmax_all, l1, l2, e0, par)
+        sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0)
+        cur = (-1, 0, 0, 0, 0, 0)
+        while True:
+            b0, b1, cur = dev.tile_next(cur, c, hmax[c], hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic,
+                                        cell_start, hmax, axt, axg)
+            if b0 < 0:
+                break
+            ok, xq, yq, zq, cf = q1 if cur[0] == 1 else q0
+            q = (xq, yq, zq, cur[0], cf)
+            for nb in range(b0, b1, TILE):
+                k = min(TILE, b1 - nb)
+                if t < k:
+                    b = nb + t
+                    _put2(pos, sp, b, t)
+                    _put2(vel, sv, b, t)
+                    _put1(h, sh, b, t)
+                    _put1(m, sm, b, t)
+                    _put1(kind, sk, b, t)
+                    _put1(rho, sr, b, t)
+                    _put1(T, sT, b, t)
+                    _put2(S, sS, b, t)
+                    if grad_h:
+                        _put1(chi, sc, b, t)
+                    if korteweg:
+                        _put2(C, sC, b, t)
+                cuda.syncthreads()
+                if live and ok:
+                    for s in range(k):
+                        geo = dev.rates_range(ai, nb + s, s, sp, sh, q, ad[3], cst, length, periodic)
+                        if geo[0]:
+                            sums = dev.rates_add(sums, dev.rates_pair(ai, nb + s, s, geo, sv, sm, sk, sr, sT, sc, sS,
+                                                                      sC, pos, body, bX, bR, ref, q, ad, cst, length,
+                                                                      periodic, dim, korteweg, conduction, grad_h),
+                                                     geo)
+                cuda.syncthreads()
+        if live:
+            dev.rates_finish(a, sums, (pos, vel, h, m), (acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs), par)
 
 
 def buffer_kernel(a0, a1, pos, vel, h, m, kind, rho, T, e, acc, dedt, par, dim, lo, length, periodic, csize, ncell,
@@ -323,17 +548,18 @@ def books_kernel(a0, a1, kind, m, vel, q_wall, p_wall, p_top, p_solid, gx, gy, g
 
 
 def top_flags_kernel(a0, a1, pos, vel, kind, nax, top, edge, inflow, out):
-    """1 where the open top's exchange has work: a fluid particle at or above the plane, a buffer
-    particle below it or beyond the buffer layer, or (with inflow) a buffer particle moving in."""
+    """2 where the open top's exchange has work: a fluid particle at or above the plane, a buffer
+    particle below it or beyond the buffer layer; else 1 for a buffer particle moving in (with
+    inflow: the refill scan's donors); else 0 (Backend.top_pending)."""
     a = a0 + cuda.grid(1)
     if a < a1:
         y = pos[nax, a]
         buf = kind[a] == P.KIND_BUFFER
         f = 0
-        if (not buf) and y >= top:
+        if buf and inflow and vel[nax, a] < 0.0:
             f = 1
-        if buf and (y < top or y >= edge or (inflow and vel[nax, a] < 0.0)):
-            f = 1
+        if ((not buf) and y >= top) or (buf and (y < top or y >= edge)):
+            f = 2
         out[a] = f
 
 
@@ -404,6 +630,9 @@ SIGNATURES = {
     "fill": f"void(int64, int64, {_I}, int64)",
 }
 
+for _name in ("density", "gradient", "rates"):  # the tiles take the gather's arguments (cells for particles)
+    SIGNATURES[f"{_name}_tiles"] = SIGNATURES[_name]
+
 
 def check_scratch(ncell, csize, periodic, reach: float) -> None:
     """The per-axis cell lists of every particle fit the kernels' scratch (AXIS_CELLS), or a
@@ -452,9 +681,8 @@ class CUDABackend(Backend):
                  strategy: str = "gather"):
         from ..errors import ConfigError
 
-        if strategy != "gather":
-            raise ConfigError(f"numerics.gpu_strategy: '{strategy}' is not written yet (the cell tiles through "
-                              f"shared memory); use gather")
+        if strategy not in ("gather", "tiles"):
+            raise ConfigError(f"numerics.gpu_strategy: '{strategy}' is not one of gather, tiles")
         super().__init__(domain, par, dim, eps_k, precision)
         self.strategy = strategy
         self.threads = 1  # host threads (the run summary's)
@@ -520,6 +748,17 @@ class CUDABackend(Backend):
         for k in POINT_ARRAYS:
             getattr(pts, k)[...] = self.pd[k].copy_to_host()
 
+    def _pairs(self, name: str, n: int, *args) -> None:
+        """Pair pass ``name`` over the n particles: a thread per particle (gather) or a block per
+        cell (tiles)."""
+        if n == 0:
+            return
+        if self.strategy == "tiles":
+            nc = self._grid[4].shape[0] - 1
+            kernel(f"{name}_tiles")[max(1, nc), TILE](0, nc, *args)
+        else:
+            _go(name, 0, n, *args)
+
     def _count(self, stage, n):
         if n:
             self._add_pairs(stage, int(_sum(self.d["pairs"][:n], init=0)))
@@ -581,7 +820,7 @@ class CUDABackend(Backend):
         par = self._par()
         for _ in range(max(1, iterations)):
             hmax_all = self._refresh_hmax(state)
-            _go("density", 0, n, d["pos"], d["h"], d["m"], d["kind"], d["rho"], d["rho_lr"], d["drho_dh"], d["zeta"],
+            self._pairs("density", n, d["pos"], d["h"], d["m"], d["kind"], d["rho"], d["rho_lr"], d["drho_dh"], d["zeta"],
                 par, d["pairs"], self.dim, *self._grid_args(), hmax_all, *self.lb)
             self._count("density", n)
             if self.reach_check:
@@ -611,14 +850,14 @@ class CUDABackend(Backend):
         grid = self._grid_args()
         t0 = time.perf_counter()
         l1, l2, e0 = self.lb if self.korteweg else (0.0, 0.0, 0.0)
-        _go("gradient", 0, n, d["pos"], d["kind"], d["h"], d["m"], d["rho"], d["T"], d["drho_dh"], d["zeta"], d["chi"],
+        self._pairs("gradient", n, d["pos"], d["kind"], d["h"], d["m"], d["rho"], d["T"], d["drho_dh"], d["zeta"], d["chi"],
             d["S"], d["C"], d["grad_rho"], d["lap_rho"], d["pairs"], par, self.dim, *grid, hmax_all, l1, l2, e0,
             self.korteweg, self.grad_h)
         self._count("gradients", n)
         self._tick("gradients", t0)
         t0 = time.perf_counter()
         bX, bR = self._bodies_arrays()
-        _go("rates", 0, n, d["pos"], vel, d["h"], d["m"], d["kind"], d["rho"], d["T"], d["chi"], par, d["S"], d["C"],
+        self._pairs("rates", n, d["pos"], vel, d["h"], d["m"], d["kind"], d["rho"], d["T"], d["chi"], par, d["S"], d["C"],
             d["acc"], d["dedt"], d["dudt"], d["q_wall"], d["p_wall"], d["p_top"], d["p_solid"], d["pairs"], self.dim,
             *grid, hmax_all, self.korteweg, *self.lb, self.conduction, self.grad_h, d["body"], bX, bR, d["ref"])
         self._count("rates", n)
@@ -755,9 +994,9 @@ class CUDABackend(Backend):
     def damp(self, state, factor: float) -> None:
         _go("damp", 0, state.n, self.d["vel"], factor)
 
-    def top_pending(self, state, domain, inflow: bool) -> bool:
+    def top_pending(self, state, domain, inflow: bool) -> int:
         n = state.n
         d = self.d
         _go("top_flags", 0, n, d["pos"], d["vel"], d["kind"], self.dim - 1, float(domain.top_pos),
             float(domain.top_pos + domain.buffer), bool(inflow), self._flags)
-        return n > 0 and int(_max(self._flags[:n], init=0)) > 0
+        return int(_max(self._flags[:n], init=0)) if n > 0 else 0

@@ -42,7 +42,7 @@ from ..physics.params import (IMG_NONE, IMG_WALL, KIND_BUFFER, KIND_FLUID, KIND_
 from ..physics.transport import blend_phase
 
 #: small helpers of the innermost loops, inlined in numba IR on the CPU (physics.compile)
-INLINE = ("axis_gap", "pair_bound", "cell_in_reach", "min_image", "image_query", "separation", "flip",
+INLINE = ("density_add", "rates_range", "rates_add", "row_run", "density_pair", "density_result", "image_weight", "tile_stencil", "gradient_own", "gradient_pair", "gradient_finish", "rates_pair", "rates_constants", "rates_own", "axis_gap", "pair_bound", "cell_in_reach", "min_image", "image_query", "separation", "flip",
           "stencil_lists", "visit_cell", "cell_of", "child_offset", "freeze_buffer_particle", "kick_particle", "predict_particle", "drift_particle", "state_update_particle")
 
 
@@ -179,45 +179,83 @@ def density_particle(a, pos, h, m, kind, par, dim, lo, length, periodic, csize, 
     lfac = par[P_LR_FACTOR]
     llen = par[P_LR_LENGTH]
     nax = int(par[P_NORMAL_AXIS])
-    wfac = par[P_WALL_W]
     ha = h[a]
     reach = pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, lb0, lb1, lb2)
-    s = 0.0
-    sl = 0.0
-    sh = 0.0
-    sz = 0.0
-    cnt = 0
+    src = (pos, h, m, kind)
+    sums = (0.0, 0.0, 0.0, 0.0, 0)
     for img in range(2):
         ok, xq, yq, zq = image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
         if not ok:
             continue
-        cf = wfac if img == IMG_WALL else 1.0
+        cf = image_weight(img, par)
         ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
         for j in range(ncx * ncy * ncz):
             cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, 1.0, 1.0, 0.0, lb0, lb1, lb2)
             if cell < 0:
                 continue
             for b in range(cell_start[cell], cell_start[cell + 1]):
-                dx = min_image(xq - pos[0, b], length[0], periodic[0])
-                dy = min_image(yq - pos[1, b], length[1], periodic[1])
-                dz = min_image(zq - pos[2, b], length[2], periodic[2])
-                r2 = dx * dx + dy * dy + dz * dz
-                hb = h[b]
-                sup = ha + hb
-                Hab = long_range_pair(ha, hb, mode, lfac, llen)
-                in_short = r2 < sup * sup
-                in_long = r2 < 4.0 * Hab * Hab
-                if in_short or in_long:
-                    r = math.sqrt(r2)
-                    cnt += 1
-                    if in_short:
-                        s += m[b] * kernel_hyperbolic_w(r, 0.5 * sup, dim)
-                        sh += 0.5 * m[b] * kernel_hyperbolic_dwdh(r, 0.5 * sup, dim)
-                    if in_long:
-                        if kind[b] != KIND_BUFFER or b == a:
-                            sl += cf * m[b] * kernel_hyperbolic_w(r, Hab, dim)
-                        sz += cf * m[b] * kernel_hyperbolic_dwdh(r, Hab, dim)
-    return s, sl, sh, sz, cnt - 1  # the self term is not a pair
+                t = density_pair(a, b, b, src, xq, yq, zq, ha, cf, length, periodic, mode, lfac, llen, dim)
+                if t[4] or t[5]:
+                    sums = density_add(sums, t)
+    return density_result(sums)
+
+
+def density_add(sums, t):
+    """A pair's terms (density_pair) added to the density sums (rho, rho~, d rho/dh, zeta, pairs),
+    each range's only when the pair is in it (most pairs are in the long range only: adding their
+    zeros cost 10 % of the 3D density pass)."""
+    s, sl, sh, sz, cnt = sums
+    if t[4]:
+        s += t[0]
+        sh += t[2]
+    if t[5]:
+        sl += t[1]
+        sz += t[3]
+    return s, sl, sh, sz, cnt + 1
+
+
+def density_result(sums):
+    """density_particle's sums -> (rho, rho~, d rho/dh, zeta, pairs): the self term is not a pair."""
+    s, sl, sh, sz, cnt = sums
+    return s, sl, sh, sz, cnt - 1
+
+
+def image_weight(img, par):
+    """The share of a wall image's cohesion (the wall-attraction factor w; 1 for a real pair)."""
+    return par[P_WALL_W] if img == IMG_WALL else 1.0
+
+
+def density_pair(a, b, bs, src, xq, yq, zq, ha, cf, length, periodic, mode, lfac, llen, dim):
+    """Neighbour b of a: its terms of the density sums of density_particle, (rho, rho~, d rho/dh,
+    zeta, in the short range, in the long range); (xq, yq, zq): a or its wall image, cf the image's cohesive
+    weight.  b's data are read at slot bs of src = (pos, h, m, kind): the particle arrays
+    themselves (bs = b), or a tile of them staged in the GPU's shared memory
+    (numerics.gpu_strategy: tiles)."""
+    pos, h, m, kind = src
+    dx = min_image(xq - pos[0, bs], length[0], periodic[0])
+    dy = min_image(yq - pos[1, bs], length[1], periodic[1])
+    dz = min_image(zq - pos[2, bs], length[2], periodic[2])
+    r2 = dx * dx + dy * dy + dz * dz
+    hb = h[bs]
+    sup = ha + hb
+    Hab = long_range_pair(ha, hb, mode, lfac, llen)
+    in_short = r2 < sup * sup
+    in_long = r2 < 4.0 * Hab * Hab
+    s = 0.0
+    sl = 0.0
+    sh = 0.0
+    sz = 0.0
+    if in_short or in_long:
+        r = math.sqrt(r2)
+        mb = m[bs]
+        if in_short:
+            s = mb * kernel_hyperbolic_w(r, 0.5 * sup, dim)
+            sh = 0.5 * mb * kernel_hyperbolic_dwdh(r, 0.5 * sup, dim)
+        if in_long:
+            if kind[bs] != KIND_BUFFER or b == a:
+                sl = cf * mb * kernel_hyperbolic_w(r, Hab, dim)
+            sz = cf * mb * kernel_hyperbolic_dwdh(r, Hab, dim)
+    return s, sl, sh, sz, in_short, in_long
 
 
 def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, l1, l2, e0, korteweg, conduction, grad_h, axt,
@@ -235,180 +273,234 @@ def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, l1, l2, e0,
     # the arrays come as tuples: CPython passes a call of more than 30 arguments as *args, which
     # numba's CUDA inliner cannot take
     pos, vel, h, m, kind, rho, T, chi, S, C = fields
-    acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs = out
-    lo, length, periodic, csize, ncell, cell_start, hmax = grid
     body, bX, bR, ref = bodies
-    alpha = par[P_ALPHA]
-    beta = par[P_BETA]
-    kbar = par[P_KBAR]
-    eps = par[P_COND_EPS]
-    mode = int(par[P_LR_MODE])
-    lfac = par[P_LR_FACTOR]
-    llen = par[P_LR_LENGTH]
-    kv = par[P_KAPPA_V]
-    kl = par[P_KAPPA_L]
-    rv = par[P_RHO_V_REF]
-    rl = par[P_RHO_L_REF]
-    etav = par[P_ETA_V]
-    etal = par[P_ETA_L]
-    gxb = par[P_GX]
-    gyb = par[P_GY]
-    gzb = par[P_GZ]
-    nax = int(par[P_NORMAL_AXIS])
-    wfac = par[P_WALL_W]
-    T_wall = par[P_WALL_T]
-    vxa = vel[0, a]
-    vya = vel[1, a]
-    vza = vel[2, a]
-    ha = h[a]
-    rhoa = rho[a]
-    Ta = T[a]
-    kappa_a = blend_phase(rhoa, kv, kl, rv, rl)
-    Sa = (S[0, a], S[1, a], S[2, a], S[3, a], S[4, a], S[5, a])
-    chia = chi[a] if grad_h else 0.0
-    Ca = (C[0, a], C[1, a], C[2, a], C[3, a], C[4, a], C[5, a]) if korteweg else (0.0,) * 6
-    reach = pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
-    ax = 0.0
-    ay = 0.0
-    az = 0.0
-    de = 0.0  # thermal: short-range work and conduction
-    dc = 0.0  # cohesive work (goes into -alpha rho~)
-    qw = 0.0
-    pw = 0.0
-    pt = 0.0
-    ps = 0.0
-    cnt = 0
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
+    cst = rates_constants(par)
+    ad = rates_own(a, fields, par, korteweg, grad_h)
+    nax = cst[13]
+    reach = pair_bound(ad[3], hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
+    sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0)
     for img in range(2):
         ok, xq, yq, zq = image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
         if not ok:
             continue
-        cf = wfac if img == IMG_WALL else 1.0
+        q = (xq, yq, zq, img, image_weight(img, par))
         ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
         for j in range(ncx * ncy * ncz):
-            cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, 1.0, 1.0, 0.0, l1, l2, e0)
+            cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ad[3], 1.0, 1.0, 0.0, l1, l2, e0)
             if cell < 0:
                 continue
             for b in range(cell_start[cell], cell_start[cell + 1]):
-                if img == IMG_NONE and b == a:
-                    continue
-                dx, dy, dz, r2 = separation(xq, yq, zq, pos, b, length, periodic)
-                if r2 == 0.0:
-                    continue  # coincident particles exert no central force (direction undefined)
-                dx, dy, dz = flip(img, nax, dx, dy, dz)
-                hb = h[b]
-                sup = ha + hb
-                Hab = long_range_pair(ha, hb, mode, lfac, llen)
-                in_short = r2 < sup * sup
-                in_long = r2 < 4.0 * Hab * Hab
-                if not (in_short or in_long):
-                    continue
-                cnt += 1
-                r = math.sqrt(r2)
-                mb = m[b]
-                # relative velocity in the work terms: the rate at which x_a - x_b' changes
-                # (the geometric image velocity R v_b for a wall image, physics.boundary)
-                vbx, vby, vbz = flip(img, nax, vel[0, b], vel[1, b], vel[2, b])
-                vx = vxa - vbx
-                vy = vya - vby
-                vz = vza - vbz
-                outside = kind[b] == KIND_BUFFER and kind[a] != KIND_BUFFER
-                if in_short:
-                    hab = 0.5 * sup
-                    fr = kernel_hyperbolic_dwdr(r, hab, dim) / r
-                    gx = fr * dx
-                    gy = fr * dy
-                    gz = fr * dz
-                    Sb = (S[0, b], S[1, b], S[2, b], S[3, b], S[4, b], S[5, b])
-                    if img == IMG_WALL:
-                        rb = rho[b]
-                        s_iso = -vdw_pressure_repulsive(rb, T[b], beta, kbar) / (rb * rb)
-                        if grad_h:
-                            s_iso -= chi[b]
-                        Sb = image_stress(Sb, s_iso, nax, img)
-                    f = pair_stress_rate(Sa, Sb, mb, vx, vy, vz, gx, gy, gz)
-                    if img == IMG_NONE and kind[b] == KIND_RIGID and kind[a] != KIND_RIGID:
-                        ps += mb * (vx * (Sb[0] * gx + Sb[3] * gy + Sb[4] * gz)
-                                    + vy * (Sb[3] * gx + Sb[1] * gy + Sb[5] * gz)
-                                    + vz * (Sb[4] * gx + Sb[5] * gy + Sb[2] * gz))
-                    if kind[a] != KIND_RIGID or kind[b] != KIND_RIGID:
-                        # viscous friction, pairwise (none inside or between rigid bodies)
-                        if img == IMG_WALL:  # no-slip image velocity -v_b
-                            wx = vxa + vel[0, b]
-                            wy = vya + vel[1, b]
-                            wz = vza + vel[2, b]
-                        else:
-                            wx = vx
-                            wy = vy
-                            wz = vz
-                        rhob = rho[b]
-                        fv = viscous_pair(mb, blend_phase(rhoa, etav, etal, rv, rl),
-                                               blend_phase(rhob, etav, etal, rv, rl), rhoa, rhob,
-                                               fr * r2, r2, hab, eps, dx, dy, dz, wx, wy, wz, dim)
-                        bf = 1.0
-                        share = 0.5  # each particle of a pair takes half its dissipation
-                        if img == IMG_NONE and (kind[a] == KIND_RIGID or kind[b] == KIND_RIGID):
-                            # fluid-child: no-slip extrapolation into the body; the fluid
-                            # particle takes all the heat (a child's e changes by conduction only)
-                            fi = a if kind[b] == KIND_RIGID else b
-                            ci = b if fi == a else a
-                            B = body[ci]
-                            cx = min_image(pos[0, fi] - bX[0, B], length[0], periodic[0])
-                            cy = min_image(pos[1, fi] - bX[1, B], length[1], periodic[1])
-                            cz = min_image(pos[2, fi] - bX[2, B], length[2], periodic[2])
-                            # the child's depth below its body's surface, R_B - |r0_c|
-                            depth = bR[B] - math.sqrt(ref[0, ci] ** 2 + ref[1, ci] ** 2 + ref[2, ci] ** 2)
-                            bf = noslip_factor(math.sqrt(cx * cx + cy * cy + cz * cz) - bR[B],
-                                                    depth, par[P_NOSLIP_BETA])
-                            share = 1.0
-                        f = (f[0] + bf * fv[0], f[1] + bf * fv[1], f[2] + bf * fv[2],
-                             f[3] + share * bf * fv[3])
-                    ax += f[0]
-                    ay += f[1]
-                    az += f[2]
-                    # the grad-h part (chi) of S_a is cohesive work: it changes -alpha rho~
-                    # through dH/dt, not the thermal energy
-                    gv = mb * chia * (vx * gx + vy * gy + vz * gz)
-                    if kind[a] != KIND_RIGID:
-                        # a rigid child is not compressed: the work on it goes to its body's
-                        # motion, its thermal energy changes by conduction alone
-                        de += f[3] - gv
-                        dc += gv
-                    if img == IMG_WALL:
-                        pw += vxa * f[0] + vya * f[1] + vza * f[2] + f[3] - gv
-                    elif outside:
-                        pt += vxa * f[0] + vya * f[1] + vza * f[2] + f[3] - gv
-                    if conduction:
-                        rhob = rho[b]
-                        kappa_b = blend_phase(rhob, kv, kl, rv, rl)
-                        Tb = T[b]
-                        if img == IMG_WALL:
-                            Tb = wall_image_temperature(T_wall, Tb)
-                        q = heat_flux_cleary(kappa_a, kappa_b, mb, rhoa, rhob, Ta, Tb, fr * r2, r2,
-                                                  hab, eps)
-                        de += q
-                        if img == IMG_WALL:
-                            qw += q
-                        elif outside:
-                            pt += q
-                if in_long:
-                    fr = kernel_hyperbolic_dwdr(r, Hab, dim) / r
-                    gx = fr * dx
-                    gy = fr * dy
-                    gz = fr * dz
-                    if korteweg:
-                        Cb = (C[0, b], C[1, b], C[2, b], C[3, b], C[4, b], C[5, b])
-                        if img == IMG_WALL:
-                            Cb = mirror_tensor(Cb, nax)
-                        f = pair_stress_rate(Ca, Cb, mb, vx, vy, vz, gx, gy, gz)
-                    else:
-                        f = pair_cohesion_rate(alpha, mb, vx, vy, vz, gx, gy, gz)
-                    ax += cf * f[0]
-                    ay += cf * f[1]
-                    az += cf * f[2]
-                    dc += cf * f[3]
-                    if outside:
-                        # rho~ of the box leaves the buffer out: this force is external
-                        pt += cf * (vxa * f[0] + vya * f[1] + vza * f[2])
+                geo = rates_range(a, b, b, pos, h, q, ad[3], cst, length, periodic)
+                if geo[0]:
+                    sums = rates_add(sums, rates_pair(a, b, b, geo, vel, m, kind, rho, T, chi, S, C, pos, body, bX, bR,
+                                                      ref, q, ad, cst, length, periodic, dim, korteweg, conduction,
+                                                      grad_h), geo)
+    rates_finish(a, sums, fields, out, par)
+
+
+def rates_constants(par):
+    """The parameters the rates pairs read, once per particle."""
+    return (par[P_ALPHA], par[P_BETA], par[P_KBAR], par[P_COND_EPS], int(par[P_LR_MODE]), par[P_LR_FACTOR],
+            par[P_LR_LENGTH], par[P_KAPPA_V], par[P_KAPPA_L], par[P_RHO_V_REF], par[P_RHO_L_REF], par[P_ETA_V],
+            par[P_ETA_L], int(par[P_NORMAL_AXIS]), par[P_WALL_T], par[P_NOSLIP_BETA])
+
+
+def rates_own(a, fields, par, korteweg, grad_h):
+    """Particle a's own data in its rates pairs: (v, h, rho, T, kappa, S, chi, C, kind)."""
+    pos, vel, h, m, kind, rho, T, chi, S, C = fields
+    kappa_a = blend_phase(rho[a], par[P_KAPPA_V], par[P_KAPPA_L], par[P_RHO_V_REF], par[P_RHO_L_REF])
+    return (vel[0, a], vel[1, a], vel[2, a], h[a], rho[a], T[a], kappa_a,
+            (S[0, a], S[1, a], S[2, a], S[3, a], S[4, a], S[5, a]), chi[a] if grad_h else 0.0,
+            (C[0, a], C[1, a], C[2, a], C[3, a], C[4, a], C[5, a]) if korteweg else (0.0,) * 6, kind[a])
+
+
+def rates_range(a, b, bs, pos, h, q, ha, cst, length, periodic):
+    """Whether neighbour b takes part in a's rates (rates_particle) and the pair's geometry:
+    (ok, dx, dy, dz, r2, h_a + h_b, H_ab, in the short range, in the long range), the separation
+    from a's query point (q: rates_pair) with the wall image's normal reversed.  b's data at slot
+    bs of pos and h (the particle arrays, bs = b, or a tile staged in the GPU's shared memory)."""
+    xq, yq, zq, img, cf = q
+    mode, lfac, llen, nax = cst[4], cst[5], cst[6], cst[13]
+    if img == IMG_NONE and b == a:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, False
+    dx, dy, dz, r2 = separation(xq, yq, zq, pos, bs, length, periodic)
+    if r2 == 0.0:  # coincident particles exert no central force (direction undefined)
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, False
+    dx, dy, dz = flip(img, nax, dx, dy, dz)
+    hb = h[bs]
+    sup = ha + hb
+    Hab = long_range_pair(ha, hb, mode, lfac, llen)
+    in_short = r2 < sup * sup
+    in_long = r2 < 4.0 * Hab * Hab
+    return in_short or in_long, dx, dy, dz, r2, sup, Hab, in_short, in_long
+
+
+def rates_pair(a, b, bs, geo, vel, m, kind, rho, T, chi, S, C, gpos, body, bX, bR, ref, q, ad, cst, length, periodic,
+               dim, korteweg, conduction, grad_h):
+    """Neighbour b of a in range (geo: rates_range): its terms of the rates sums of
+    rates_particle, one entry per addition (RATES_TERMS; rates_add adds them in the order they
+    arise, so a sum is the same to the last bit as if the terms were added where they are made).
+    q = (xq, yq, zq, img, cf): a or its wall image and the image's cohesive weight; ad:
+    rates_own(a); cst: rates_constants.  b's data are read at slot bs of vel ... C (the particle
+    arrays, bs = b, or a tile staged in the GPU's shared memory); the rare reads of a fluid-child
+    pair go to the particle positions gpos at a and b and to the bodies (body, bX, bR, ref).
+    Written with one exit and the arrays one by one, not in tuples: on the CPU, an array taken
+    from a tuple, or one held across many exits of an inlined function, is counted in and out of
+    use at every pair (rates pass 4x, then 2.7x slower)."""
+    axs = ays = azs = dew = dcs = pw = ptw = ps = deq = qw = ptq = axl = ayl = azl = dcl = ptl = 0.0
+    xq, yq, zq, img, cf = q
+    vxa, vya, vza, ha, rhoa, Ta, kappa_a, Sa, chia, Ca, kinda = ad
+    alpha, beta, kbar, eps, mode, lfac, llen, kv, kl, rv, rl, etav, etal, nax, T_wall, nbeta = cst
+    ok, dx, dy, dz, r2, sup, Hab, in_short, in_long = geo
+    r = math.sqrt(r2)
+    mb = m[bs]
+    kindb = kind[bs]
+    # relative velocity in the work terms: the rate at which x_a - x_b' changes
+    # (the geometric image velocity R v_b for a wall image, physics.boundary)
+    vbx, vby, vbz = flip(img, nax, vel[0, bs], vel[1, bs], vel[2, bs])
+    vx = vxa - vbx
+    vy = vya - vby
+    vz = vza - vbz
+    outside = kindb == KIND_BUFFER and kinda != KIND_BUFFER
+    if in_short:
+        hab = 0.5 * sup
+        fr = kernel_hyperbolic_dwdr(r, hab, dim) / r
+        gx = fr * dx
+        gy = fr * dy
+        gz = fr * dz
+        Sb = (S[0, bs], S[1, bs], S[2, bs], S[3, bs], S[4, bs], S[5, bs])
+        if img == IMG_WALL:
+            rb = rho[bs]
+            s_iso = -vdw_pressure_repulsive(rb, T[bs], beta, kbar) / (rb * rb)
+            if grad_h:
+                s_iso -= chi[bs]
+            Sb = image_stress(Sb, s_iso, nax, img)
+        f = pair_stress_rate(Sa, Sb, mb, vx, vy, vz, gx, gy, gz)
+        if img == IMG_NONE and kindb == KIND_RIGID and kinda != KIND_RIGID:
+            ps = mb * (vx * (Sb[0] * gx + Sb[3] * gy + Sb[4] * gz)
+                        + vy * (Sb[3] * gx + Sb[1] * gy + Sb[5] * gz)
+                        + vz * (Sb[4] * gx + Sb[5] * gy + Sb[2] * gz))
+        if kinda != KIND_RIGID or kindb != KIND_RIGID:
+            # viscous friction, pairwise (none inside or between rigid bodies)
+            if img == IMG_WALL:  # no-slip image velocity -v_b
+                wx = vxa + vel[0, bs]
+                wy = vya + vel[1, bs]
+                wz = vza + vel[2, bs]
+            else:
+                wx = vx
+                wy = vy
+                wz = vz
+            rhob = rho[bs]
+            fv = viscous_pair(mb, blend_phase(rhoa, etav, etal, rv, rl), blend_phase(rhob, etav, etal, rv, rl), rhoa,
+                              rhob, fr * r2, r2, hab, eps, dx, dy, dz, wx, wy, wz, dim)
+            bf = 1.0
+            share = 0.5  # each particle of a pair takes half its dissipation
+            if img == IMG_NONE and (kinda == KIND_RIGID or kindb == KIND_RIGID):
+                # fluid-child: no-slip extrapolation into the body; the fluid
+                # particle takes all the heat (a child's e changes by conduction only)
+                fi = a if kindb == KIND_RIGID else b
+                ci = b if fi == a else a
+                B = body[ci]
+                cx = min_image(gpos[0, fi] - bX[0, B], length[0], periodic[0])
+                cy = min_image(gpos[1, fi] - bX[1, B], length[1], periodic[1])
+                cz = min_image(gpos[2, fi] - bX[2, B], length[2], periodic[2])
+                # the child's depth below its body's surface, R_B - |r0_c|
+                depth = bR[B] - math.sqrt(ref[0, ci] ** 2 + ref[1, ci] ** 2 + ref[2, ci] ** 2)
+                bf = noslip_factor(math.sqrt(cx * cx + cy * cy + cz * cz) - bR[B], depth, nbeta)
+                share = 1.0
+            f = (f[0] + bf * fv[0], f[1] + bf * fv[1], f[2] + bf * fv[2], f[3] + share * bf * fv[3])
+        axs = f[0]
+        ays = f[1]
+        azs = f[2]
+        # the grad-h part (chi) of S_a is cohesive work: it changes -alpha rho~
+        # through dH/dt, not the thermal energy
+        gv = mb * chia * (vx * gx + vy * gy + vz * gz)
+        if kinda != KIND_RIGID:
+            # a rigid child is not compressed: the work on it goes to its body's
+            # motion, its thermal energy changes by conduction alone
+            dew = f[3] - gv
+            dcs = gv
+        if img == IMG_WALL:
+            pw = vxa * f[0] + vya * f[1] + vza * f[2] + f[3] - gv
+        elif outside:
+            ptw = vxa * f[0] + vya * f[1] + vza * f[2] + f[3] - gv
+        if conduction:
+            rhob = rho[bs]
+            kappa_b = blend_phase(rhob, kv, kl, rv, rl)
+            Tb = T[bs]
+            if img == IMG_WALL:
+                Tb = wall_image_temperature(T_wall, Tb)
+            qh = heat_flux_cleary(kappa_a, kappa_b, mb, rhoa, rhob, Ta, Tb, fr * r2, r2, hab, eps)
+            deq = qh
+            if img == IMG_WALL:
+                qw = qh
+            elif outside:
+                ptq = qh
+    if in_long:
+        fr = kernel_hyperbolic_dwdr(r, Hab, dim) / r
+        gx = fr * dx
+        gy = fr * dy
+        gz = fr * dz
+        if korteweg:
+            Cb = (C[0, bs], C[1, bs], C[2, bs], C[3, bs], C[4, bs], C[5, bs])
+            if img == IMG_WALL:
+                Cb = mirror_tensor(Cb, nax)
+            f = pair_stress_rate(Ca, Cb, mb, vx, vy, vz, gx, gy, gz)
+        else:
+            f = pair_cohesion_rate(alpha, mb, vx, vy, vz, gx, gy, gz)
+        axl = cf * f[0]
+        ayl = cf * f[1]
+        azl = cf * f[2]
+        dcl = cf * f[3]
+        if outside:
+            # rho~ of the box leaves the buffer out: this force is external
+            ptl = cf * (vxa * f[0] + vya * f[1] + vza * f[2])
+    return axs, ays, azs, dew, dcs, pw, ptw, ps, deq, qw, ptq, axl, ayl, azl, dcl, ptl
+
+
+#: rates_pair's entries: the short-range force, work (thermal, cohesive grad-h, wall, top) and the
+#: children's pressure work; the conduction (thermal, wall, top); the long-range force, work and
+#: top work
+RATES_TERMS = ("ax_s", "ay_s", "az_s", "de_work", "dc_gradh", "p_wall", "p_top_work", "p_solid", "de_heat", "q_wall",
+               "p_top_heat", "ax_l", "ay_l", "az_l", "dc_long", "p_top_long")
+
+
+def rates_add(sums, t, geo):
+    """A pair's terms (rates_pair) added to the sums (ax, ay, az, de, dc, qw, pw, pt, ps, cnt):
+    the short range's when the pair is in it (geo[7]), then the long range's (geo[8])."""
+    ax, ay, az, de, dc, qw, pw, pt, ps, cnt = sums
+    if geo[7]:
+        ax += t[0]
+        ay += t[1]
+        az += t[2]
+        de += t[3]
+        dc += t[4]
+        pw += t[5]
+        pt += t[6]
+        ps += t[7]
+        de += t[8]
+        qw += t[9]
+        pt += t[10]
+    if geo[8]:
+        ax += t[11]
+        ay += t[12]
+        az += t[13]
+        dc += t[14]
+        pt += t[15]
+    return ax, ay, az, de, dc, qw, pw, pt, ps, cnt + 1
+
+
+def rates_finish(a, sums, fields, out, par):
+    """The wall's repulsion and the body force added to a's rates sums, and the rates written."""
+    pos, vel = fields[0], fields[1]
+    m = fields[3]
+    acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs = out
+    ax, ay, az, de, dc, qw, pw, pt, ps, cnt = sums
+    nax = int(par[P_NORMAL_AXIS])
+    vxa = vel[0, a]
+    vya = vel[1, a]
+    vza = vel[2, a]
     if par[P_WALL] > 0.5:
         aw = wall_repulsion(pos[nax, a] - par[P_WALL_POS], par[P_WALL_R0], par[P_WALL_D])
         if aw != 0.0:
@@ -421,9 +513,9 @@ def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, l1, l2, e0,
             else:
                 az += aw
                 pw += vza * aw
-    acc[0, a] = ax + gxb
-    acc[1, a] = ay + gyb
-    acc[2, a] = az + gzb
+    acc[0, a] = ax + par[P_GX]
+    acc[1, a] = ay + par[P_GY]
+    acc[2, a] = az + par[P_GZ]
     dedt[a] = de
     dudt[a] = de + dc
     ma = m[a]
@@ -533,6 +625,87 @@ def visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, k1, k2, c0, l
     return -1
 
 
+def tile_stencil(img, c, hc, hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic, axt, axg):
+    """The stencil of a whole cell (the GPU's tiles strategy: a block of threads takes cell c's
+    particles and stages each neighbour cell once for all of them): the cells within the reach of
+    any point of cell c's box, or of the box's wall image (img), hc the largest h in cell c.
+    Returns (ok, ncx, ncy, ncz) with the per-axis lists in axt / axg as stencil_lists, each gap
+    lowered to the smallest over the box, so visit_cell(..., hc, ...) keeps every cell that any
+    particle of c would visit; each pair is then tested at its own separation, so the pairs met
+    are exactly the gather's (only their order may differ)."""
+    kx = c % ncell[0]
+    ky = (c // ncell[0]) % ncell[1]
+    kz = c // (ncell[0] * ncell[1])
+    hw = 0.5 * max(csize[0], max(csize[1], csize[2]))
+    reach = pair_bound(hc, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0) + hw
+    xc = lo[0] + (kx + 0.5) * csize[0]
+    yc = lo[1] + (ky + 0.5) * csize[1]
+    zc = lo[2] + (kz + 0.5) * csize[2]
+    ok, xq, yq, zq = image_query(img, xc, yc, zc, int(par[P_NORMAL_AXIS]), par, reach)
+    if not ok:
+        return False, 0, 0, 0
+    ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
+    nc = (ncx, ncy, ncz)
+    for d in range(3):
+        for j in range(nc[d]):
+            g = axg[d, j] - 0.5 * csize[d]
+            axg[d, j] = g if g > 0.0 else 0.0
+    return True, ncx, ncy, ncz
+
+
+def row_run(row, jx, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, k1, k2, c0, l1, l2, e0):
+    """From position jx of stencil row ``row`` (the cells jx = 0..ncx-1 at fixed y and z,
+    j = jx + ncx row as visit_cell), the next run of cells adjacent in memory: the first cell
+    visit_cell keeps, and the cells after it while their x index goes up by one, to the last kept.
+    Returns (b0, b1, jx_next): the particles [b0, b1) of the run (cells between two kept ones come
+    along: a pair out of range is refused by its own test) and where the next run starts; b0 = b1
+    when the row has no kept cell left.  The tiles stage a whole run at a time (fewer, fuller
+    tiles and barriers than cell by cell)."""
+    j0 = ncx * row
+    while jx < ncx and visit_cell(j0 + jx, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, k1, k2, c0, l1, l2,
+                                  e0) < 0:
+        jx += 1
+    if jx >= ncx:
+        return 0, 0, ncx
+    first = visit_cell(j0 + jx, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, k1, k2, c0, l1, l2, e0)
+    last = first
+    jx += 1
+    while jx < ncx and axt[0, jx] == axt[0, jx - 1] + 1:
+        cell = visit_cell(j0 + jx, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, k1, k2, c0, l1, l2, e0)
+        if cell >= 0:
+            last = cell
+        jx += 1
+    return cell_start[first], cell_start[last + 1], jx
+
+
+def tile_next(cur, c, hc, hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic, cell_start, hmax, axt, axg):
+    """The tiles' walk over cell c's stencil, one run of particles at a time: cur = (img, row, jx,
+    ncx, ncy, ncz) says where the walk stands (start from (-1, 0, 0, 0, 0, 0)); returns
+    (b0, b1, cur) with [b0, b1) the next run (row_run), the real cells' runs first and then the
+    wall image's (tile_stencil), and b0 = -1 when the walk is over.  Every thread of a block takes
+    the same walk (it depends on the cell only), so they meet at the same barriers."""
+    img, row, jx, ncx, ncy, ncz = cur
+    while True:
+        if img < 0 or row >= ncy * ncz:
+            img += 1
+            if img >= 2:
+                return -1, -1, (img, row, jx, ncx, ncy, ncz)
+            ok, ncx, ncy, ncz = tile_stencil(img, c, hc, hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic, axt,
+                                             axg)
+            row = 0
+            jx = 0
+            if not ok:
+                ncy = 0
+            continue
+        if jx >= ncx:
+            row += 1
+            jx = 0
+            continue
+        b0, b1, jx = row_run(row, jx, ncx, ncy, ncell, axt, axg, cell_start, hmax, hc, 1.0, 1.0, 0.0, l1, l2, e0)
+        if b1 > b0:
+            return b0, b1, (img, row, jx, ncx, ncy, ncz)
+
+
 def cell_of(x, y, z, lo, csize, ncell):
     """The cell holding a point (clamped into the grid: the run's domain check stops a particle
     that has left a non-periodic box before the cells are built)."""
@@ -579,34 +752,20 @@ def gradient_particle(a, fields, out, grid, par, dim, hmax_all, l1, l2, e0, kort
     pos, kind, h, m, rho, T, drho_dh, zeta = fields
     chi_out, S, C, grad_rho, lap_rho, pairs = out
     lo, length, periodic, csize, ncell, cell_start, hmax = grid
-    alpha = par[P_ALPHA]
+    gradient_own(a, fields, out, par, dim, grad_h)
+    if not korteweg:
+        out[5][a] = 0
+        return
     lfac = par[P_LR_FACTOR]
     ha = h[a]
     rhoa = rho[a]
-    chi = 0.0
-    if grad_h:
-        chi = cohesion_grad_h(alpha, lfac, zeta[a], ha, rhoa, drho_dh[a], dim)
-    chi_out[a] = chi
-    s = stress_pressure(rhoa, T[a], par[P_BETA], par[P_KBAR], chi)
-    S[0, a] = s[0]
-    S[1, a] = s[1]
-    S[2, a] = s[2]
-    S[3, a] = s[3]
-    S[4, a] = s[4]
-    S[5, a] = s[5]
-    if not korteweg:
-        pairs[a] = 0
-        return
     eps = par[P_COND_EPS]
     mode = int(par[P_LR_MODE])
     llen = par[P_LR_LENGTH]
     nax = int(par[P_NORMAL_AXIS])
     reach = pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
-    gr0 = 0.0
-    gr1 = 0.0
-    gr2 = 0.0
-    lap = 0.0
-    cnt = 0
+    src = (pos, h, m, rho)
+    sums = (0.0, 0.0, 0.0, 0.0, 0)
     for img in range(2):
         ok, xq, yq, zq = image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
         if not ok:
@@ -617,33 +776,65 @@ def gradient_particle(a, fields, out, grid, par, dim, hmax_all, l1, l2, e0, kort
             if cell < 0:
                 continue
             for b in range(cell_start[cell], cell_start[cell + 1]):
-                if img == IMG_NONE and b == a:
-                    continue
-                dx, dy, dz, r2 = separation(xq, yq, zq, pos, b, length, periodic)
-                dx, dy, dz = flip(img, nax, dx, dy, dz)
-                Hab = long_range_pair(ha, h[b], mode, lfac, llen)
-                if r2 < 4.0 * Hab * Hab and r2 > 0.0:
-                    r = math.sqrt(r2)
-                    fr = kernel_hyperbolic_dwdr(r, Hab, dim) / r
-                    vol_b = m[b] / rho[b]
-                    g = density_gradient_pair(vol_b, rho[b] - rhoa, fr * dx, fr * dy, fr * dz)
-                    gr0 += g[0]
-                    gr1 += g[1]
-                    gr2 += g[2]
-                    lap += laplacian_pair(vol_b, rhoa, rho[b], fr * r2, r2, Hab * Hab, eps)
-                    cnt += 1
+                sums = gradient_pair(a, b, b, src, xq, yq, zq, img, ha, rhoa, nax, length, periodic, mode, lfac, llen,
+                                     eps, dim, sums)
+    gradient_finish(a, sums, rhoa, out, par)
+
+
+def put_tensor(arr, a, v):
+    """The six components (xx, yy, zz, xy, xz, yz) of a symmetric tensor into column a."""
+    arr[0, a] = v[0]
+    arr[1, a] = v[1]
+    arr[2, a] = v[2]
+    arr[3, a] = v[3]
+    arr[4, a] = v[4]
+    arr[5, a] = v[5]
+
+
+def gradient_own(a, fields, out, par, dim, grad_h):
+    """a's pressure stress S (with chi, the grad-h term of the adaptive cohesion)."""
+    pos, kind, h, m, rho, T, drho_dh, zeta = fields
+    chi_out, S = out[0], out[1]
+    chi = 0.0
+    if grad_h:
+        chi = cohesion_grad_h(par[P_ALPHA], par[P_LR_FACTOR], zeta[a], h[a], rho[a], drho_dh[a], dim)
+    chi_out[a] = chi
+    put_tensor(S, a, stress_pressure(rho[a], T[a], par[P_BETA], par[P_KBAR], chi))
+
+
+def gradient_pair(a, b, bs, src, xq, yq, zq, img, ha, rhoa, nax, length, periodic, mode, lfac, llen, eps, dim, sums):
+    """Neighbour b of a added to the Korteweg sums (grad rho, lap rho, cnt) of gradient_particle;
+    b's data at slot bs of src = (pos, h, m, rho) (as density_pair)."""
+    pos, h, m, rho = src
+    gr0, gr1, gr2, lap, cnt = sums
+    if img == IMG_NONE and b == a:
+        return sums
+    dx, dy, dz, r2 = separation(xq, yq, zq, pos, bs, length, periodic)
+    dx, dy, dz = flip(img, nax, dx, dy, dz)
+    Hab = long_range_pair(ha, h[bs], mode, lfac, llen)
+    if r2 < 4.0 * Hab * Hab and r2 > 0.0:
+        r = math.sqrt(r2)
+        fr = kernel_hyperbolic_dwdr(r, Hab, dim) / r
+        vol_b = m[bs] / rho[bs]
+        g = density_gradient_pair(vol_b, rho[bs] - rhoa, fr * dx, fr * dy, fr * dz)
+        gr0 += g[0]
+        gr1 += g[1]
+        gr2 += g[2]
+        lap += laplacian_pair(vol_b, rhoa, rho[bs], fr * r2, r2, Hab * Hab, eps)
+        cnt += 1
+    return gr0, gr1, gr2, lap, cnt
+
+
+def gradient_finish(a, sums, rhoa, out, par):
+    """grad rho, lap rho and the long stress C = M_H / rho^2 of a written."""
+    chi_out, S, C, grad_rho, lap_rho, pairs = out
+    gr0, gr1, gr2, lap, cnt = sums
     pairs[a] = cnt
     grad_rho[0, a] = gr0
     grad_rho[1, a] = gr1
     grad_rho[2, a] = gr2
     lap_rho[a] = lap
-    cc = stress_long(rhoa, gr0, gr1, gr2, lap, par[P_KORTEWEG], alpha)
-    C[0, a] = cc[0]
-    C[1, a] = cc[1]
-    C[2, a] = cc[2]
-    C[3, a] = cc[3]
-    C[4, a] = cc[4]
-    C[5, a] = cc[5]
+    put_tensor(C, a, stress_long(rhoa, gr0, gr1, gr2, lap, par[P_KORTEWEG], par[P_ALPHA]))
 
 
 # ---- the open top's buffer -------------------------------------------------------------------
