@@ -4,16 +4,21 @@ kernel is compiled here for sm_90 (H100; one architecture keeps CI short: what t
 rejects, it rejects for every target).
 A kernel that does not compile fails this test; without NVVM it fails too (with the reason)."""
 
+import os
 import subprocess
 import sys
 
 SCRIPT = r"""
-import re
+import re, sys
 from numba import cuda
 from coffeering.backends import cuda as cb
 sigs = cb.SIGNATURES
 assert set(sigs) == set(cb.KERNELS), "every kernel needs its signature here"
-for name, fn in cb.KERNELS.items():
+# worker k of m compiles every m-th kernel, the pair passes (the largest) spread first
+names = sorted(cb.KERNELS, key=lambda k: (not k.startswith(("rates", "density", "gradient", "points")), k))
+k, m = int(sys.argv[1]), int(sys.argv[2])
+for name in names[k::m]:
+    fn = cb.KERNELS[name]
     for cc in ((9, 0),):
         ptx, _ = cuda.compile_ptx(fn, sigs[name], cc=cc)
         assert ".entry" in ptx and f"sm_{cc[0]}{cc[1]}" in ptx
@@ -28,5 +33,10 @@ print("OK")
 
 
 def test_every_kernel_compiles_to_ptx():
-    r = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, timeout=900)
-    assert r.returncode == 0 and "OK" in r.stdout, r.stdout + r.stderr[-3000:]
+    # NVVM compiles on one core: a process per core shares out the kernels
+    m = max(1, min(4, os.cpu_count() or 1))
+    procs = [subprocess.Popen([sys.executable, "-c", SCRIPT, str(k), str(m)], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for k in range(m)]
+    for p in procs:
+        out, err = p.communicate(timeout=900)
+        assert p.returncode == 0 and "OK" in out, out + err[-3000:]

@@ -56,7 +56,8 @@ def contact_angle(quick: bool, out: Path) -> dict:
     wall-attraction factor w; checks that it falls strictly as w grows and that the presets
     fall either side of 90 degrees."""
     dx, D, steps = (0.5, 8.0, 3000) if quick else (0.25, 8.0, 6000)
-    factors = sorted({0.5, 0.75, 1.0, 1.25, 1.5, *WETTABILITY_PRESETS.values()})
+    # quick (CI): the presets and 0.75, four drops; full: 0.5 ... 1.5 and the presets
+    factors = sorted({0.75, *WETTABILITY_PRESETS.values()} | (set() if quick else {0.5, 1.25}))
     curve = [equilibrium_angle(w, dx, D, steps) for w in factors]
     angles = [c["angle"] for c in curve]
     decreasing = all(b < a for a, b in zip(angles, angles[1:]))
