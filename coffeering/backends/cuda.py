@@ -147,12 +147,13 @@ def gradient_kernel(a0, a1, pos, kind, h, m, rho, T, drho_dh, zeta, chi, S, C, g
 
 
 # ---- the pair passes as cell tiles through shared memory (numerics.gpu_strategy: tiles) --------
-# One block per cell: its threads take the cell's particles (TILE at a time) and, for every cell
-# of the whole cell's stencil (passes.tile_stencil), stage that cell's particles in shared memory
-# TILE at a time; each thread then adds the staged particles to its own sums with the same pair
-# function as the gather (passes.*_pair reading slot s of the staged arrays).  Every thread of a
-# block runs the same loops (the stencil is the cell's, not the particle's), so the barriers are
-# met by all; a thread past the cell's end stages and waits but adds nothing.
+# One block per cell: its threads take the cell's particles (TILE at a time) and walk the whole
+# cell's stencil (passes.tile_stencil) as runs of cells adjacent in memory (passes.tile_next,
+# row_run), staging each run's particles in shared memory TILE at a time; each thread then adds
+# the staged particles to its own sums with the same pair functions as the gather (passes.*_pair
+# reading slot s of the staged arrays).  Every thread of a block takes the same walk (it is the
+# cell's, not the particle's), so the barriers are met by all; a thread past the cell's end
+# stages and waits but adds nothing.
 
 @cuda.jit(device=True, inline=True)
 def _put1(src, dst, b, s):

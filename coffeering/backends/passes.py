@@ -749,12 +749,11 @@ def gradient_particle(a, fields, out, grid, par, dim, hmax_all, l1, l2, e0, kort
     pressure they move with the liquid, |V| ~ 1-2).  The drag costs little: 2D disc at Re = 1,
     D/dx = 10, t = 40: -10.0 % against -9.5 % (a child's pressure from the Shepard average of the
     fluid's density, tried too, gave -9.6 % and also kept the bodies in the drop)."""
-    pos, kind, h, m, rho, T, drho_dh, zeta = fields
-    chi_out, S, C, grad_rho, lap_rho, pairs = out
+    pos, h, m, rho = fields[0], fields[2], fields[3], fields[4]
     lo, length, periodic, csize, ncell, cell_start, hmax = grid
     gradient_own(a, fields, out, par, dim, grad_h)
     if not korteweg:
-        out[5][a] = 0
+        out[5][a] = 0  # pairs
         return
     lfac = par[P_LR_FACTOR]
     ha = h[a]
