@@ -16,21 +16,34 @@ Phi = -alpha sum_{a,b in box} m_a m_b K_ab, K_ab = W(r_ab, H_ab) + w W(|x_a - R 
 rho~_a = sum_{b in box} m_b K_ab the change of Phi when the set L leaves and the set A enters
 needs, besides rho~ of each, only the pairs inside L and A (brute force: a handful per step);
 exact for a fixed cohesive range H.
+
+The exchange runs on the backend's state through five backend calls (``top_rows``,
+``top_flip``, ``top_delete``, ``top_append``; the selection rule is passes.top_select): on the
+GPU the particles never leave the device, and the host sees only the rows of the few particles
+the books and the refill scan read (those crossing the plane, the buffer layer's).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from types import SimpleNamespace
+
+from .backends.passes import TOP_BUFFERED, TOP_CROSSING
 from .physics import params as P
 from .physics.boundary import removal_energy
 from .physics.kernels import kernel_hyperbolic_w
 from .physics.pairs import long_range_pair
 
 
-def _pair_K(sim, i: int, j: int) -> float:
-    """K_ij of the cohesive potential (module doc), periodic along the wall."""
-    st = sim.state
+#: the arrays of a crossing particle the books read (exchange_energies)
+CROSSING_READS = ("kind", "pos", "vel", "h", "m", "e", "rho_lr")
+#: the arrays of a buffer particle the refill scan reads (refill_sites)
+REFILL_READS = ("kind", "m", "rho", "pos", "vel")
+
+
+def _pair_K(sim, st, i: int, j: int) -> float:
+    """K_ij of the cohesive potential (module doc), periodic along the wall; rows i, j of ``st``."""
     dom = sim.domain
     par = sim.par
     dim = dom.dim
@@ -48,40 +61,42 @@ def _pair_K(sim, i: int, j: int) -> float:
     return K
 
 
-def _set_sum(sim, idx_a, idx_b, distinct: bool = False) -> float:
+def _set_sum(sim, st, idx_a, idx_b, distinct: bool = False) -> float:
     """sum over i in idx_a, j in idx_b of m_i m_j K_ij (distinct: without the pairs i = j)."""
-    st = sim.state
-    return sum(float(st.m[i] * st.m[j]) * _pair_K(sim, i, j) for i in idx_a for j in idx_b if not (distinct and i == j))
+    return sum(float(st.m[i] * st.m[j]) * _pair_K(sim, st, i, j) for i in idx_a for j in idx_b
+               if not (distinct and i == j))
 
 
-def _single(sim, i: int) -> float:
+def _single(sim, st, i: int) -> float:
     """The energy particle i carries across the plane on its own (physics.boundary.removal_energy)."""
-    st = sim.state
     return removal_energy(float(st.m[i]), float(st.e[i]), float(np.sum(st.vel[:, i] ** 2)), float(st.rho_lr[i]),
-                          float(st.m[i]) * _pair_K(sim, i, i), sim.par[P.P_ALPHA])
+                          float(st.m[i]) * _pair_K(sim, st, i, i), sim.par[P.P_ALPHA])
 
 
-def exchange_energies(sim, leaving: np.ndarray, entering: np.ndarray) -> tuple[float, float]:
+def exchange_energies(sim, leaving: np.ndarray, entering: np.ndarray, rows=None) -> tuple[float, float]:
     """(energy out, energy in) when ``leaving`` (fluid) leave the box and ``entering`` (buffer)
-    enter it at once; exact for a fixed H (module doc).
+    enter it at once; exact for a fixed H (module doc).  Indices into ``rows`` (the arrays of
+    CROSSING_READS; default: the simulation's state), whose rho~ are the last evaluation's.
 
     Each particle alone carries removal_energy (its rho~ counts the box and itself); crossing
     together, the pairs among the leaving were taken out twice and are given back once, and the
     entering do not gain each other twice nor the leaving at all:
         out = sum_L E_c + alpha P(L, L),   in = sum_A E_k - alpha P(A, A) + 2 alpha P(A, L),
     with P the pair sums m_i m_j K_ij over distinct pairs (ordered)."""
+    st = sim.state if rows is None else rows
     alpha = sim.par[P.P_ALPHA]
-    out = sum(_single(sim, c) for c in leaving) + alpha * _set_sum(sim, leaving, leaving, distinct=True)
-    inn = (sum(_single(sim, k) for k in entering) - alpha * _set_sum(sim, entering, entering, distinct=True)
-           + 2.0 * alpha * _set_sum(sim, entering, leaving))
+    out = sum(_single(sim, st, c) for c in leaving) + alpha * _set_sum(sim, st, leaving, leaving, distinct=True)
+    inn = (sum(_single(sim, st, k) for k in entering) - alpha * _set_sum(sim, st, entering, entering, distinct=True)
+           + 2.0 * alpha * _set_sum(sim, st, entering, leaving))
     return out, inn
 
 
 def refill_sites(sim, st=None) -> list[tuple[int, np.ndarray]]:
     """(donor, position) of each buffer particle to add at the buffer's outer edge: candidate
     points on a lattice of the buffer's spacing s, s/2 inside the edge, with no buffer particle
-    within top.inflow_gap * s, whose nearest buffer particle moves inwards.  Reads only kind, m,
-    rho, pos and vel of ``st`` (default: the simulation's state)."""
+    within top.inflow_gap * s, whose nearest buffer particle moves inwards.  Reads only
+    REFILL_READS of ``st`` (default: the simulation's state; or the buffer layer's rows); the
+    donors are indices into it."""
     st = sim.state if st is None else st
     dom = sim.domain
     dim = dom.dim
@@ -122,33 +137,42 @@ def refill_sites(sim, st=None) -> list[tuple[int, np.ndarray]]:
     return sites
 
 
-def open_top_exchange(sim) -> None:
-    st = sim.state
+def _rows(idx: np.ndarray, arrays: dict) -> SimpleNamespace:
+    """Rows taken from the backend's state (Backend.top_rows) as a small state of their own."""
+    return SimpleNamespace(n=int(idx.size), **arrays)
+
+
+def open_top_exchange(sim, crossings: bool = True) -> None:
+    """The step's exchange at the open top (module doc), on the backend's state.  ``crossings``
+    False: the backend has told (Backend.top_pending) that nothing crosses the plane or leaves
+    the buffer, so only the inflow's refill is looked for."""
+    st = sim._state
+    be = sim.backend
     dom = sim.domain
-    nax = dom.normal_axis
-    n = st.n
-    y = st.pos[nax, :n]
-    kind = st.kind[:n]
-    top = dom.top_pos
-    leaving = np.flatnonzero((kind != P.KIND_BUFFER) & (y >= top))
-    entering = np.flatnonzero((kind == P.KIND_BUFFER) & (y < top))
-    b = sim.budget
-    if leaving.size or entering.size:
-        out, inn = exchange_energies(sim, leaving, entering)
-        b.energy_out += out
-        b.energy_in += inn
-        b.mass_out += float(st.m[leaving].sum())
-        b.mass_in += float(st.m[entering].sum())
-        b.n_out += int(leaving.size)
-        b.n_in += int(entering.size)
-        st.kind[leaving] = P.KIND_BUFFER
-        st.kind[entering] = P.KIND_FLUID
-    gone = (st.kind[:n] == P.KIND_BUFFER) & (y >= top + dom.buffer)
-    if gone.any():
-        st.keep(~gone)
+    top, edge = dom.top_pos, dom.top_pos + dom.buffer
+    if crossings:
+        idx, arrays = be.top_rows(st, TOP_CROSSING, top, edge, CROSSING_READS)
+        if idx.size:
+            rows = _rows(idx, arrays)
+            buf = rows.kind == P.KIND_BUFFER
+            leaving, entering = np.flatnonzero(~buf), np.flatnonzero(buf)
+            out, inn = exchange_energies(sim, leaving, entering, rows)
+            b = sim.budget
+            b.energy_out += out
+            b.energy_in += inn
+            b.mass_out += float(rows.m[leaving].sum())
+            b.mass_in += float(rows.m[entering].sum())
+            b.n_out += int(leaving.size)
+            b.n_in += int(entering.size)
+            be.top_flip(st, idx)
+        be.top_delete(st, top, edge)
     if sim.case.top.inflow:
-        for donor, p in refill_sites(sim):
-            full = np.zeros(3)
-            full[: len(p)] = p
-            st.append(donor, full, sim.next_pid)
-            sim.next_pid += 1
+        idx, arrays = be.top_rows(st, TOP_BUFFERED, top, edge, REFILL_READS)
+        sites = refill_sites(sim, _rows(idx, arrays)) if idx.size else []
+        if sites:
+            donors = idx[np.array([d for d, _ in sites], np.int64)]
+            at = np.zeros((3, len(sites)))
+            for k, (_, p) in enumerate(sites):
+                at[: len(p), k] = p
+            be.top_append(st, donors, at, np.arange(sim.next_pid, sim.next_pid + len(sites), dtype=np.int64))
+            sim.next_pid += len(sites)

@@ -129,8 +129,8 @@ class Simulation:
     # The particle state and the point particles live on the backend (the device, for cuda);
     # ``state`` and ``points`` are the host's copies, brought up to date when read.  Inside the
     # step loop only the backend's reductions are read (book_sums, probe, extent, step_limits),
-    # so a GPU run copies its state to the host only for output and for the rare host-side
-    # events (the open top's exchange, a failed check's message).
+    # so a GPU run copies its state to the host only for output and for a failed check's
+    # message (the open top's exchange reads only the rows it needs: boundaries).
     @property
     def state(self):
         if self._host_stale:
@@ -156,7 +156,7 @@ class Simulation:
         self._host_stale = False
         self._points_stale = False
         self._points = None
-        self.refill_checks = 0  # steps whose open top needed only the refill scan's arrays on the host
+        self.refill_checks = 0  # steps whose open top looked only for the inflow's refill sites
         built = build_case(case)
         self.domain = built.domain
         self.info = built.info
@@ -369,28 +369,22 @@ class Simulation:
                                       f"({'xyz'[ax]} = {x[i]:.6g} outside [{lo:g}, {hi:g}]) at t = {self.t:.6g}")
 
     def _open_top(self) -> None:
-        """The open top's exchange (boundaries.open_top_exchange) runs on the host copy, on the
-        steps the backend says it may have work.  When the only work may be the inflow's refill,
-        the few arrays the refill scan reads come to the host first, and the whole state makes
-        the round trip only if it finds a site (on a GPU most steps of an evaporating drop: the
-        buffer moves in every step, and a site opens only now and then)."""
-        from .backends.base import TOP_EXCHANGE, TOP_NONE, TOP_READS, TOP_REFILL
-        from .boundaries import open_top_exchange, refill_sites
+        """The open top's exchange (boundaries.open_top_exchange) on the backend's state, on the
+        steps the backend says it may have work; on those where only the inflow's refill may have
+        work (on a GPU, most steps of an evaporating drop: the buffer moves in every step) the
+        crossings are not looked for."""
+        from .backends.base import TOP_EXCHANGE, TOP_NONE, TOP_REFILL
+        from .boundaries import open_top_exchange
 
-        be = self.backend
-        work = be.top_pending(self._state, self.domain, self.case.top.inflow)
+        work = self.backend.top_pending(self._state, self.domain, self.case.top.inflow)
         if work == TOP_NONE:
             return
         if work == TOP_REFILL:
-            if self._host_stale:
-                be.download(self._state, TOP_READS)  # the rest of the host copy stays stale
             self.refill_checks += 1
-            if not refill_sites(self, self._state):
-                return
         elif work != TOP_EXCHANGE:
             raise ValueError(f"top_pending: {work!r}")
-        open_top_exchange(self)  # on the host copy (brought up to date by self.state)
-        be.upload(self._state)
+        open_top_exchange(self, crossings=work == TOP_EXCHANGE)
+        self._host_stale = True  # the backend's state changed (a no-op to bring back on the CPU)
 
     def advance(self) -> StepInfo:
         """One kick–drift–kick step (see the module doc)."""

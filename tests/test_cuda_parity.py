@@ -9,7 +9,9 @@ particles matched by id).  The three cases run in one process, so the CPU path c
 and a rigid body (every stage there is); the same drop with Korteweg stress and the adaptive
 long range with its grad-h term (the gradient pass's other branch); a 3D periodic box with a
 fixed sphere (periodic wrap, 3D children); and the Korteweg drop again with the pair passes as
-cell tiles through shared memory (numerics.gpu_strategy: tiles), stage by stage."""
+cell tiles through shared memory (numerics.gpu_strategy: tiles), stage by stage.  Last, on the
+cases with an open top, its exchange with work of every kind (particles leaving, entering,
+deleted and added), from the same state on both."""
 
 from .helpers import run_under_cudasim
 
@@ -143,6 +145,51 @@ def check(which, steps):
     run = max(run, rel([cpu.t, cpu.budget.wall_heat, cpu.totals()["total_energy"]],
                        [gpu.t, gpu.budget.wall_heat, gpu.totals()["total_energy"]]))
     worst[f"{steps} steps"] = run
+
+    if cpu.domain.top and not strategy:
+        # the open top's exchange with work of every kind, from the CPU's state: the three highest
+        # fluid particles just above the plane (they leave), the two lowest buffer particles just
+        # below it (they enter), the outer half of the buffer layer over half the box's width
+        # beyond the layer (deleted: the inflow refills the gap, the buffer moving in)
+        from coffeering.boundaries import open_top_exchange
+        st, dom = cpu.state, cpu.domain
+        n, nax = st.n, dom.normal_axis
+        y = st.pos[nax, :n]
+        fl, buf = np.flatnonzero(st.kind[:n] == 0), np.flatnonzero(st.kind[:n] == 2)
+        by = buf[np.argsort(y[buf])]
+        st.pos[nax, fl[np.argsort(y[fl])[-3:]]] = dom.top_pos + 0.1 * dom.buffer
+        st.pos[nax, by[:2]] = dom.top_pos - 1e-3
+        gap = buf[(y[buf] >= dom.top_pos + 0.5 * dom.buffer) & (st.pos[0, buf] < dom.lo[0] + 0.5 * dom.length[0])]
+        st.pos[nax, gap] = dom.top_pos + dom.buffer + 0.01
+        st.vel[nax, buf] = -np.abs(st.vel[nax, buf]) - 1e-3
+        gb = gpu.state
+        for k in ("pos", "vel", "rho", "rho_lr", "T", "e", "u", "h", "acc", "dedt", "dudt", "S", "C", "chi", "grad_rho",
+                  "lap_rho", "q_wall", "p_wall", "p_top", "p_solid", "pairs", "pid", "kind", "m", "body", "ref"):
+            getattr(gb, k)[...] = getattr(st, k)
+        gpu.push()
+        pid0 = cpu.next_pid
+        for sim in (cpu, gpu):
+            open_top_exchange(sim)
+            sim._host_stale = True
+        books = ("energy_out", "energy_in", "mass_out", "mass_in", "n_out", "n_in")
+        added = cpu.next_pid - pid0
+        print(f"open top: {n} -> {cpu.state.n} particles, {cpu.budget.n_out} out, {cpu.budget.n_in} in, {added} added")
+        assert cpu.budget.n_out >= 3 and cpu.budget.n_in >= 2 and added > 0, "the exchange case has no work of some kind"
+        assert (gpu.state.n, gpu.next_pid) == (cpu.state.n, cpu.next_pid)
+        compare("open top", names=("pos", "vel", "rho", "rho_lr", "T", "e", "u", "h", "acc", "dedt", "dudt", "S", "C",
+                                   "chi", "grad_rho", "lap_rho", "q_wall", "p_wall", "p_top", "p_solid", "pid", "kind",
+                                   "m", "body", "ref"),
+                extra=([getattr(cpu.budget, k) for k in books], [getattr(gpu.budget, k) for k in books]))
+        # more new particles than the arrays have room for: both grow by State.reserve's rule
+        st = cpu.state
+        k = st.capacity - st.n + 2
+        donors = np.arange(k, dtype=np.int64) % st.n
+        at = st.pos[:, donors] + 0.01
+        for sim in (cpu, gpu):
+            sim.backend.top_append(sim._state, donors, at, np.arange(k, dtype=np.int64) + sim.next_pid)
+            sim._host_stale = True
+        assert gpu.state.capacity == cpu.state.capacity > cpu.state.n
+        compare("append past capacity", names=("pos", "vel", "rho", "h", "e", "pid", "kind", "m", "S"))
     for k, v in worst.items():
         print(f"{which + ':' + (strategy or 'gather'):16s} n={a.n:5d} {k:22s} {v:.3g}")
     print("pairs cpu", cpu.backend.pair_counts, "cuda", gpu.backend.pair_counts)

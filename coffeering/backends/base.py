@@ -22,8 +22,6 @@ def long_bound(mode: int, factor: float, length: float) -> tuple[float, float, f
 
 #: Backend.top_pending's answers
 TOP_NONE, TOP_REFILL, TOP_EXCHANGE = 0, 1, 2
-#: the State arrays boundaries.refill_sites reads
-TOP_READS = ("kind", "m", "rho", "pos", "vel")
 
 
 class Backend:
@@ -122,10 +120,30 @@ class Backend:
     def points_upload(self, pts) -> None:
         """The host Points' arrays become the backend's."""
 
+    # ---- the open top's exchange (boundaries.open_top_exchange drives it) -------------------
     def top_pending(self, state, domain, inflow: bool) -> int:
-        """What the open top's exchange (boundaries.open_top_exchange, on the host) may have to do
-        this step: TOP_NONE, TOP_REFILL (only buffer particles moving inwards: the refill scan
-        may add particles at the buffer's edge, boundaries.refill_sites, which reads TOP_READS)
-        or TOP_EXCHANGE (a particle crosses the plane or leaves the buffer).  The host backend
-        just runs the exchange (it finds nothing to do cheaply)."""
+        """What the open top's exchange may have to do this step: TOP_NONE, TOP_REFILL (only
+        buffer particles moving inwards: the refill scan may add particles at the buffer's edge)
+        or TOP_EXCHANGE (a particle crosses the plane or leaves the buffer).  The CPU just runs
+        the exchange (it finds nothing to do cheaply)."""
         return TOP_EXCHANGE
+
+    def top_rows(self, state, which: int, top: float, edge: float, names) -> tuple:
+        """(indices, {name: array[..., indices]}) of the live particles in the open top's
+        selection ``which`` (passes.top_select), in particle order, as host arrays."""
+        raise NotImplementedError
+
+    def top_flip(self, state, idx) -> None:
+        """Particles ``idx`` cross the plane: a buffer particle becomes fluid, any other a buffer
+        particle."""
+        raise NotImplementedError
+
+    def top_delete(self, state, top: float, edge: float) -> int:
+        """Drop the buffer particles beyond the buffer layer (passes.TOP_KEPT), the order of the
+        rest kept (State.keep), and return how many went."""
+        raise NotImplementedError
+
+    def top_append(self, state, donors, at, pids) -> None:
+        """Add particle k at ``at[:, k]`` with id ``pids[k]`` and every other quantity of live
+        particle ``donors[k]`` (State.append), after the live ones."""
+        raise NotImplementedError

@@ -208,6 +208,12 @@ def _freeze_buffer(n, kind, acc, dedt, q_wall, p_wall, p_top):
         phys.freeze_buffer_particle(a, kind, acc, dedt, q_wall, p_wall, p_top)
 
 
+@njit(cache=False)
+def _top_select(n, kind, pos, nax, top, edge, which, out):
+    for a in range(n):
+        out[a] = phys.top_select(kind[a], pos[nax, a], top, edge, which)
+
+
 @njit(parallel=True, cache=False)
 def _child_place(n, pos, vel, body, ref, Q, X, V, omega, dim, lo, length, periodic):
     for c in prange(n):
@@ -485,3 +491,28 @@ class CPUBackend(Backend):
     def damp(self, state, factor: float) -> None:
         """v *= factor (the relaxation's damping)."""
         state.vel[:, : state.n] *= factor
+
+    # ---- the open top's exchange (boundaries.open_top_exchange) ---------------------------
+    def _top_mask(self, state, which, top, edge):
+        out = np.empty(state.n, np.bool_)
+        _top_select(state.n, state.kind, state.pos, self.dim - 1, float(top), float(edge), which, out)
+        return out
+
+    def top_rows(self, state, which, top, edge, names):
+        idx = np.flatnonzero(self._top_mask(state, which, top, edge))
+        return idx, {k: getattr(state, k)[..., idx] for k in names}
+
+    def top_flip(self, state, idx) -> None:
+        kind = state.kind[idx]
+        state.kind[idx] = np.where(kind == P.KIND_BUFFER, P.KIND_FLUID, P.KIND_BUFFER)
+
+    def top_delete(self, state, top, edge) -> int:
+        keep = self._top_mask(state, passes.TOP_KEPT, top, edge)
+        gone = int(state.n - np.count_nonzero(keep))
+        if gone:
+            state.keep(keep)
+        return gone
+
+    def top_append(self, state, donors, at, pids) -> None:
+        for k in range(len(donors)):
+            state.append(int(donors[k]), at[:, k], int(pids[k]))

@@ -4,11 +4,13 @@ bodies (backends/passes.py) and physics as the CPU, compiled with
 
 The particle state lives on the device for the whole run (:class:`CUDABackend`): the host
 State is brought up to date only when the Simulation reads it (output, a failed check's
-message, the open top's exchange, which runs on the host on the steps that have one:
-``top_pending`` tells from a device reduction, and when only the inflow's refill may have work,
-the refill scan's five arrays come to the host first: Simulation._open_top).  Per step the host reads only scalars: the
-smallest and largest h (the cell grid), the largest h per cell (the reach), pair counts, the
-run's checks and books, and the step limit.
+message).  Per step the host reads only scalars: the smallest and largest h (the cell grid),
+the largest h per cell (the reach), pair counts, the run's checks and books, and the step
+limit.  The open top's exchange (boundaries.open_top_exchange) runs on the device too, on the
+steps ``top_pending`` flags: the particles it selects are compacted with a prefix sum, and only
+their rows come to the host (those crossing the plane, for the books; the buffer layer's, for
+the refill scan); kinds flip in place, deletion is a compaction of every array into its spare,
+and the inflow's new particles are copies of their donors' rows.
 
 Neighbour search on the device: cell ids, a count per cell with atomics, a chunked prefix sum,
 a fill with atomics and then each cell's list put back in particle order (an insertion sort
@@ -549,19 +551,56 @@ def books_kernel(a0, a1, kind, m, vel, q_wall, p_wall, p_top, p_solid, gx, gy, g
 
 
 def top_flags_kernel(a0, a1, pos, vel, kind, nax, top, edge, inflow, out):
-    """2 where the open top's exchange has work: a fluid particle at or above the plane, a buffer
-    particle below it or beyond the buffer layer; else 1 for a buffer particle moving in (with
-    inflow: the refill scan's donors); else 0 (Backend.top_pending)."""
+    """2 where the open top's exchange has work: a particle crossing the plane or a buffer
+    particle beyond the buffer layer (passes.top_select); else 1 for a buffer particle moving in
+    (with inflow: the refill scan's donors); else 0 (Backend.top_pending)."""
     a = a0 + cuda.grid(1)
     if a < a1:
         y = pos[nax, a]
-        buf = kind[a] == P.KIND_BUFFER
+        k = kind[a]
         f = 0
-        if buf and inflow and vel[nax, a] < 0.0:
-            f = 1
-        if ((not buf) and y >= top) or (buf and (y < top or y >= edge)):
+        if dev.top_select(k, y, top, edge, passes.TOP_CROSSING) or not dev.top_select(k, y, top, edge, passes.TOP_KEPT):
             f = 2
+        elif inflow and k == P.KIND_BUFFER and vel[nax, a] < 0.0:
+            f = 1
         out[a] = f
+
+
+def top_select_kernel(a0, a1, pos, kind, nax, top, edge, which, flags):
+    """flags[a + 1] = 1 where particle a is in the open top's selection ``which``
+    (passes.top_select), else 0; flags[0] is set to 0 first, and the prefix sum of flags then
+    numbers the selected particles (compact_kernel)."""
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        flags[a + 1] = 1 if dev.top_select(kind[a], pos[nax, a], top, edge, which) else 0
+
+
+def compact_kernel(a0, a1, flags, order):
+    """order[flags[a]] = a where the prefix sum ``flags`` steps up at a: the selected particles'
+    indices, in particle order."""
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        if flags[a + 1] > flags[a]:
+            order[flags[a]] = a
+
+
+def flip_kind_kernel(a0, a1, idx, kind):
+    """Particles idx cross the open top's plane: a buffer particle becomes fluid, any other a buffer particle."""
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        i = idx[a]
+        kind[i] = P.KIND_FLUID if kind[i] == P.KIND_BUFFER else P.KIND_BUFFER
+
+
+def place_kernel(a0, a1, at, ids, pos, pid):
+    """Particle a0 + k (k = 0, 1, ...) is put at at[:, k] with id ids[k] (the inflow's new particles)."""
+    a = a0 + cuda.grid(1)
+    if a < a1:
+        k = a - a0
+        pos[0, a] = at[0, k]
+        pos[1, a] = at[1, k]
+        pos[2, a] = at[2, k]
+        pid[a] = ids[k]
 
 
 def damp_kernel(a0, a1, vel, factor):
@@ -627,6 +666,10 @@ SIGNATURES = {
     "probe": f"void(int64, int64, {_M}, {_V}, {_V}, {_M}, {_M}, {_V}, {_V}, {_V})",
     "books": f"void(int64, int64, int32[::1], {_V}, {_M}, {_V}, {_V}, {_V}, {_V}, float64, float64, float64, {_M})",
     "top_flags": f"void(int64, int64, {_M}, {_M}, int32[::1], int64, float64, float64, boolean, int32[::1])",
+    "top_select": f"void(int64, int64, {_M}, int32[::1], int64, float64, float64, int64, {_I})",
+    "compact": f"void(int64, int64, {_I}, {_I})",
+    "flip_kind": f"void(int64, int64, {_I}, int32[::1])",
+    "place": f"void(int64, int64, {_M}, {_I}, {_M}, {_I})",
     "damp": f"void(int64, int64, {_M}, float64)",
     "fill": f"void(int64, int64, {_I}, int64)",
 }
@@ -699,7 +742,8 @@ class CUDABackend(Backend):
         self._dperiodic = cuda.to_device(self.periodic)
         self._grid = None
         self._cells_cap = -1
-        self.host_copies = 0  # whole-state copies to the host (output and host-side events)
+        self._sums = cuda.device_array(SCAN_CHUNKS, np.int64)  # the prefix sums' chunk offsets
+        self.host_copies = 0  # whole-state copies to the host (output, a failed check, the rare growth of the arrays)
 
     # ---- device arrays ------------------------------------------------------------------
     def _cast(self, arr):
@@ -728,6 +772,7 @@ class CUDABackend(Backend):
             self._scratch = cuda.device_array(self.cap, np.float64)
             self._books = cuda.device_array((5, self.cap), np.float64)
             self._flags = cuda.device_array(self.cap, np.int32)
+            self._select = cuda.device_array(self.cap + 1, np.int64)
             self._cell_id = cuda.device_array(self.cap, np.int64)
             self._order = cuda.device_array(self.cap, np.int64)
         else:
@@ -764,6 +809,16 @@ class CUDABackend(Backend):
         if n:
             self._add_pairs(stage, int(_sum(self.d["pairs"][:n], init=0)))
 
+    def _scan(self, arr, total: int) -> None:
+        """arr[:total] -> its inclusive prefix sums, on the device (chunk sums, their offsets, the
+        chunks' sums from their offsets)."""
+        k = min(SCAN_CHUNKS, total)
+        chunk = (total + k - 1) // k
+        blocks = (k + THREADS - 1) // THREADS
+        kernel("scan_chunks")[blocks, THREADS](k, total, chunk, arr, self._sums)
+        kernel("scan_offsets")[1, 1](k, self._sums)
+        kernel("scan_apply")[blocks, THREADS](k, total, chunk, arr, self._sums)
+
     # ---- stages ----------------------------------------------------------------------
     def sort(self, state) -> None:
         """Rebuild the cell list on the device and reorder the particle arrays by cell."""
@@ -779,19 +834,12 @@ class CUDABackend(Backend):
             self._cell_start = cuda.device_array(self._cells_cap, np.int64)
             self._fill = cuda.device_array(self._cells_cap, np.int64)
             self._hmax = cuda.device_array(self._cells_cap, np.float64)
-            self._sums = cuda.device_array(SCAN_CHUNKS, np.int64)
         dcs, dnc = cuda.to_device(csize), cuda.to_device(ncell)
         cell_id, order, start, fill = self._cell_id, self._order, self._cell_start, self._fill
         _go("cell_ids", 0, n, d["pos"], self._dlo, dcs, dnc, cell_id)
         _go("fill", 0, ncells + 1, start, 0)
         _go("cell_count", 0, n, cell_id, start)
-        total = ncells + 1
-        k = min(SCAN_CHUNKS, total)
-        chunk = (total + k - 1) // k
-        blocks = (k + THREADS - 1) // THREADS
-        kernel("scan_chunks")[blocks, THREADS](k, total, chunk, start, self._sums)
-        kernel("scan_offsets")[1, 1](k, self._sums)
-        kernel("scan_apply")[blocks, THREADS](k, total, chunk, start, self._sums)
+        self._scan(start, ncells + 1)
         _go("fill", 0, ncells, fill, 0)
         _go("cell_fill", 0, n, cell_id, start, fill, order)
         _go("cell_order", 0, ncells, start, order)
@@ -1001,3 +1049,72 @@ class CUDABackend(Backend):
         _go("top_flags", 0, n, d["pos"], d["vel"], d["kind"], self.dim - 1, float(domain.top_pos),
             float(domain.top_pos + domain.buffer), bool(inflow), self._flags)
         return int(_max(self._flags[:n], init=0)) if n > 0 else 0
+
+    # ---- the open top's exchange on the device (boundaries.open_top_exchange) -------------
+    def _top_select(self, state, which, top, edge) -> int:
+        """self._order[:k] = the live particles in selection ``which`` (passes.top_select), in
+        particle order; returns k."""
+        n = state.n
+        flags = self._select
+        _go("fill", 0, 1, flags, 0)
+        _go("top_select", 0, n, self.d["pos"], self.d["kind"], self.dim - 1, float(top), float(edge), int(which), flags)
+        self._scan(flags, n + 1)
+        k = int(flags[n])
+        if k:
+            _go("compact", 0, n, flags, self._order)
+        return k
+
+    def _gather(self, src, dst, a0, a1) -> None:
+        _go("gather1" if src.ndim == 1 else "gather2", a0, a1, src, dst, self._order)
+
+    def top_rows(self, state, which, top, edge, names):
+        k = self._top_select(state, which, top, edge)
+        idx = self._order[:k].copy_to_host() if k else np.zeros(0, np.int64)
+        rows = {}
+        for name in names:
+            src = self.d[name]
+            dst = cuda.device_array(src.shape[:-1] + (max(k, 1),), src.dtype)
+            self._gather(src, dst, 0, k)
+            rows[name] = dst.copy_to_host()[..., :k]
+        return idx, rows
+
+    def top_flip(self, state, idx) -> None:
+        if len(idx):
+            _go("flip_kind", 0, len(idx), cuda.to_device(np.ascontiguousarray(idx, np.int64)), self.d["kind"])
+
+    def top_delete(self, state, top, edge) -> int:
+        """Compaction: the kept particles' rows gathered into the spare arrays, which become the state's."""
+        n = state.n
+        k = self._top_select(state, passes.TOP_KEPT, top, edge)
+        if k == n:
+            return 0
+        d, spare = self.d, self._spare
+        for name in PERSISTENT + WORK:
+            src = d[name]
+            if name not in spare:  # the work arrays' spares, made at the first deletion
+                spare[name] = cuda.device_array_like(src)
+            self._gather(src, spare[name], 0, k)
+            d[name], spare[name] = spare[name], src
+        state.n = k
+        return n - k
+
+    def top_append(self, state, donors, at, pids) -> None:
+        """Each donor's rows copied in place to the slots after the live particles (a donor is a
+        live particle, below every slot written), then the new positions and ids.  Past the
+        arrays' capacity the state grows on the host (State.reserve's rule) and comes back: the
+        only whole-state round trip of the open top, once per growth."""
+        n, k = state.n, len(donors)
+        if k == 0:
+            return
+        if n + k > self.cap:
+            self.download(state)
+            for j in range(k):
+                state.append(int(donors[j]), at[:, j], int(pids[j]))
+            self.upload(state)
+            return
+        self._order[n:n + k].copy_to_device(np.ascontiguousarray(donors, np.int64))
+        for name in PERSISTENT + WORK:
+            self._gather(self.d[name], self.d[name], n, n + k)
+        _go("place", n, n + k, cuda.to_device(self._cast(at)), cuda.to_device(np.ascontiguousarray(pids, np.int64)),
+            self.d["pos"], self.d["pid"])
+        state.n = n + k

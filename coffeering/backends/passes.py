@@ -896,6 +896,23 @@ def buffer_particle(a, fields, grid, par, dim, hmax_all, eps_k, axt, axg):
     dedt[a] = 0.0
 
 
+#: the open top's selections (top_select; boundaries.open_top_exchange)
+TOP_CROSSING, TOP_BUFFERED, TOP_KEPT = 0, 1, 2
+
+
+def top_select(kind, y, top, edge, which):
+    """Whether a particle of ``kind`` at height y belongs to the open top's selection ``which``:
+    TOP_CROSSING, crossing the plane at ``top`` (a non-buffer particle at or above it leaves the
+    box, a buffer particle below it enters); TOP_BUFFERED, a buffer particle; TOP_KEPT, not a
+    buffer particle at or beyond the buffer layer's outer edge (those are deleted)."""
+    buf = kind == KIND_BUFFER
+    if which == TOP_CROSSING:
+        return (buf and y < top) or ((not buf) and y >= top)
+    if which == TOP_BUFFERED:
+        return buf
+    return not (buf and y >= edge)
+
+
 def freeze_buffer_particle(a, kind, acc, dedt, q_wall, p_wall, p_top):
     """A buffer particle above the open top has no rates of its own (its state is the plane's)."""
     if kind[a] == KIND_BUFFER:
