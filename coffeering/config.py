@@ -221,6 +221,10 @@ class Numerics(Model):
     initial_h_iterations: int = F(5, "density/smoothing-length passes before the first step", "1", ge=1, le=50)
     conduction_eps: float = F(0.01, "eps in the Cleary–Monaghan denominator r^2 + eps h^2 (and in the "
                               "Korteweg Laplacian's r^2 + eps H^2)", "1", gt=0, le=1)
+    laplacian_norm: bool = F(True, "scale the viscous and conduction pair sums by the factor that makes them exact "
+                             "in the bulk of the liquid's lattice at rest (cases.lattice.laplacian_norm: 1.084 in "
+                             "2D, 1.040 in 3D at smoothing_factor 1.8); false: the bare sums, which act with "
+                             "that much less viscosity and conductivity than the fluid states", "1")
     cfl: float = F(0.25, "acoustic limit dt <= cfl·h/(c + |v|)", "1", gt=0, le=1)
     viscous_safety: float = F(0.125, "viscous limit dt <= C·rho h^2/eta", "1", gt=0, le=1)
     thermal_safety: float = F(0.1, "thermal limit dt <= C·rho c_v h^2/kappa", "1", gt=0, le=1)

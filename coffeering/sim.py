@@ -25,6 +25,7 @@ import numpy as np
 
 from .backends import select_backend
 from .cases import build_case
+from .cases.lattice import laplacian_norm
 from .errors import SimulationError
 from .physics import params as P
 
@@ -46,6 +47,8 @@ def build_params(case, info: dict, domain=None) -> np.ndarray:
     par[P.P_KORTEWEG] = f.korteweg
     par[P.P_COND_EPS] = case.numerics.conduction_eps
     par[P.P_NOSLIP_BETA] = case.numerics.noslip_beta_max
+    par[P.P_LAP_NORM] = (laplacian_norm(case.dim, case.numerics.smoothing_factor, case.numerics.conduction_eps)
+                         if case.numerics.laplacian_norm else 1.0)
     lr = case.numerics.long_range
     par[P.P_LR_MODE] = {"adaptive": P.LR_ADAPTIVE, "fixed": P.LR_FIXED, "hybrid": P.LR_HYBRID}[lr.mode]
     par[P.P_LR_FACTOR] = lr.factor

@@ -9,7 +9,10 @@ import numpy as np
 import pytest
 
 from coffeering.backends.cpu import CPUBackend
+from coffeering.config import Case
 from coffeering.physics import pairs
+from coffeering.physics import params as P
+from coffeering.sim import Simulation
 
 from .helpers import params_for, random_state
 
@@ -61,6 +64,49 @@ def test_conduction_moves_heat_from_hot_to_cold_and_conserves_it():
     assert qa * m + qb * m == pytest.approx(0.0, abs=1e-15)
     expected = 2 * (2 * ka * kb / (ka + kb)) * m * r * g * (Ta - Tb) / (ra * rb * (r * r + 0.01 * h * h))
     assert qa == pytest.approx(expected, rel=1e-14)
+
+
+def _conduction_ratio(dim, dx, L, norm):
+    """de/dt of a temperature wave dT sin(k x) on the liquid's lattice at rest (one rates pass),
+    over its continuum value -kappa k^2 dT / rho with rho = m / dx^d, the mass per volume."""
+    import math
+
+    from coffeering.validation.particles import flow_case
+
+    data = flow_case(dim, dx, L, 0.0).model_dump()
+    data["particles"]["rigid"] = []
+    data["initial"]["velocity"] = None
+    data["thermal"]["isothermal"] = False
+    data["numerics"]["laplacian_norm"] = norm
+    case = Case.model_validate(data)
+    sim = Simulation(case)
+    st = sim.state
+    n = st.n
+    k = 2 * math.pi / L
+    dT = 0.01
+    st.e[:n] = case.cv() * (case.initial.temperature + dT * np.sin(k * st.pos[0, :n]))
+    sim.push()
+    sim.backend.temperature(st)
+    sim._rates()
+    st = sim.state
+    amplitude = 2 * np.mean(st.dedt[:n] * np.sin(k * st.pos[0, :n]))
+    kappa = case.fluid.kappa_liquid
+    return amplitude / (-kappa * k * k * dT / (st.m[0] / dx**dim)), sim.par[P.P_LAP_NORM]
+
+
+def test_conduction_converges_to_the_continuum_with_the_lattice_norm():
+    """The conduction pair sum of a temperature wave converges to kappa lap T / rho as (k h)^2 with
+    the lattice normalisation (cases.lattice.laplacian_norm; measured 2D 0.9940 at kh 0.28, 0.9985
+    at kh 0.14), and to 1/norm of it without (the bare sums: 0.9170, 0.9211 -> 0.9225 in 2D)."""
+    from coffeering.cases.lattice import laplacian_norm
+
+    coarse, norm = _conduction_ratio(2, 0.25, 10.0, True)
+    fine, _ = _conduction_ratio(2, 0.125, 10.0, True)
+    bare, one = _conduction_ratio(2, 0.125, 10.0, False)
+    assert norm == pytest.approx(laplacian_norm(2, 1.8, 0.01), rel=1e-15) and one == 1.0
+    assert abs(coarse - 1) < 0.01 and abs(fine - 1) < 0.003
+    assert abs(coarse - 1) > 2.5 * abs(fine - 1)  # second order in k h
+    assert bare * norm == pytest.approx(fine, rel=1e-12)  # the factor is the only difference
 
 
 def test_pressure_pair_is_repulsive_and_cohesion_attractive():

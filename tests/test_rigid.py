@@ -113,30 +113,54 @@ def test_rigid_config_errors():
         Simulation(drop_with_bodies([{"count": 1, "diameter": 2.0}]))
 
 
-def test_shear_wave_decays_at_the_viscous_rate():
-    """v_x = A sin(k y) in a periodic box decays as exp(-nu k^2 t) (analytic), here within 10 %,
-    for the low-background-pressure fluid of the flow validation (with an ideal gas's p = rho c^2
-    the lattice's pressure noise halves the decay: see validation/particles.flow_case)."""
+def _taylor_green_rate(norm: bool) -> float:
+    """Decay rate of a Taylor-Green vortex v = U (sin kx cos ky, -cos kx sin ky) in a periodic box
+    over 2 nu k^2 (analytic), nu = eta / rho with rho = m / dx^d, the mass per volume, for the
+    low-background-pressure fluid of the flow validation, from a fit of the mode's amplitude over
+    t = 0..3 (k h = 0.56)."""
     import math
 
     from coffeering.validation.particles import flow_case
 
-    L = 10.0
-    data = flow_case(2, 0.5, L, 0.0).model_dump()
+    L, dx = 10.0, 0.5
+    data = flow_case(2, dx, L, 0.0).model_dump()
     data["particles"]["rigid"] = []
     data["initial"]["velocity"] = None
+    data["numerics"]["laplacian_norm"] = norm
     sim = Simulation(Case.model_validate(data))
     st = sim.state
     n = st.n
     k = 2 * math.pi / L
+    x, y = st.pos[0, :n], st.pos[1, :n]
     st.vel[:, :n] = 0.0
-    st.vel[0, :n] = 0.02 * np.sin(k * st.pos[1, :n])
+    st.vel[0, :n] = 0.2 * np.sin(k * x) * np.cos(k * y)
+    st.vel[1, :n] = -0.2 * np.cos(k * x) * np.sin(k * y)
+    sim.push()
     sim.backend.rates(st, st.vel)
-    amp0 = 2 * np.mean(st.vel[0, :n] * np.sin(k * st.pos[1, :n]))
-    sim.run(t_end=3.0)
-    amp = 2 * np.mean(st.vel[0, : st.n] * np.sin(k * st.pos[1, : st.n]))
-    nu = 0.5
-    assert amp / amp0 == pytest.approx(math.exp(-nu * k * k * sim.t), rel=0.1)
+
+    def amplitude():
+        s = sim.state
+        x, y = s.pos[0, : s.n], s.pos[1, : s.n]
+        return 2 * np.mean(s.vel[0, : s.n] * np.sin(k * x) * np.cos(k * y) - s.vel[1, : s.n] * np.cos(k * x) * np.sin(k * y))
+
+    t, a = [0.0], [amplitude()]
+    while sim.t < 3.0:
+        sim.run(t_end=sim.t + 0.5)
+        t.append(sim.t)
+        a.append(amplitude())
+    nu = float(data["fluid"]["eta_liquid"]) / (float(st.m[0]) / dx**2)
+    return -np.polyfit(t, np.log(a), 1)[0] / (2 * nu * k * k)
+
+
+def test_taylor_green_vortex_decays_at_the_viscous_rate():
+    """With the pair sums' lattice normalisation the vortex decays at its viscous rate within 4 %
+    (measured +2.3 %; at dx 0.25, t = 0..6: +1.7 %); the bare sums are 5.7 % slow (0.943, which is
+    what the normalisation corrects: the 2D disc's drag was 10.6 % low with them).  A shear wave
+    v_x = sin(k y) on the unrotated lattice is not a test of the operator: its particle rows slide
+    over each other and it decays 10-20 % fast with either (measured 1.10 bare, 1.18 normalised)."""
+    normed = _taylor_green_rate(True)
+    assert normed == pytest.approx(1.0, abs=0.04)
+    assert _taylor_green_rate(False) < normed - 0.04  # the normalisation is what brings it there
 
 
 def test_energy_books_close_with_bodies_in_a_heated_drop():

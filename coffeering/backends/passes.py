@@ -36,7 +36,7 @@ from ..physics.pairs import (cohesion_grad_h, density_gradient_pair, heat_flux_c
 from ..physics.particles import drag_response_time, relax_exact, surface_return
 from ..physics.params import (IMG_NONE, IMG_WALL, KIND_BUFFER, KIND_FLUID, KIND_RIGID, P_ALPHA, P_BETA, P_COND_EPS,
                               P_CV, P_ETA_L, P_ETA_V, P_GX, P_GY, P_GZ, P_ISOTHERMAL, P_KAPPA_L, P_KAPPA_V, P_KBAR,
-                              P_KORTEWEG, P_LR_FACTOR, P_LR_LENGTH, P_LR_MODE, P_NORMAL_AXIS, P_NOSLIP_BETA,
+                              P_KORTEWEG, P_LAP_NORM, P_LR_FACTOR, P_LR_LENGTH, P_LR_MODE, P_NORMAL_AXIS, P_NOSLIP_BETA,
                               P_RHO_L_REF, P_RHO_V_REF, P_T_HOLD, P_TOP_POS, P_TOP_PRESSURE, P_WALL, P_WALL_D,
                               P_WALL_POS, P_WALL_R0, P_WALL_T, P_WALL_W)
 from ..physics.transport import blend_phase
@@ -300,16 +300,18 @@ def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, l1, l2, e0,
 
 
 def rates_constants(par):
-    """The parameters the rates pairs read, once per particle."""
+    """The parameters the rates pairs read, once per particle; the viscosities and conductivities
+    times the pair sums' normalisation P_LAP_NORM (cases.lattice.laplacian_norm)."""
+    ln = par[P_LAP_NORM]
     return (par[P_ALPHA], par[P_BETA], par[P_KBAR], par[P_COND_EPS], int(par[P_LR_MODE]), par[P_LR_FACTOR],
-            par[P_LR_LENGTH], par[P_KAPPA_V], par[P_KAPPA_L], par[P_RHO_V_REF], par[P_RHO_L_REF], par[P_ETA_V],
-            par[P_ETA_L], int(par[P_NORMAL_AXIS]), par[P_WALL_T], par[P_NOSLIP_BETA])
+            par[P_LR_LENGTH], ln * par[P_KAPPA_V], ln * par[P_KAPPA_L], par[P_RHO_V_REF], par[P_RHO_L_REF],
+            ln * par[P_ETA_V], ln * par[P_ETA_L], int(par[P_NORMAL_AXIS]), par[P_WALL_T], par[P_NOSLIP_BETA])
 
 
 def rates_own(a, fields, par, korteweg, grad_h):
     """Particle a's own data in its rates pairs: (v, h, rho, T, kappa, S, chi, C, kind)."""
     pos, vel, h, m, kind, rho, T, chi, S, C = fields
-    kappa_a = blend_phase(rho[a], par[P_KAPPA_V], par[P_KAPPA_L], par[P_RHO_V_REF], par[P_RHO_L_REF])
+    kappa_a = par[P_LAP_NORM] * blend_phase(rho[a], par[P_KAPPA_V], par[P_KAPPA_L], par[P_RHO_V_REF], par[P_RHO_L_REF])
     return (vel[0, a], vel[1, a], vel[2, a], h[a], rho[a], T[a], kappa_a,
             (S[0, a], S[1, a], S[2, a], S[3, a], S[4, a], S[5, a]), chi[a] if grad_h else 0.0,
             (C[0, a], C[1, a], C[2, a], C[3, a], C[4, a], C[5, a]) if korteweg else (0.0,) * 6, kind[a])
@@ -579,8 +581,9 @@ def step_limit_particle(a, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, th
     reached (fast hot vapour)."""
     c = vdw_sound_speed_bound(rho[a], T[a], par[P_BETA], par[P_KBAR], par[P_CV])
     vmag = math.sqrt(vel[0, a] ** 2 + vel[1, a] ** 2 + vel[2, a] ** 2)
-    eta = blend_phase(rho[a], par[P_ETA_V], par[P_ETA_L], par[P_RHO_V_REF], par[P_RHO_L_REF])
-    kap = blend_phase(rho[a], par[P_KAPPA_V], par[P_KAPPA_L], par[P_RHO_V_REF], par[P_RHO_L_REF])
+    # the coefficients the rates pass acts with (its normalisation included)
+    eta = par[P_LAP_NORM] * blend_phase(rho[a], par[P_ETA_V], par[P_ETA_L], par[P_RHO_V_REF], par[P_RHO_L_REF])
+    kap = par[P_LAP_NORM] * blend_phase(rho[a], par[P_KAPPA_V], par[P_KAPPA_L], par[P_RHO_V_REF], par[P_RHO_L_REF])
     amag = math.sqrt(acc[0, a] ** 2 + acc[1, a] ** 2 + acc[2, a] ** 2)
     dt = step_limit(h[a], rho[a], c + vmag, eta, kap, par[P_CV], amag, cfl, visc, therm, force, e[a], dedt[a], cool)
     if par[P_WALL] > 0.5:

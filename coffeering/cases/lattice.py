@@ -1,4 +1,5 @@
-"""Lattices and the mass that makes a lattice's SPH density exact."""
+"""Lattices, the mass that makes a lattice's SPH density exact, and the factor that makes its
+pair Laplacians exact (laplacian_norm)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import math
 
 import numpy as np
 
-from ..physics.kernels import kernel_hyperbolic_w
+from ..physics.kernels import kernel_hyperbolic_dwdr, kernel_hyperbolic_w
 
 
 def lattice_points(lo, hi, counts) -> np.ndarray:
@@ -30,3 +31,34 @@ def lattice_kernel_sum(dim: int, eps_k: float) -> float:
         r = math.sqrt(sum(i * i for i in idx))
         s += kernel_hyperbolic_w(r, h, dim)
     return s
+
+
+def laplacian_norm(dim: int, eps_k: float, eps: float) -> float:
+    """The factor that makes the pair sums of viscosity and conduction (physics.pairs.viscous_pair,
+    heat_flux_cleary) exact in the bulk of the liquid's lattice at rest.
+
+    Both sums act as (coefficient / (rho_a rho_b)) sum_b m_b F_ab (...), F_ab = -x_ab.grad W /
+    (r^2 + eps h^2); their continuum limit needs the second moment sum_b V_b F_ab r_ab^2 = d.  On
+    the unit square/cubic lattice (dx = m = 1) at rest, where h = eps_k (m / rho)^(1/d) and the
+    SPH density rho = S = sum_b W(r_b, h) (a fixed point), the force (or heat) per unit volume of
+    a field with curvature is (1 / S^2) M times its continuum value, M = (1/d) sum_{b != a} F r^2:
+    S > 1 because the hyperbolic kernel's self term W(0) is large, and M < 1 from the lattice
+    sampling and the eps guard.  At eps_k = 1.8, eps = 0.01: S = 1.026, M = 0.971, factor 1.084
+    (2D); S = 1.012, M = 0.985, factor 1.040 (3D).  Measured: the 2D validation disc's drag
+    scaled as the viscosity (-10.6 % of the reference with the bare sums, -3.8 % with the
+    viscosity raised by this factor, validation/particles.run_flow at D/dx 10).  The sums' moment
+    is the same in the disordered flow about the disc as on the lattice (0.947 and 0.948 with
+    V_b = m/rho_b), so one factor serves the bulk of both phases (h/dx is the same in each)."""
+    h = eps_k
+    n = int(math.ceil(2 * eps_k)) + 1
+    offsets = [idx for idx in itertools.product(range(-n, n + 1), repeat=dim)]
+    radii = [math.sqrt(sum(i * i for i in idx)) for idx in offsets]
+    for _ in range(100):
+        S = sum(kernel_hyperbolic_w(r, h, dim) for r in radii)
+        h_next = eps_k * S ** (-1.0 / dim)
+        if abs(h_next - h) <= 1e-15 * h:
+            break
+        h = h_next
+    S = sum(kernel_hyperbolic_w(r, h, dim) for r in radii)
+    M = sum(-r * kernel_hyperbolic_dwdr(r, h, dim) * r * r / (r * r + eps * h * h) for r in radii if r > 0) / dim
+    return S * S / M

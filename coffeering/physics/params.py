@@ -38,7 +38,8 @@ P_WALL_D = 29  # its strength D (a squared velocity)
 P_TOP_BUFFER = 30  # thickness of the open top's buffer layer
 P_TOP_PRESSURE = 31  # > 0: the buffer's density gives this pressure (pressure outlet); 0: zero gradient
 P_NOSLIP_BETA = 32  # cap of the no-slip extrapolation factor into rigid bodies (physics.boundary.noslip_factor)
-N_PAR = 33
+P_LAP_NORM = 33  # factor of the viscous and conduction pair sums (cases.lattice.laplacian_norm; 1: the bare sums)
+N_PAR = 34
 
 LR_ADAPTIVE = 0
 LR_FIXED = 1
