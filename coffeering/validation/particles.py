@@ -62,8 +62,11 @@ def flow_case(dim: int, dx: float, L: float, g: float, smoothing: float = 1.8) -
     large background pressure (an ideal gas, p = rho c^2) the SPH pressure forces of a slightly
     sheared lattice swamp the viscous stress, which is ~300 times smaller: a shear wave then decays
     at a quarter to three quarters of its viscous rate (measured with the earlier two-step viscous
-    operator), and the drag on the body is 30 to 75 % low.  With this fluid a shear wave decays
-    within 10 % of exp(-nu k^2 t) (tests/test_rigid.py)."""
+    operator), and the drag on the body is 30 to 75 % low.  With this fluid a Taylor-Green vortex
+    decays within 4 % of its viscous rate (tests/test_rigid.py).  A moderate background pressure
+    (0.8 or 2, alpha lowered) was tried with the pairwise operator: the 2D drag then rises with
+    resolution past the reference (+2.2 -> +6.7 %, +6.7 -> +10.2 % from D/dx 10 to 20), while with
+    this fluid it stays within 5 % (issue 4's note)."""
     kT = 3.2
     return Case.model_validate({
         "name": f"flow_past_{'sphere' if dim == 3 else 'disc'}",
@@ -87,14 +90,22 @@ def run_flow(dim: int, dx: float, L: float, t_end: float, smoothing: float = 1.8
     driving that balances the reference drag.  With a fixed g the flow approaches its terminal
     velocity over the viscous time of the box and longer (fitted approach times 12-32 at D/dx 10 -
     20, longer than the runs), so the drag was read off a flow still accelerating; held at U it
-    settles in a few time units.  The drag over the last 40 %: F = <g> M - dP/dt (the fluid's
-    momentum balance, exact, and free of the aliasing of sampling a force that rings with the sound
-    waves); C_d = F / (A rho U^2) with A = pi D^2/8 (3D) or D/2 (2D, per unit length)."""
+    settles in a few time units.  The force on the body over the last 40 %: F_b = <g> M - dP/dt
+    (the fluid's momentum balance, exact, and free of the aliasing of sampling a force that rings
+    with the sound waves).
+
+    The reference's force is that of the pressure-driven array (Hasimoto; array_drag drives the
+    whole cell, the body's interior too, and holds the body against it): a mean pressure gradient
+    -G acts on the body's volume as well as the fluid's, so the body carries F = G L^d, where here
+    the same flow (the same Stokes equations in the fluid, driven by G = rho g) puts only
+    F_b = G V_f = phi F on the body, phi = V_f / L^d.  So C_d = F_b / (phi A rho U^2), with
+    A = pi D^2/8 (3D) or D/2 (2D, per unit length).  (Until this was seen the comparison used F_b
+    itself: 4.9 % low in 2D at c = 0.049, 1.9 % in 3D at c = 0.019.)"""
     area = math.pi / 8.0 * D_P**2 if dim == 3 else 0.5 * D_P
     vol_body = math.pi / 6 * D_P**3 if dim == 3 else math.pi / 4 * D_P**2
     phi = 1.0 - vol_body / L**dim  # the fluid's share of the cell
     F0 = reference_cd(V_INF, L, dim)["reference"] * area * RHO_F * V_INF**2
-    g0 = F0 / (RHO_F * L**dim * phi)
+    g0 = F0 / (RHO_F * L**dim)  # G L^d = F0
     sim = Simulation(flow_case(dim, dx, L, g0, smoothing))
     st = sim.state
     kp, ki = gains
@@ -114,7 +125,7 @@ def run_flow(dim: int, dx: float, L: float, t_end: float, smoothing: float = 1.8
         U.append(u)
         P.append(p)
         G.append(g)  # the driving over the steps just taken
-        cd.append(float(sim.bodies.force[0, 0]) / (area * RHO_F * u * u) if u > 0 else float("nan"))
+        cd.append(float(sim.bodies.force[0, 0]) / (phi * area * RHO_F * u * u) if u > 0 else float("nan"))
         err = (V_INF - u) / V_INF
         integral += err * (sim.t - t_before)
         g = g0 * (1.0 + kp * err + ki * integral)
@@ -123,12 +134,12 @@ def run_flow(dim: int, dx: float, L: float, t_end: float, smoothing: float = 1.8
     dPdt = float(np.polyfit(t_w, P_w, 1)[0])
     F_end = float(np.mean(G_w)) * M - dPdt
     U_end = float(np.mean(U[-k:]))
-    cd_end = F_end / (area * RHO_F * U_end * U_end)
+    cd_end = F_end / (phi * area * RHO_F * U_end * U_end)
     ref = reference_cd(U_end, L, dim)
     half = k // 2  # drift of the drag inside the window (the flow still changing at fixed U)
     drift = float(np.mean(G_w[half:]) / np.mean(G_w[:half]) - 1.0)
     return {"dim": dim, "dx": dx, "L": L, "g0": g0, "time": t, "U": U, "cd": cd, "driving": G, "U_end": U_end,
-            "U_target": V_INF, "cd_end": cd_end, "drag_end": F_end, "reference": ref,
+            "U_target": V_INF, "cd_end": cd_end, "drag_end": F_end, "fluid_fraction": phi, "reference": ref,
             "error": cd_end / ref["reference"] - 1.0, "n_particles": int(st.n), "dUdt_end": dPdt / M,
             "diameter_over_dx": D_P / dx, "driving_drift_in_window": drift, "controller_gains": [kp, ki]}
 
@@ -142,8 +153,10 @@ def flow_past_sphere(quick: bool, out: Path) -> dict:
     if quick:
         runs = [run_flow(2, 0.25, 10.0, 40.0), run_flow(3, 2.5 / 6, 7.5, 15.0)]
     else:
-        runs = [run_flow(2, 0.25, 10.0, 40.0), run_flow(2, 0.125, 10.0, 40.0), run_flow(3, 0.3125, 7.5, 15.0),
-                run_flow(3, 0.25, 7.5, 15.0)]
+        # long enough for a steady window: at t_end 40 (2D D/dx 20) and 15 (3D) the drag still
+        # drifted by -5 % inside the window; at 80 and 30 by less than 0.3 %
+        runs = [run_flow(2, 0.25, 10.0, 40.0), run_flow(2, 0.125, 10.0, 80.0), run_flow(3, 0.3125, 7.5, 30.0),
+                run_flow(3, 0.25, 7.5, 30.0)]
     finest = {}
     for r in runs:
         if r["dim"] not in finest or r["dx"] < finest[r["dim"]]["dx"]:
@@ -166,12 +179,14 @@ def flow_past_sphere(quick: bool, out: Path) -> dict:
     return {
         "passed": bool(passed),
         "metrics": {key(r): {k: r[k] for k in ("cd_end", "U_end", "U_target", "error", "dx", "L", "n_particles",
-                                               "drag_end", "dUdt_end", "diameter_over_dx", "driving_drift_in_window",
+                                               "drag_end", "fluid_fraction", "dUdt_end", "diameter_over_dx",
+                                               "driving_drift_in_window",
                                                "controller_gains")}
                     | {"reference": r["reference"]}
                     for r in runs},
         "reference": "Hasimoto (1959) periodic-array Stokes drag x the array's Oseen/Stokes ratio (regularised-"
-                     "Stokeslet solution, coffeering.validation.array_drag); U the cell-averaged velocity",
+                     "Stokeslet solution, coffeering.validation.array_drag); U the cell-averaged velocity; the "
+                     "body's force over the fluid fraction (the pressure-driven array's force, run_flow)",
         "tolerance": "5 % (the finest run of each dimension)",
         "table": {f"C_d {r['dim']}D, D/dx = {r['diameter_over_dx']:g}": {
             "value": r["cd_end"], "reference": r["reference"]["reference"], "tolerance": "5 %"} for r in runs},
