@@ -819,6 +819,22 @@ class CUDABackend(Backend):
         kernel("scan_offsets")[1, 1](k, self._sums)
         kernel("scan_apply")[blocks, THREADS](k, total, chunk, arr, self._sums)
 
+    def _gather(self, src, dst, a0, a1) -> None:
+        """dst[..., i] = src[..., order[i]] for i in [a0, a1) (self._order)."""
+        _go("gather1" if src.ndim == 1 else "gather2", a0, a1, src, dst, self._order)
+
+    def _reorder(self, names, k: int) -> None:
+        """Each array of ``names`` becomes its first k particles in the order of self._order: gathered
+        into its spare, which becomes the array (the work arrays' spares are made at their first use,
+        the open top's first deletion)."""
+        d, spare = self.d, self._spare
+        for name in names:
+            src = d[name]
+            if name not in spare:
+                spare[name] = cuda.device_array_like(src)
+            self._gather(src, spare[name], 0, k)
+            d[name], spare[name] = spare[name], src
+
     # ---- stages ----------------------------------------------------------------------
     def sort(self, state) -> None:
         """Rebuild the cell list on the device and reorder the particle arrays by cell."""
@@ -843,10 +859,7 @@ class CUDABackend(Backend):
         _go("fill", 0, ncells, fill, 0)
         _go("cell_fill", 0, n, cell_id, start, fill, order)
         _go("cell_order", 0, ncells, start, order)
-        for name in PERSISTENT:
-            src, dst = d[name], self._spare[name]
-            _go("gather1" if src.ndim == 1 else "gather2", 0, n, src, dst, order)
-            d[name], self._spare[name] = dst, src
+        self._reorder(PERSISTENT, n)
         self._grid = (csize, ncell, dcs, dnc, start[: ncells + 1], self._hmax[:ncells])
         self._tick("neighbours", t0)
 
@@ -1064,8 +1077,6 @@ class CUDABackend(Backend):
             _go("compact", 0, n, flags, self._order)
         return k
 
-    def _gather(self, src, dst, a0, a1) -> None:
-        _go("gather1" if src.ndim == 1 else "gather2", a0, a1, src, dst, self._order)
 
     def top_rows(self, state, which, top, edge, names):
         k = self._top_select(state, which, top, edge)
@@ -1088,13 +1099,7 @@ class CUDABackend(Backend):
         k = self._top_select(state, passes.TOP_KEPT, top, edge)
         if k == n:
             return 0
-        d, spare = self.d, self._spare
-        for name in PERSISTENT + WORK:
-            src = d[name]
-            if name not in spare:  # the work arrays' spares, made at the first deletion
-                spare[name] = cuda.device_array_like(src)
-            self._gather(src, spare[name], 0, k)
-            d[name], spare[name] = spare[name], src
+        self._reorder(PERSISTENT + WORK, k)
         state.n = k
         return n - k
 
