@@ -17,7 +17,7 @@ rho~_a = sum_{b in box} m_b K_ab the change of Phi when the set L leaves and the
 needs, besides rho~ of each, only the pairs inside L and A (brute force: a handful per step);
 exact for a fixed cohesive range H.
 
-The exchange runs on the backend's state through five backend calls (``top_rows``,
+The exchange runs on the backend's state through four backend calls (``top_rows``,
 ``top_flip``, ``top_delete``, ``top_append``; the selection rule is passes.top_select): on the
 GPU the particles never leave the device, and the host sees only the rows of the few particles
 the books and the refill scan read (those crossing the plane, the buffer layer's).
