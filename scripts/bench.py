@@ -73,27 +73,37 @@ STUDY_N, STUDY_DX = 130_000, 0.25  # its particle count at its resolution (confi
 
 
 def one_study(size: float, steps: int, backend: str, precision: str, threads: int | None = None,
-              strategy: str = "gather") -> dict:
-    """The study's 3D case at about ``size`` particles: seconds per step and pairs per second."""
+              strategies: tuple = ("gather",)) -> list[dict]:
+    """The study's 3D case at about ``size`` particles: seconds per step and pairs per second, one
+    record per strategy (one build: the strategy is switched on the built run, which goes on)."""
     import time
 
     from coffeering.config import load_case
     from coffeering.sim import Simulation, timed_run
 
     dx = STUDY_DX * (STUDY_N / float(size)) ** (1.0 / 3.0)
-    case = load_case(STUDY_3D, ["initial.relax_steps=0", "particles.rigid=[]", "particles.points.count=2000", f"case.dx={dx:.5f}", f"numerics.backend={backend}",
-                                f"numerics.precision={precision}", f"numerics.gpu_strategy={strategy}"])
+    case = load_case(STUDY_3D, ["initial.relax_steps=0", "particles.rigid=[]", "particles.points.count=2000",
+                                f"case.dx={dx:.5f}", f"numerics.backend={backend}", f"numerics.precision={precision}",
+                                f"numerics.gpu_strategy={strategies[0]}"])
     t0 = time.perf_counter()
     sim = Simulation(case, threads=threads)
-    sim.run(steps=1)  # compiles every kernel and warms up
     build = time.perf_counter() - t0
-    rec = timed_run(sim, steps)
-    n = sim.state.n
-    return {"backend": sim.backend.name, "precision": precision, "strategy": getattr(sim.backend, "strategy", None),
-            "dx": dx, "n_particles": n, "steps": steps, "build_and_first_step_s": build,
-            "seconds_per_step": rec["wall_seconds"] / steps, "pair_interactions_per_s": rec["pair_interactions_per_s"],
-            "pairs_per_step": rec["pairs_per_step"], "stage_seconds": rec["stage_seconds"],
-            "host_copies": getattr(sim.backend, "host_copies", 0), "refill_checks": sim.refill_checks}
+    rows = []
+    for strategy in strategies:
+        if hasattr(sim.backend, "strategy"):
+            sim.backend.strategy = strategy
+        t0 = time.perf_counter()
+        sim.run(steps=2)  # compiles the strategy's kernels and warms up
+        warm = time.perf_counter() - t0
+        rec = timed_run(sim, steps)
+        rows.append({"backend": sim.backend.name, "precision": precision,
+                     "strategy": getattr(sim.backend, "strategy", None), "dx": dx, "n_particles": sim.state.n,
+                     "steps": steps, "build_s": build, "warm_up_s": warm,
+                     "seconds_per_step": rec["wall_seconds"] / steps,
+                     "pair_interactions_per_s": rec["pair_interactions_per_s"], "pairs_per_step": rec["pairs_per_step"],
+                     "stage_seconds": rec["stage_seconds"], "host_copies": getattr(sim.backend, "host_copies", 0),
+                     "refill_checks": sim.refill_checks})
+    return rows
 
 
 def _write(out: Path, cpu: dict, strategies: list, rows: list) -> None:
@@ -112,21 +122,20 @@ def bench_cuda(a) -> None:
     out = subprocess.run(cmd, capture_output=True, text=True, check=False, env=dict(os.environ, NUMBA_NUM_THREADS="1"))
     if out.returncode != 0:
         sys.exit(f"CPU reference failed:\n{out.stderr[-3000:]}")
-    cpu = json.loads(out.stdout.strip().splitlines()[-1])
+    cpu = json.loads(out.stdout.strip().splitlines()[-1])[0]
     cpu_pairs_per_s = cpu["pair_interactions_per_s"]
     print(f"cpu 1 thread N={cpu['n_particles']}: {cpu['seconds_per_step']:.3f} s/step, {cpu_pairs_per_s:.3g} pairs/s",
           flush=True)
     strategies = a.strategies.split(",")
     for prec in a.precisions.split(","):
-        for size in sizes:
-            for strat in strategies:
-                r = one_study(size, a.steps, "cuda", prec, strategy=strat)
+        for size in sorted(sizes, reverse=True):  # the largest first: a time limit cuts the cheap ones
+            for r in one_study(size, a.steps, "cuda", prec, strategies=tuple(strategies)):
                 cpu_s = r["pairs_per_step"] / cpu_pairs_per_s  # the single core's time per step, per pair
                 r["cpu_seconds_per_step_extrapolated"] = cpu_s
                 r["speedup_vs_one_core"] = cpu_s / r["seconds_per_step"]
                 rows.append(r)
                 _write(a.out, cpu, strategies, rows)  # kept so far, should a time limit stop the run
-                print(f"cuda {prec} {strat} N={r['n_particles']:7d}: {r['seconds_per_step'] * 1e3:.2f} ms/step, "
+                print(f"cuda {prec} {r['strategy']} N={r['n_particles']:7d}: {r['seconds_per_step'] * 1e3:.2f} ms/step, "
                       f"{r['pair_interactions_per_s']:.3g} pairs/s, speed-up {r['speedup_vs_one_core']:.0f}x "
                       f"(host copies {r['host_copies']}, refill checks {r['refill_checks']})", flush=True)
     _write(a.out, cpu, strategies, rows)
@@ -139,7 +148,8 @@ def bench_cuda(a) -> None:
         fig, ax = plt.subplots(1, 2, figsize=(10, 4))
         for prec in a.precisions.split(","):
             for strat in strategies:
-                rs = [r for r in rows if r["precision"] == prec and r["strategy"] == strat]
+                rs = sorted((r for r in rows if r["precision"] == prec and r["strategy"] == strat),
+                            key=lambda r: r["n_particles"])
                 ns = [r["n_particles"] for r in rs]
                 ax[0].loglog(ns, [r["speedup_vs_one_core"] for r in rs], "o-", label=f"{strat}, {prec}")
                 ax[1].loglog(ns, [r["pair_interactions_per_s"] for r in rs], "o-", label=f"{strat}, {prec}")
@@ -174,7 +184,7 @@ def main() -> None:
     a = ap.parse_args()
     if a.one_study:
         print(json.dumps(one_study(float(a.one_study[0]), int(a.one_study[1]), a.one_study[2], a.one_study[3],
-                                   threads=1 if a.one_study[2] == "cpu" else None)))
+                                   threads=1 if a.one_study[2] == "cpu" else None)))  # a list of records
         return
     if a.backend == "cuda":
         if a.out == ROOT / "bench_out" / "bench.json":

@@ -112,9 +112,12 @@ def check(which, steps):
             gpu._host_stale = True
             compare("sort (again)")
     for label, f in [("probe", lambda s: s.backend.probe(s._state)), ("extent", lambda s: np.r_[s.backend.extent(s._state)]),
-                     ("step_limits", lambda s: [s.backend.step_limits(s._state, s.case.numerics), s.backend.limit_index]),
-                     ]:
+                     ("step_limits", lambda s: s.backend.step_limits(s._state, s.case.numerics))]:
         worst[label] = rel(f(cpu), f(gpu))
+    # the particle that sets the step: mirror twins of the symmetric drop tie to rounding, and a GPU
+    # rounds otherwise (fused multiply-adds): its choice must hold the smallest limit, to 1e-12
+    i, j = cpu.backend.limit_index, gpu.backend.limit_index
+    worst["limit_index"] = rel(cpu.backend.limits[i], cpu.backend.limits[j])
     if cpu.domain.top:  # the CPU runs the exchange every step: the device's flag against the host's truth
         st, dom = cpu.state, cpu.domain
         y, buf = st.pos[dom.normal_axis, :st.n], st.kind[:st.n] == 2

@@ -443,6 +443,7 @@ class CPUBackend(Backend):
                     numerics.cfl, numerics.viscous_safety, therm, numerics.force_safety, cool, out)
         if n == 0:
             return float("inf")
+        self.limits = out  # every particle's limit (the parity test reads it)
         i = int(np.argmin(out))
         self.limit_index = i  # the particle that sets the step (named if the step falls below its floor)
         return float(out[i])

@@ -745,6 +745,12 @@ class CUDABackend(Backend):
         self._sums = cuda.device_array(SCAN_CHUNKS, np.int64)  # the prefix sums' chunk offsets
         self.host_copies = 0  # whole-state copies to the host (output, a failed check, the rare growth of the arrays)
 
+    def _tick(self, stage, t0):
+        # launches return at once: wait for the stage's kernels, so its time is its own (not the
+        # next stage's that reads a result); the step's total is the same either way
+        cuda.synchronize()
+        super()._tick(stage, t0)
+
     # ---- device arrays ------------------------------------------------------------------
     def _cast(self, arr):
         if arr.dtype == np.float64:
@@ -872,7 +878,9 @@ class CUDABackend(Backend):
         nc = hmax.shape[0]
         _go("cell_hmax", 0, nc, start, self.d["h"], hmax)
         hmax_all = float(_max(hmax, init=0.0)) if nc else 0.0
-        check_scratch(ncell, csize, self.periodic, self.reach(hmax_all))
+        # the tiles query a cell's centre, widened by half the largest cell side (tile_stencil)
+        widen = 0.5 * float(max(csize)) if self.strategy == "tiles" else 0.0
+        check_scratch(ncell, csize, self.periodic, self.reach(hmax_all) + widen)
         return hmax_all
 
     def density(self, state, update_h: bool = True, iterations: int = 1) -> None:
@@ -899,8 +907,10 @@ class CUDABackend(Backend):
 
     def _bodies_arrays(self):
         b = self.bodies
-        if b is None:
-            return cuda.to_device(np.zeros((3, 1))), cuda.to_device(np.zeros(1))
+        if b is None:  # placeholders, uploaded once
+            if getattr(self, "_no_bodies", None) is None:
+                self._no_bodies = (cuda.to_device(np.zeros((3, 1))), cuda.to_device(np.zeros(1)))
+            return self._no_bodies
         return cuda.to_device(np.ascontiguousarray(b.X)), cuda.to_device(np.ascontiguousarray(b.radius))
 
     def rates(self, state, vel=None) -> None:
