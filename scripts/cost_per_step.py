@@ -3,7 +3,7 @@
 Builds the case (relaxation skipped unless --relax), takes one step to compile and warm up, then
 times --steps single steps; prints and writes JSON (``--json PATH``, default
 ``bench_out/cost_per_step.json``): particle count, build time, first step, per-step times and
-their median, threads, and the backend's seconds per stage.
+their median, threads, pair interactions per step and the backend's seconds per stage.
 
     python scripts/cost_per_step.py configs/superheat_0.1.yaml
     python scripts/cost_per_step.py configs/superheat_0.1.yaml --set case.dx=0.5 --steps 5
@@ -41,6 +41,7 @@ def main() -> None:
     sim.run(steps=1)
     t2 = time.perf_counter()
     steps = []
+    sim.backend.pair_counts.clear()
     for _ in range(args.steps):
         a = time.perf_counter()
         sim.run(steps=1)
@@ -50,7 +51,8 @@ def main() -> None:
            "points": int(sim.points.n) if sim.points is not None else 0,
            "bodies": int(sim.bodies.n) if sim.bodies is not None else 0, "build_s": t1 - t0,
            "first_step_s": t2 - t1, "step_s": steps, "step_s_median": med, "threads": numba.get_num_threads(),
-           "dt": sim.dt, "stage_seconds": sim.backend.stage_seconds}
+           "dt": sim.dt, "pairs_per_step": sum(sim.backend.pair_counts.values()) / max(args.steps, 1),
+           "stage_seconds": sim.backend.stage_seconds}
     print(json.dumps(out, indent=1))
     p = Path(args.json)
     p.parent.mkdir(parents=True, exist_ok=True)

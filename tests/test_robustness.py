@@ -8,6 +8,7 @@ README makes (CPU, same threads)."""
 
 from __future__ import annotations
 
+import os
 import random
 import signal
 import subprocess
@@ -33,16 +34,28 @@ def cli(*args, **kw):
                             stderr=subprocess.PIPE, text=True, **kw)
 
 
-def start_and_wait(yml, run):
-    """`coffeering run` in a subprocess, returned once it is stepping (its first checkpoint, at
-    t = 0, exists)."""
+def start_and_wait(yml, run, replaced: int):
+    """`coffeering run` in a subprocess, returned while it is stepping: once its checkpoint (the
+    first at t = 0, then every 5 of the 60 steps, each written beside and renamed over it) has
+    been replaced ``replaced`` times.  Counting checkpoints, not seconds, puts the signal at that
+    point of the run however fast the machine is, and whether or not the run had to compile first
+    (the compiled code is cached on disk: a run of the tiny case takes under a second)."""
     from coffeering.io.checkpoint import checkpoint_path
 
     p = cli("run", str(yml), "--out", str(run))
-    t0 = time.time()
-    while not checkpoint_path(run).exists():
-        assert p.poll() is None and time.time() - t0 < 300, p.stderr.read() if p.poll() is not None else "slow"
-        time.sleep(0.05)
+    ck = checkpoint_path(run)
+    t0, seen, last = time.time(), -1, None
+    while seen < replaced:
+        assert p.poll() is None, p.stderr.read() or f"the run ended after {seen} checkpoint(s) replaced"
+        assert time.time() - t0 < 300, "slow"
+        try:
+            st = os.stat(ck)
+            ident = (st.st_ino, st.st_mtime_ns)
+        except FileNotFoundError:
+            ident = None
+        if ident is not None and ident != last:
+            seen, last = seen + 1, ident
+        time.sleep(0.001)
     return p
 
 
@@ -97,12 +110,13 @@ def resume(run):
 def test_sigkill_keeps_every_completed_snapshot_and_resume_is_bit_identical(reference, tmp_path):
     yml, ref = reference
     run = tmp_path / "killed.h5"
-    p = start_and_wait(yml, run)
-    delay = random.uniform(0.2, 6.0)
+    replaced = random.randint(1, 6)  # of the 12 checkpoints after t = 0
+    p = start_and_wait(yml, run, replaced)
+    delay = random.uniform(0.0, 0.03)  # then a moment inside the next steps
     time.sleep(delay)
     p.send_signal(signal.SIGKILL)
     p.wait()
-    assert p.returncode == -signal.SIGKILL, f"the run ended before the kill (delay {delay:.2f} s)"
+    assert p.returncode == -signal.SIGKILL, f"the run ended before the kill ({replaced} checkpoints, {delay:.3f} s)"
     with h5py.File(run, "r") as f:  # opens, and every marked snapshot is whole and finite
         snaps = snapshots_by_step(f)
         assert 0 in snaps
@@ -117,8 +131,7 @@ def test_sigkill_keeps_every_completed_snapshot_and_resume_is_bit_identical(refe
 def test_ctrl_c_writes_a_final_snapshot_and_checkpoint_and_resumes(reference, tmp_path):
     yml, ref = reference
     run = tmp_path / "int.h5"
-    p = start_and_wait(yml, run)
-    time.sleep(2.0)
+    p = start_and_wait(yml, run, 3)
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=300)
     assert p.returncode == 130, err
