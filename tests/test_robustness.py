@@ -8,7 +8,6 @@ README makes (CPU, same threads)."""
 
 from __future__ import annotations
 
-import os
 import random
 import signal
 import subprocess
@@ -34,29 +33,31 @@ def cli(*args, **kw):
                             stderr=subprocess.PIPE, text=True, **kw)
 
 
-def start_and_wait(yml, run, replaced: int):
-    """`coffeering run` in a subprocess, returned while it is stepping: once its checkpoint (the
-    first at t = 0, then every 5 of the 60 steps, each written beside and renamed over it) has
-    been replaced ``replaced`` times.  Counting checkpoints, not seconds, puts the signal at that
-    point of the run however fast the machine is, and whether or not the run had to compile first
-    (the compiled code is cached on disk: a run of the tiny case takes under a second)."""
+def start_and_wait(yml, run, step: int):
+    """`coffeering run` in a subprocess, returned while it is stepping: once its checkpoint
+    (written beside and renamed over the last one, at t = 0 and every 5 of the 60 steps) is at
+    ``step`` or later.  Going by the run's own step, not by seconds, puts the signal at that point
+    of the run however fast the machine is, and whether or not the run had to compile first (the
+    compiled code is cached on disk: the tiny run takes under a second).  Also returns the time
+    between the last two checkpoints seen (for a delay into the next steps)."""
     from coffeering.io.checkpoint import checkpoint_path
 
     p = cli("run", str(yml), "--out", str(run))
     ck = checkpoint_path(run)
-    t0, seen, last = time.time(), -1, None
-    while seen < replaced:
-        assert p.poll() is None, p.stderr.read() or f"the run ended after {seen} checkpoint(s) replaced"
+    t0, seen, times = time.time(), -1, []
+    while seen < step:
+        assert p.poll() is None, p.stderr.read() or f"the run ended at checkpoint step {seen}"
         assert time.time() - t0 < 300, "slow"
         try:
-            st = os.stat(ck)
-            ident = (st.st_ino, st.st_mtime_ns)
-        except FileNotFoundError:
-            ident = None
-        if ident is not None and ident != last:
-            seen, last = seen + 1, ident
-        time.sleep(0.001)
-    return p
+            with h5py.File(ck, "r") as f:  # a whole file: each is renamed into place
+                now = int(f.attrs["step"])
+        except (OSError, KeyError):
+            now = seen
+        if now != seen:
+            seen = now
+            times.append(time.time())
+        time.sleep(0.002)
+    return p, (times[-1] - times[-2]) if len(times) > 1 else 0.01
 
 
 def snapshots_by_step(f):
@@ -110,13 +111,13 @@ def resume(run):
 def test_sigkill_keeps_every_completed_snapshot_and_resume_is_bit_identical(reference, tmp_path):
     yml, ref = reference
     run = tmp_path / "killed.h5"
-    replaced = random.randint(1, 6)  # of the 12 checkpoints after t = 0
-    p = start_and_wait(yml, run, replaced)
-    delay = random.uniform(0.0, 0.03)  # then a moment inside the next steps
+    step = 5 * random.randint(1, 8)  # a checkpoint of the run's 60 steps
+    p, interval = start_and_wait(yml, run, step)
+    delay = random.uniform(0.0, min(interval, 0.5))  # then a moment inside the next checkpoint's steps
     time.sleep(delay)
     p.send_signal(signal.SIGKILL)
     p.wait()
-    assert p.returncode == -signal.SIGKILL, f"the run ended before the kill ({replaced} checkpoints, {delay:.3f} s)"
+    assert p.returncode == -signal.SIGKILL, f"the run ended before the kill (step {step}, {delay:.3f} s)"
     with h5py.File(run, "r") as f:  # opens, and every marked snapshot is whole and finite
         snaps = snapshots_by_step(f)
         assert 0 in snaps
@@ -131,7 +132,7 @@ def test_sigkill_keeps_every_completed_snapshot_and_resume_is_bit_identical(refe
 def test_ctrl_c_writes_a_final_snapshot_and_checkpoint_and_resumes(reference, tmp_path):
     yml, ref = reference
     run = tmp_path / "int.h5"
-    p = start_and_wait(yml, run, 3)
+    p, _ = start_and_wait(yml, run, 15)
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=300)
     assert p.returncode == 130, err

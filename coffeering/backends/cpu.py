@@ -38,9 +38,6 @@ from . import passes
 from . import jitcache
 from .base import Backend
 
-# every shell below is cached on disk, in a folder named by the package's source (jitcache)
-CACHE = jitcache.begin()
-
 # the physics and the pass bodies (backends/passes.py), compiled for the CPU, in one namespace.
 # Without the NRT (numba's reference counting): the bodies never allocate (their rule), and with
 # it every array handed to an inlined pair function, or taken from a tuple, cost an atomic
@@ -52,13 +49,13 @@ phys = compile_physics(njit(cache=False, _nrt=False), "cpu", extra=(passes,),
 # --------------------------------------------------------------------------------------
 # cells
 # --------------------------------------------------------------------------------------
-@njit(parallel=True, cache=CACHE)
+@njit(parallel=True, cache=False)
 def _cell_ids(n, pos, lo, csize, ncell, cell_id):
     for i in prange(n):
         cell_id[i] = phys.cell_of(pos[0, i], pos[1, i], pos[2, i], lo, csize, ncell)
 
 
-@njit(cache=CACHE)
+@njit(cache=False)
 def _counting_sort(n, cell_id, ncells, cell_start, order):
     """Stable counting sort of particles by cell: cell_start[c]..cell_start[c+1] index ``order``."""
     for c in range(ncells + 1):
@@ -74,7 +71,7 @@ def _counting_sort(n, cell_id, ncells, cell_start, order):
         fill[c] += 1
 
 
-@njit(parallel=True, cache=CACHE)
+@njit(parallel=True, cache=False)
 def _cell_hmax(ncells, cell_start, h, hmax):
     for c in prange(ncells):
         hmax[c] = phys.cell_hmax(c, cell_start, h)
@@ -97,7 +94,7 @@ def _chunks(n: int) -> int:
 # --------------------------------------------------------------------------------------
 # passes
 # --------------------------------------------------------------------------------------
-@njit(parallel=True, cache=CACHE)
+@njit(parallel=True, cache=False)
 def _density_pass(n, nchunk, pos, h, m, kind, rho, rho_lr, drho_dh, zeta, par, pairs, dim, lo, length, periodic, csize,
                   ncell, cell_start, hmax, hmax_all, lb):
     """The density pass: passes.density_particle for every particle."""
@@ -117,14 +114,14 @@ def _density_pass(n, nchunk, pos, h, m, kind, rho, rho_lr, drho_dh, zeta, par, p
             pairs[a] = cnt
 
 
-@njit(parallel=True, cache=CACHE)
+@njit(parallel=True, cache=False)
 def _state_update(n, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, update_h):
     """T, u and h of every particle (passes.state_update_particle)."""
     for a in prange(n):
         phys.state_update_particle(a, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, update_h)
 
 
-@njit(parallel=True, cache=CACHE)
+@njit(parallel=True, cache=False)
 def _gradient_pass(n, nchunk, fields, out, grid, par, dim, hmax_all, korteweg, lb, grad_h):
     """The gradient pass: passes.gradient_particle for every particle."""
     ncells = grid[5].shape[0] - 1
@@ -138,7 +135,7 @@ def _gradient_pass(n, nchunk, fields, out, grid, par, dim, hmax_all, korteweg, l
             phys.gradient_particle(a, fields, out, grid, par, dim, hmax_all, l1, l2, e0, korteweg, grad_h, axt, axg)
 
 
-@njit(parallel=True, cache=CACHE)
+@njit(parallel=True, cache=False)
 def _rates_pass(n, nchunk, pos, vel, h, m, kind, rho, T, chi, par, S, C, acc, dedt, dudt, q_wall, p_wall, p_top, p_solid,
                 pairs,
                 dim, lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb, conduction, grad_h,
@@ -159,7 +156,7 @@ def _rates_pass(n, nchunk, pos, vel, h, m, kind, rho, T, chi, par, S, C, acc, de
                                 conduction, grad_h, axt, axg)
 
 
-@njit(parallel=True, cache=CACHE)
+@njit(parallel=True, cache=False)
 def _buffer_state(n, nchunk, fields, grid, par, dim, hmax_all, eps_k):
     """The open top's buffer: passes.buffer_particle for every particle."""
     ncells = grid[5].shape[0] - 1
@@ -172,7 +169,7 @@ def _buffer_state(n, nchunk, fields, grid, par, dim, hmax_all, eps_k):
             phys.buffer_particle(a, fields, grid, par, dim, hmax_all, eps_k, axt, axg)
 
 
-@njit(parallel=True, cache=CACHE)
+@njit(parallel=True, cache=False)
 def _points_sample(npts, nchunk, pts, fluid, grid, par, dim, hmax_all, eps_k):
     """Fluid velocity, density and viscosity at each point particle (passes.points_sample_particle)."""
     ncells = grid[5].shape[0] - 1
@@ -185,7 +182,7 @@ def _points_sample(npts, nchunk, pts, fluid, grid, par, dim, hmax_all, eps_k):
             phys.points_sample_particle(p, pts, fluid, grid, par, dim, hmax_all, eps_k, axt, axg)
 
 
-@njit(parallel=True, cache=CACHE)
+@njit(parallel=True, cache=False)
 def _points_surface(npts, nchunk, pts, fluid, grid, par, dim, hs, hmax_all):
     """The fluid's summation density and its gradient at each point particle
     (passes.points_surface_particle)."""
@@ -199,38 +196,38 @@ def _points_surface(npts, nchunk, pts, fluid, grid, par, dim, hs, hmax_all):
             phys.points_surface_particle(p, pts, fluid, grid, par, dim, hs, hmax_all, axt, axg)
 
 
-@njit(parallel=True, cache=CACHE)
+@njit(parallel=True, cache=False)
 def _points_update(npts, pts, g, dt, t0, dim, geom, confine, h_s, rho_mid, release):
     """Every point particle over dt (passes.points_update_particle)."""
     for p in prange(npts):
         phys.points_update_particle(p, pts, g, dt, t0, dim, geom, confine, h_s, rho_mid, release)
 
 
-@njit(parallel=True, cache=CACHE)
+@njit(parallel=True, cache=False)
 def _freeze_buffer(n, kind, acc, dedt, q_wall, p_wall, p_top):
     for a in prange(n):
         phys.freeze_buffer_particle(a, kind, acc, dedt, q_wall, p_wall, p_top)
 
 
-@njit(cache=CACHE)
+@njit(cache=False)
 def _top_select(n, kind, pos, nax, top, edge, which, out):
     for a in range(n):
         out[a] = phys.top_select(kind[a], pos[nax, a], top, edge, which)
 
 
-@njit(parallel=True, cache=CACHE)
+@njit(parallel=True, cache=False)
 def _child_place(n, pos, vel, body, ref, Q, X, V, omega, dim, lo, length, periodic):
     for c in prange(n):
         phys.child_place_particle(c, pos, vel, body, ref, Q, X, V, omega, dim, lo, length, periodic)
 
 
-@njit(parallel=True, cache=CACHE)
+@njit(parallel=True, cache=False)
 def _child_velocity(n, out, body, ref, Q, V, omega):
     for c in prange(n):
         phys.child_velocity_particle(c, out, body, ref, Q, V, omega)
 
 
-@njit(cache=CACHE)
+@njit(cache=False)
 def _child_reduce(n, body, ref, Q, m, acc, g, force, torque):
     """Each body's force and torque, its children summed in particle order (serial: a scatter)."""
     force[:] = 0.0
@@ -248,31 +245,32 @@ def _child_reduce(n, body, ref, Q, m, acc, g, force, torque):
         torque[2, B] += f[5]
 
 
-@njit(parallel=True, cache=CACHE)
+@njit(parallel=True, cache=False)
 def _kick(n, vel, acc, e, dedt, dt, dim, with_e):
     for a in prange(n):
         phys.kick_particle(a, vel, acc, e, dedt, dt, dim, with_e)
 
 
-@njit(parallel=True, cache=CACHE)
+@njit(parallel=True, cache=False)
 def _predict(n, vel, acc, e, dedt, dt, dim, vel_out, e_out):
     for a in prange(n):
         phys.predict_particle(a, vel, acc, e, dedt, dt, dim, vel_out, e_out)
 
 
-@njit(parallel=True, cache=CACHE)
+@njit(parallel=True, cache=False)
 def _drift(n, pos, vel, dt, dim, lo, length, periodic):
     for a in prange(n):
         phys.drift_particle(a, pos, vel, dt, dim, lo, length, periodic)
 
 
-@njit(parallel=True, cache=CACHE)
+@njit(parallel=True, cache=False)
 def _step_limit(n, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, therm, force, cool, dt_out):
     for a in prange(n):
         dt_out[a] = phys.step_limit_particle(a, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, therm, force, cool)
 
 
-jitcache.end()  # the shells' cache folders are chosen: numba's own setting back
+# every shell above is cached on disk, in a folder named by the package's source (jitcache)
+CACHE_FOLDER = jitcache.enable(globals())
 
 # --------------------------------------------------------------------------------------
 # backend object
