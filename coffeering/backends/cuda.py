@@ -743,6 +743,7 @@ class CUDABackend(Backend):
         self._grid = None
         self._cells_cap = -1
         self._sums = cuda.device_array(SCAN_CHUNKS, np.int64)  # the prefix sums' chunk offsets
+        self._no_bodies = None  # the rates kernels' body arrays when there are no bodies
         self.host_copies = 0  # whole-state copies to the host (output, a failed check, the rare growth of the arrays)
 
     def _tick(self, stage, t0):
@@ -908,7 +909,7 @@ class CUDABackend(Backend):
     def _bodies_arrays(self):
         b = self.bodies
         if b is None:  # placeholders, uploaded once
-            if getattr(self, "_no_bodies", None) is None:
+            if self._no_bodies is None:
                 self._no_bodies = (cuda.to_device(np.zeros((3, 1))), cuda.to_device(np.zeros(1)))
             return self._no_bodies
         return cuda.to_device(np.ascontiguousarray(b.X)), cuda.to_device(np.ascontiguousarray(b.radius))

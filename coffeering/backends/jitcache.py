@@ -34,7 +34,6 @@ from pathlib import Path
 
 from .. import source_digest
 
-_PACKAGE = Path(__file__).resolve().parents[1]
 KEEP_DAYS = 30
 
 
@@ -43,9 +42,10 @@ def enabled() -> bool:
     return os.environ.get("COFFEERING_JIT_CACHE", "1").strip().lower() not in ("0", "false", "no", "off")
 
 
-def source_tag(package: Path = _PACKAGE) -> str:
+def source_tag(package=None, digest: str | None = None) -> str:
     """The folder's name: a hash of every Python source file of the package (names and
-    contents) and of the compiler's versions and settings."""
+    contents: ``digest``, else coffeering.source_digest(package)) and of the compiler's versions
+    and settings."""
     import llvmlite
     import numba
     import numba.core.config as config
@@ -53,7 +53,7 @@ def source_tag(package: Path = _PACKAGE) -> str:
 
     h = hashlib.sha256(f"{numba.__version__} {llvmlite.__version__} {numpy.__version__} "
                        f"{config.OPT} {config.BOUNDSCHECK}".encode())
-    h.update(source_digest(package).encode())
+    h.update((digest or source_digest(package)).encode())
     return h.hexdigest()[:16]
 
 
@@ -87,10 +87,11 @@ def folder() -> Path | None:
     if not enabled():
         return None
     try:
-        if source_digest() != SOURCE_AT_IMPORT:
+        digest = source_digest()
+        if digest != SOURCE_AT_IMPORT:
             return None
         root = cache_root()
-        path = root / f"src-{source_tag()}"
+        path = root / f"src-{source_tag(digest=digest)}"
         path.mkdir(parents=True, exist_ok=True)
         (path / ".last_used").touch()  # what _prune goes by
     except (OSError, RuntimeError, KeyError):  # no home folder, or no writable one
