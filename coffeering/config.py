@@ -260,6 +260,13 @@ class PointParticlesConfig(Model):
                                  "this deposits: the last molecular layer of liquid (0.1 = 0.28 nm, about one water "
                                  "molecule) cannot lift it off against its van der Waals attraction to the wall",
                                  "L* = 2.81 nm", ge=0)
+    wall_contact: Literal["stick", "reflect"] = F(
+        "stick", "what the wall does to a particle that reaches it. stick: one whose gap falls to "
+        "adhesion_distance deposits (an attractive particle–wall interaction; Bhardwaj et al. 2010, Langmuir "
+        "26:7833, found such particles coat the footprint evenly). reflect: the wall repels it (the double layers "
+        "of like-charged particles and wall, e.g. polystyrene or titania at high pH on glass): it bounces off, "
+        "stays suspended and is carried on, and only the wedge or the drying liquid deposits it (the coffee ring's "
+        "case in the same study)", "1")
     wedge: bool = F(True, "with confine: a particle the liquid holds where the liquid beneath it is thinner than "
                     "its diameter (the summation density one diameter above the wall is below the phases' mid "
                     "density: the wedge at the contact line) is jammed against the wall and deposits there", "1")

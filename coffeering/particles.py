@@ -47,6 +47,7 @@ class PointParticles:
     seed: int = 0  # of the Brownian motion's counter-based random numbers
     adhesion: float = 0.0  # the wall holds a particle whose gap to it is below this
     wedge: bool = False  # deposit held particles where the liquid beneath is thinner than they are
+    reflect: bool = False  # the wall repels: a particle bounces off it instead of adhering
 
     def __post_init__(self):
         n = self.n
@@ -134,6 +135,7 @@ def build_points(case, info: dict, domain, bodies=None) -> PointParticles | None
                           release_height=(cfg.release_height if cfg.release_height is not None
                                           else case.numerics.smoothing_factor * info["dx"]),
                           h_surface=case.numerics.smoothing_factor * info["dx"], brownian=cfg.brownian,
-                          seed=cfg.seed, adhesion=cfg.adhesion_distance, wedge=cfg.wedge)
+                          seed=cfg.seed, adhesion=cfg.adhesion_distance, wedge=cfg.wedge,
+                          reflect=cfg.wall_contact == "reflect")
 
 

@@ -222,6 +222,32 @@ def test_surface_return_lands_on_the_level_set_of_a_linear_density():
     assert surface_return(0.1, 0.7, 0.01, 0.0, 0.0, 1.0)[0] is False  # surface beyond reach
 
 
+def test_a_repelling_wall_reflects_instead_of_holding():
+    """wall_contact: reflect.  A ballistic particle (no fluid sampled: no drag) crossing the contact
+    height is mirrored there exactly, its normal velocity reversed, its tangential motion kept; in a
+    liquid streaming into the wall it is pressed against it but never deposits and is carried along."""
+    st, be, dom = uniform_fluid(np.array([0.3, -1.0]))
+    p = one_particle(5.0, 0.125 + 0.01, 0.25, 1.87)
+    p.reflect = True
+    p.vel[:2, 0] = (0.5, -1.0)
+    be.points_update(p, 0.02, 0.0, dom)  # would end 0.01 below the contact height: mirrored 0.01 above it
+    assert p.state[0] == SUSPENDED
+    assert p.pos[1, 0] == pytest.approx(0.125 + 0.01, abs=1e-12)
+    assert p.pos[0, 0] == pytest.approx(5.0 + 0.5 * 0.02, abs=1e-12)
+    assert p.vel[1, 0] == pytest.approx(1.0) and p.vel[0, 0] == pytest.approx(0.5)
+    p = one_particle(5.0, 2.0, 0.25, 1.87)
+    p.reflect = True
+    t, dt, low = 0.0, 1e-3, np.inf
+    for _ in range(3000):
+        be.points_sample(st, p)
+        be.points_update(p, dt, t, dom)
+        t += dt
+        low = min(low, p.pos[1, 0])
+    assert p.state[0] == SUSPENDED
+    assert low >= 0.125 - 1e-12 and p.pos[1, 0] < 0.2  # held against the wall by the flow, on it
+    assert p.pos[0, 0] == pytest.approx(5.0 + 0.3 * t, rel=2e-2)  # and carried along it
+
+
 def test_confinement_returns_held_particles_and_releases_or_deposits_stranded_ones():
     """In a drop at rest: a held particle just outside the surface is put back on it; a held one far
     in the vapour is released (suspended, no longer held); one stranded just above the wall, away

@@ -407,13 +407,13 @@ def points_surface_kernel(p0, p1, ppos, pstate, d_p, out_rs, out_grad, out_rw, p
 
 def points_update_kernel(p0, p1, ppos, pvel, pstate, pevent_t, u, rho_f, mu_f, T_f, d_p, rho_p, pid, liquid, rho_s,
                          grad, rho_w, g, dt, t0, dim, nax, wall, wall_pos, top, top_pos, lo, length, periodic, confine,
-                         h_s, rho_mid, release, adhesion, wedge, brownian, seed, step):
+                         h_s, rho_mid, release, adhesion, wedge, reflect, brownian, seed, step):
     p = p0 + cuda.grid(1)
     if p < p1:
         dev.points_update_particle(p, (ppos, pvel, pstate, pevent_t, u, rho_f, mu_f, T_f, d_p, rho_p, pid, liquid,
                                        rho_s, grad, rho_w),
                                    g, dt, t0, dim, (nax, wall, wall_pos, top, top_pos, lo, length, periodic),
-                                   (confine, h_s, rho_mid, release, adhesion, wedge), (brownian, seed, step))
+                                   (confine, h_s, rho_mid, release, adhesion, wedge, reflect), (brownian, seed, step))
 
 
 def child_place_kernel(a0, a1, pos, vel, body, ref, Q, X, V, omega, dim, lo, length, periodic):
@@ -656,7 +656,7 @@ SIGNATURES = {
     "points_update": f"void(int64, int64, {_M}, {_M}, int8[::1], {_V}, {_M}, {_V}, {_V}, {_V}, {_V}, {_V}, {_I}, "
                      f"boolean[::1], {_V}, {_M}, {_V}, {_V}, float64, float64, int64, int64, boolean, float64, boolean, "
                      f"float64, {_V}, {_V}, boolean[::1], boolean, float64, float64, float64, float64, boolean, boolean, "
-                     f"int64, int64)",
+                     f"boolean, int64, int64)",
     "pin": f"void(int64, int64, {_M}, {_M}, {_M}, {_V}, int32[::1], {_V}, {_V}, float64, float64, float64, float64, "
            f"float64, float64, float64, int64, int64)",
     "child_place": f"void(int64, int64, {_M}, {_M}, {_I}, {_M}, float64[:, :, ::1], {_M}, {_M}, {_M}, int64, {_V}, {_V}, "

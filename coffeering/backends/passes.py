@@ -1229,18 +1229,24 @@ def points_update_particle(p, pts, g, dt, t0, dim, geom, capture, noise):
     (points_surface_particle) finds the liquid beneath it thinner than its diameter deposits on
     the wall beneath it (at this step's start).
 
+    With ``reflect`` the wall repels instead of holding: a particle's path that would bring it
+    into contact (height below its radius) is mirrored at the contact height, its normal velocity
+    reversed (a specular bounce), and it stays suspended; only the wedge or the liquid's leaving
+    deposits it.
+
     geom: (normal axis, wall?, wall position, top?, top position, lo, length, periodic);
-    capture: (confine, h_s, rho_mid, release, adhesion, wedge); noise: (brownian?, seed, step):
+    capture: (confine, h_s, rho_mid, release, adhesion, wedge, reflect); noise: (brownian?, seed, step):
     the random numbers are counter-based (physics.particles.counter_normal_pair) on the
     particle's id and the step, so a run and its resumption draw the same ones."""
     ppos, pvel, pstate, pevent_t, u, rho_f, mu_f, T_f, d_p, rho_p, pid, liquid, rho_s, grad, rho_w = pts
     nax, wall, wall_pos, top, top_pos, lo, length, periodic = geom
-    confine, h_s, rho_mid, release, adhesion, wedge = capture
+    confine, h_s, rho_mid, release, adhesion, wedge, reflect = capture
     brownian, seed, step = noise
     if pstate[p] != 0:
         return
     r_p = 0.5 * d_p[p]
-    stick = r_p + adhesion  # the height below which the wall holds a particle
+    # the height below which the wall holds a particle; a repelling wall holds none on contact
+    stick = -1e300 if reflect else r_p + adhesion
     if confine:
         if rho_s[p] >= rho_mid:
             liquid[p] = True
@@ -1297,6 +1303,18 @@ def points_update_particle(p, pts, g, dt, t0, dim, geom, capture, noise):
             d2 = dd
     dn = d0 if nax == 0 else (d1 if nax == 1 else d2)
     y_new = y_old + dn
+    if wall and reflect and y_new - wall_pos < r_p:
+        # a specular bounce at the contact height wall_pos + r_p (from below it: put there)
+        y_ref = 2.0 * (wall_pos + r_p) - y_new if y_old - wall_pos >= r_p else wall_pos + r_p
+        dn = y_ref - y_old
+        y_new = y_ref
+        pvel[nax, p] = -pvel[nax, p]
+        if nax == 0:
+            d0 = dn
+        elif nax == 1:
+            d1 = dn
+        else:
+            d2 = dn
     frac = 1.0
     event = 0
     if wall and y_new - wall_pos <= stick:
