@@ -36,30 +36,23 @@ def _plt():
 
 
 def load_run(path: Path) -> dict:
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"{path}: no such file")
-    try:
-        f = h5py.File(path, "r")
-    except OSError:
-        raise ConfigError(f"{path}: not an HDF5 file") from None
-    with f:
-        if "snapshots" not in f or "case" not in f.attrs:
-            raise ConfigError(f"{path}: not a coffeering run file")
-        import yaml
+    from .io.hdf5 import run_header
 
-        case = yaml.safe_load(f.attrs["case"])
-        info = json.loads(f.attrs["info"])
-        dim = int(f.attrs["dim"])
-        run = {"path": str(path), "name": case.get("name", path.stem), "dim": dim, "info": info, "case": case,
-               "box": info.get("box")}
-        for group in ("deposits", "escapes", "droplet"):
-            run[group] = {k: f[group][k][()] for k in f[group]} if group in f else {}
-        names = complete_snapshots(f)
-        run["snapshot_times"] = [float(f["snapshots"][n].attrs["time"]) for n in names]
-        last = f["snapshots"][names[-1]]
-        run["final_states"] = last["points"]["state"][()] if "points" in last else np.zeros(0, np.int8)
-        run["n_points"] = int(run["final_states"].size)
+    path = Path(path)
+    head = run_header(path)
+    case, info, dim, names = head["case"], head["info"], head["dim"], head["snapshots"]
+    try:
+        with h5py.File(path, "r") as f:
+            run = {"path": str(path), "name": case.get("name", path.stem), "dim": dim, "info": info, "case": case,
+                   "box": info.get("box")}
+            for group in ("deposits", "escapes", "droplet"):
+                run[group] = {k: f[group][k][()] for k in f[group]} if group in f else {}
+            run["snapshot_times"] = [float(f["snapshots"][n].attrs["time"]) for n in names]
+            last = f["snapshots"][names[-1]]
+            run["final_states"] = last["points"]["state"][()] if "points" in last else np.zeros(0, np.int8)
+            run["n_points"] = int(run["final_states"].size)
+    except (KeyError, OSError, ValueError) as exc:
+        raise ConfigError(f"{path}: the run file is damaged ({type(exc).__name__}: {exc})") from None
     if not run["box"]:
         raise ConfigError(f"{path}: the run has no box information")
     return run

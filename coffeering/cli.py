@@ -16,6 +16,28 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="SPH simulation of evaporating van der Waals droplets and the deposits they leave.")
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        from . import __version__
+
+        typer.echo(f"coffeering {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(version: bool = typer.Option(False, "--version", callback=_print_version, is_eager=True,
+                                          help="Print the version and exit.")) -> None:
+    pass
+
+
+def _console(**kw):
+    """A rich console on stderr that does not wrap lines when stderr is not a terminal (a log
+    file keeps each message on one line)."""
+    from rich.console import Console
+
+    return Console(stderr=True, soft_wrap=not sys.stderr.isatty(), **kw)
+
+
 def _fail(msg: str) -> None:
     typer.echo(f"error: {msg}", err=True)
     raise typer.Exit(code=2)
@@ -52,8 +74,11 @@ def run(
     case_file: Optional[Path] = typer.Argument(None, help="case YAML file (not with --resume)", metavar="CASE.yaml"),
     out: Optional[Path] = typer.Option(None, "--out", help="output HDF5 path (default runs/<name>.h5)"),
     steps: Optional[int] = typer.Option(None, "--steps", min=0,
-                                        help="number of steps from the start of the run (overrides run.steps)"),
-    t_end: Optional[float] = typer.Option(None, "--t-end", min=0.0, help="physical end time (overrides run.t_end)"),
+                                        help="number of steps from the start of the run; replaces the case's "
+                                             "run.steps and run.t_end (give --t-end too to keep both limits)"),
+    t_end: Optional[float] = typer.Option(None, "--t-end", min=0.0,
+                                          help="physical end time; replaces the case's run.t_end and run.steps "
+                                               "(give --steps too to keep both limits)"),
     set_: List[str] = typer.Option([], "--set", help="override a case field: a.b=VALUE (repeatable)"),
     threads: Optional[int] = typer.Option(None, "--threads", min=1, help="CPU threads (default: all)"),
     quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
@@ -64,14 +89,15 @@ def run(
     precision: Optional[str] = typer.Option(None, "--precision",
                                             help="float64 | float32 (default numerics.precision)"),
 ):
-    """Run a case and write an HDF5 file (and an XDMF file for ParaView), with checkpoints to
-    resume from.  Ctrl-C stops after a final snapshot and checkpoint (exit 130); a run that fails
-    (non-finite values, a particle out of the domain, a step below its floor) keeps its last good
-    snapshot and exits 3."""
-    from rich.console import Console
+    """Run a case into an HDF5 file, with its XDMF and checkpoint beside it.
 
+    The run writes RUN.h5, RUN.xdmf (for ParaView) and RUN.ckpt.h5 (to resume from); it refuses to
+    replace any of them that exists unless --overwrite is given.  Ctrl-C stops after a final
+    snapshot and checkpoint (exit 130); a run that fails (non-finite values, a particle out of the
+    domain, a step below its floor) keeps its last good snapshot and exits 3."""
     from .config import case_from_yaml, load_case
     from .errors import ConfigError
+    from .io.paths import claim_run, run_paths
 
     if resume is not None:
         if case_file is not None or set_:
@@ -80,8 +106,15 @@ def run(
             raise ConfigError("--resume writes into the run it continues: --out is not allowed with it")
         from .io.checkpoint import read_checkpoint
 
-        if not resume.is_file():
-            raise ConfigError(f"--resume {resume}: no such file")
+        run_paths(resume, "--resume")
+        from .io.hdf5 import run_header
+
+        head = run_header(resume, flag="--resume")
+        if head["finished"] and steps is None and t_end is None:
+            s = head["summary"]
+            typer.echo(f"{resume}: already finished ({s['steps']} steps to t = {s['time']:.6g}); nothing to resume "
+                       f"(--steps or --t-end beyond that continues it)", err=True)
+            return
         case = case_from_yaml(read_checkpoint(resume, arrays=False)["case_yaml"], str(resume))
         out = resume
     else:
@@ -104,13 +137,20 @@ def run(
     check_backend(case.numerics.backend, case.numerics.precision)
     check_threads(threads, "--threads")
     check_threads(case.numerics.threads, "numerics.threads")
+    paths = run_paths(out)
+    if resume is None:
+        claim_run(paths, xdmf=case.output.xdmf, overwrite=overwrite)
     _check_writable(out, exists_ok=overwrite or resume is not None)
-    console = Console(stderr=True)
+    from .cases.size import preflight
+
+    label = str(resume if resume is not None else case_file)
+    _in_file(label, preflight, case)  # refused before the summary: the error is the only line
+    console = _console()
     _print_summary(console, case, out)
     from .runner import Interrupted, run_case
 
     try:
-        summary = run_case(case, out, steps=steps if resume is not None else None,
+        summary = _in_file(label, run_case, case, out, steps=steps if resume is not None else None,
                            t_end=t_end if resume is not None else None, threads=threads, progress=not quiet,
                            console=console, resume=resume is not None,
                            command_line=" ".join(shlex.quote(a) for a in ["coffeering", *sys.argv[1:]]))
@@ -130,7 +170,24 @@ def run(
             f"energy out {b['energy_out']:.6g}, in {b['energy_in']:.6g}, top work {b['top_work']:.6g}, "
             f"wall work {b['wall_work']:.3g}; energy closure error {b['energy_closure_error']:.4g}"
             + (f" ({rel:.2%} of the wall heat)" if rel is not None else ""))
-    console.print(f"wrote {out} and {out.with_suffix('.xdmf')}")
+    console.print(f"wrote {out}" + (f" and {paths.xdmf}" if case.output.xdmf else "") + f" (checkpoint {paths.checkpoint})")
+
+
+def _in_file(label: str, fn, *args, **kwargs):
+    """fn(*args, **kwargs), with a ConfigError about the case (a field found wrong while building
+    it) prefixed with the case file it came from, unless it already names a file."""
+    from .errors import ConfigError, RunFailed
+
+    try:
+        return fn(*args, **kwargs)
+    except RunFailed:
+        raise
+    except ConfigError as exc:
+        msg = str(exc)
+        first = msg.split(":", 1)[0]  # what the message is about: a field, a flag or a file
+        if msg.startswith(label) or first.startswith("--") or "/" in first or first.endswith((".h5", ".yaml")):
+            raise
+        raise ConfigError(f"{label}: {msg}") from None
 
 
 def _check_writable(out: Path, exists_ok: bool = False) -> None:
@@ -174,6 +231,12 @@ def _print_summary(console, case, out: Path) -> None:
 
     chosen, why = resolve_backend(case.numerics.backend)
     console.print(f"  backend: {chosen} ({why}), {case.numerics.precision}")
+    from .cases.size import available_memory, estimate, human
+
+    est = estimate(case)
+    avail = available_memory()
+    console.print(f"  size: about {est['particles']:,} particles, {human(est['bytes'])} of memory"
+                  + (f" ({human(avail)} available)" if avail is not None else ""))
 
 
 @app.command()
@@ -190,11 +253,13 @@ def eos(
 
     case = load_case(case_file, set_)
     f = case.vdw()
-    if T <= 0:
-        raise ConfigError(f"--T {T:g}: the temperature must be positive")
+    import math
+
+    if not math.isfinite(T) or T <= 0:
+        raise ConfigError(f"--T {T:g}: the temperature must be a positive finite number")
     data = f.summary(T)
     if as_json:
-        typer.echo(json.dumps(data, indent=2))
+        typer.echo(json.dumps(data, indent=2, allow_nan=False))
         return
     from rich.console import Console
     from rich.table import Table
@@ -221,8 +286,10 @@ def analyze(
     times: Optional[List[float]] = typer.Option(None, "--time", help="snapshot times of the morphology figures "
                                                 "(repeat the option; default: 4 over the run)"),
 ):
-    """Radial deposition histograms, deposits per time window, deposit maps, ring measures,
-    droplet series and morphology figures; DIR/analysis.json (keys in the README)."""
+    """Analyse run files: deposition histograms, ring measures, deposit maps, droplet series.
+
+    Writes radial deposition histograms, deposits per time window, deposit maps, ring measures,
+    droplet series and morphology figures, and DIR/analysis.json (keys in the README)."""
     from .analyze import analyze as _analyze
 
     res = _analyze(runs, out, bins=bins, windows=windows, times=times)
@@ -247,15 +314,16 @@ def sweep(
     out: Optional[Path] = typer.Option(None, "--out", help="output directory (default sweeps/<name>)"),
     no_analysis: bool = typer.Option(False, "--no-analysis", help="skip the analyze comparison at the end"),
 ):
-    """Run every case of a sweep on Dask (pip install 'coffeering[sweep]'): one directory per
-    case, finished cases skipped on a rerun, stopped ones resumed; a summary table and the
-    analyze comparison at the end."""
+    """Run every case of a sweep on Dask, one directory per case.
+
+    Needs Dask: pip install 'coffeering\\[sweep]'.  Finished cases are skipped on a rerun and
+    stopped ones resumed; a summary table and the analyze comparison come at the end."""
     from rich.console import Console
     from rich.table import Table
 
     from .sweep import sweep as _sweep
 
-    console = Console(stderr=True)
+    console = _console()
     res = _sweep(sweep_file, out=out, scheduler=scheduler, workers=workers, console=console,
                  analysis=not no_analysis)
     tab = Table(title=f"coffeering sweep -> {res['out']}")
@@ -287,16 +355,17 @@ def validate(
     all_: bool = typer.Option(False, "--all", help="every registered case (the default when no NAME is given)"),
     quick: bool = typer.Option(False, "--quick", help="CI-sized runs"),
     out: Path = typer.Option(Path("validation_out"), "--out", help="output directory"),
-    threads: Optional[int] = typer.Option(None, "--threads", min=1),
+    threads: Optional[int] = typer.Option(None, "--threads", min=1, help="CPU threads (default: all)"),
 ):
-    """Run validation cases; write NAME.json and NAME.png per case and DIR/report.md (a table of
-    every case: measured value, reference, tolerance, verdict; figures, run times, machine and
-    version); exit 1 if any fails."""
+    """Run validation cases against their references; exit 1 if any fails.
+
+    Writes NAME.json and NAME.png per case and DIR/report.md (a table of every case: measured
+    value, reference, tolerance, verdict; figures, run times, machine and version)."""
     from rich.console import Console
     from rich.table import Table
 
     from .errors import ConfigError
-    from .validation import REGISTRY, fmt_value, run_validation, write_report
+    from .validation import REGISTRY, fmt_value, row_verdict, run_validation, write_report
 
     if threads is not None:
         import numba
@@ -319,11 +388,13 @@ def validate(
     tab = Table(title="coffeering validate")
     for col in ("case", "verdict", "metric", "value", "reference", "tolerance"):
         tab.add_column(col)
+    shade = {"pass": "[green]pass[/]", "FAIL": "[red]FAIL[/]", "-": "-"}
     for r in results:
         first = True
         for key, row in r.get("table", {}).items():
-            tab.add_row(r["name"] if first else "", ("[green]pass[/]" if r["passed"] else "[red]FAIL[/]") if first else "",
-                        key, fmt_value(row["value"]), fmt_value(row["reference"]), str(row["tolerance"]))
+            case = f"{r['name']} ({'pass' if r['passed'] else 'FAIL'})"
+            tab.add_row(case if first else "", shade[row_verdict(row)], key, fmt_value(row["value"]),
+                        fmt_value(row["reference"]), str(row["tolerance"]))
             first = False
     console.print(tab)
     report = write_report(results, out, quick=quick)

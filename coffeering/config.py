@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .errors import ConfigError
 
@@ -26,7 +26,9 @@ def F(default: Any, description: str, unit: str, **kw) -> Any:
 
 
 class Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_default=True)
+    # strict: a bool, a string or a number never turns into another (true is not 1.0, "1" is not 1);
+    # finite: NaN and infinities are refused in every float field
+    model_config = ConfigDict(extra="forbid", validate_default=True, strict=True, allow_inf_nan=False)
 
 
 # ------------------------------------------------------------------------------------------
@@ -433,6 +435,16 @@ class Case(Model):
     output: Output = Field(default_factory=Output)
     run: Run = Field(default_factory=Run)
 
+    @field_validator("name")
+    @classmethod
+    def _slug_name(cls, v: str) -> str:
+        from .io.paths import check_slug
+
+        try:
+            return check_slug(v, "name")
+        except ConfigError as exc:  # as a field error: the loader names the file
+            raise ValueError(str(exc).removeprefix("name ")) from None
+
     @model_validator(mode="before")
     @classmethod
     def _default_kind(cls, data):
@@ -460,6 +472,16 @@ class Case(Model):
             raise ValueError("wall.pattern is centred on the drop's axis: it needs case.kind droplet_on_wall")
         if self.wall.contact_line.model != "free" and not isinstance(self.case, DropletOnWallCase):
             raise ValueError("wall.contact_line.model hysteresis needs a drop on the wall (case.kind droplet_on_wall)")
+        T_w = self.initial.temperature + self.wall.superheat
+        if T_w <= 0:
+            raise ValueError(f"wall.superheat {self.wall.superheat:g}: the wall would be at T_w = T + superheat = "
+                             f"{T_w:g}, not above absolute zero")
+        if self.initial.velocity is not None:
+            if not isinstance(self.case, PeriodicBoxCase):
+                raise ValueError(f"initial.velocity is used by case.kind periodic_box only (a {self.case.kind} "
+                                 f"starts at rest); remove it")
+            if len(self.initial.velocity) != self.dim:
+                raise ValueError(f"initial.velocity has {len(self.initial.velocity)} entries for dim = {self.dim}")
         if self.initial.temperature >= f.T_c and not isinstance(self.case, PeriodicBoxCase):
             raise ValueError(
                 f"initial.temperature {self.initial.temperature:g} is not below the critical temperature "
@@ -554,6 +576,55 @@ def apply_override(data: dict, assignment: str) -> None:
     d[keys[-1]] = value
 
 
+class _StrictLoader(yaml.SafeLoader):
+    """YAML's safe loader that refuses a key given twice in one mapping (plain YAML keeps the
+    last silently)."""
+
+
+def _mapping_without_repeats(loader, node, deep=False):
+    seen = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        try:
+            hash(key)
+        except TypeError:
+            continue  # the base constructor reports it
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"key '{key}' given twice (lines {seen[key] + 1} and {key_node.start_mark.line + 1})",
+                key_node.start_mark)
+        seen[key] = key_node.start_mark.line
+    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+
+_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping_without_repeats)
+
+
+def read_yaml_file(p: Path, what: str) -> Any:
+    """A YAML file's data (duplicate keys refused); every failure is a one-line ConfigError naming
+    the file: missing, a directory, unreadable, malformed, empty."""
+    label = str(p)
+    if p.is_dir():
+        raise ConfigError(f"{label}: is a directory, not a {what}")
+    if not p.is_file():
+        raise ConfigError(f"{label}: no such file")
+    try:
+        text = p.read_text()
+        data = yaml.load(text, Loader=_StrictLoader)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        problem = getattr(exc, "problem", None) or "not valid YAML"
+        raise ConfigError(f"{label}: malformed YAML{where}: {problem}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{label}: cannot read: {exc}") from None
+    if data is None:
+        raise ConfigError(f"{label}: the {what} is empty")
+    if not isinstance(data, dict):
+        raise ConfigError(f"{label}: a {what} must be a mapping of keys to values")
+    return data
+
+
 def load_case(path: str | Path | None, overrides: list[str] | None = None) -> Case:
     """Read, override and validate a case file; every failure is a one-line ConfigError."""
     data: dict = {}
@@ -561,19 +632,7 @@ def load_case(path: str | Path | None, overrides: list[str] | None = None) -> Ca
     if path is not None:
         p = Path(path)
         label = str(p)
-        if not p.is_file():
-            raise ConfigError(f"{label}: no such file")
-        try:
-            data = yaml.safe_load(p.read_text()) or {}
-        except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
-            problem = getattr(exc, "problem", None) or "not valid YAML"
-            raise ConfigError(f"{label}: malformed YAML{where}: {problem}") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ConfigError(f"{label}: cannot read: {exc}") from None
-        if not isinstance(data, dict):
-            raise ConfigError(f"{label}: a case file must be a mapping of keys to values")
+        data = read_yaml_file(p, "case file")
     for o in overrides or []:
         try:
             apply_override(data, o)

@@ -124,8 +124,12 @@ def build_points(case, info: dict, domain, bodies=None) -> PointParticles | None
     centre = np.array(info["centre"], float)
     R = 0.5 * info["diameter"]
     avoid = [(bodies.X[:dim, k], bodies.radius[k]) for k in range(bodies.n)] if bodies is not None else None
+    from .cases.size import check_point_fraction
+
+    margin = max(cfg.diameter, info["dx"])
+    check_point_fraction(cfg.count, cfg.diameter, R, centre[dim - 1] - domain.wall_pos, margin, dim)
     pts = place_in_cap(cfg.count, cfg.diameter, centre, R, dim, domain.wall_pos, cfg.seed,
-                       margin=max(cfg.diameter, info["dx"]), avoid=avoid)
+                       margin=margin, avoid=avoid)
     pos = np.zeros((3, cfg.count))
     pos[:dim] = pts.T
     return PointParticles(pos=pos, vel=np.zeros((3, cfg.count)), diameter=np.full(cfg.count, cfg.diameter),

@@ -102,6 +102,13 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
 
     out = Path(out)
     t_wall = time.perf_counter()
+    if resume:
+        from .io.hdf5 import run_header
+
+        head = run_header(out, flag="--resume")
+        if head["finished"] and steps is None and t_end is None:
+            # nothing to continue: the file stays as it is
+            return {**head["summary"], "already_finished": True}
     saved = read_checkpoint(out) if resume else None
     runner_saved = saved["meta"]["runner"] if saved else {}
     if steps is None and t_end is None:

@@ -68,26 +68,34 @@ def load_sweep(path) -> tuple[SweepSpec, list[tuple[str, object]]]:
     the base case, an override that does not validate) is a one-line ConfigError."""
     from .config import load_case
 
+    from .config import read_yaml_file
+
     path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"{path}: no such file")
+    data = read_yaml_file(path, "sweep file")
     try:
-        data = yaml.safe_load(path.read_text()) or {}
         spec = SweepSpec.model_validate(data)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: malformed YAML: {getattr(exc, 'problem', exc)}") from None
     except ValidationError as exc:
         e = exc.errors()[0]
-        raise ConfigError(f"{path}: {'.'.join(str(x) for x in e['loc'])}: {e['msg']}") from None
+        loc = ".".join(str(x) for x in e["loc"])
+        msg = "unknown key" if e["type"] == "extra_forbidden" else e["msg"]
+        raise ConfigError(f"{path}: {loc + ': ' if loc else ''}{msg}") from None
+    from .io.paths import check_slug
+
+    if spec.name is not None:
+        check_slug(spec.name, f"{path}: name")
     base = (path.parent / spec.base).resolve()
     runs: list[tuple[str, list[str]]] = []
+    empty = [k for k, v in spec.grid.items() if not v]
+    if empty:
+        raise ConfigError(f"{path}: grid.{empty[0]}: no values (an empty axis makes an empty grid)")
     if spec.grid:
         keys = list(spec.grid)
         for combo in itertools.product(*(spec.grid[k] for k in keys)):
             name = "-".join(f"{k.split('.')[-1]}_{v}" for k, v in zip(keys, combo))
-            runs.append((_slug(name), [_assignment(k, v) for k, v in zip(keys, combo)]))
-    for c in spec.cases:
-        runs.append((_slug(c.name), [_assignment(k, v) for k, v in c.set.items()]))
+            runs.append((check_slug(_slug(name), f"{path}: the grid's case name"),
+                         [_assignment(k, v) for k, v in zip(keys, combo)]))
+    for i, c in enumerate(spec.cases):
+        runs.append((check_slug(c.name, f"{path}: cases[{i}].name"), [_assignment(k, v) for k, v in c.set.items()]))
     if not runs:
         raise ConfigError(f"{path}: no cases (give a grid or a list of cases)")
     names = [n for n, _ in runs]
@@ -129,17 +137,25 @@ def _stored_summary(run: Path) -> dict:
 
     with h5py.File(run, "r") as f:
         s = json.loads(f.attrs["summary"])
-    return {k: s.get(k) for k in ("steps", "time", "wall_seconds", "n_particles")}
+    return {k: s.get(k) for k in ("steps", "time", "wall_seconds", "n_particles", "points")}
 
 
-def run_one(case_yaml: str, directory: str, threads: int | None, resume: bool) -> dict:
-    """One case, in a worker: run (or resume) it into DIRECTORY/run.h5; a small result dict."""
+def run_one(case_yaml: str, directory: str, threads: int | None) -> dict:
+    """One case, in a worker: run it into DIRECTORY/run.h5, resume it from its checkpoint, or
+    (finished) return what its file says; a small result dict.  Idempotent: what it does is
+    decided from the case's files when it starts, not when it was submitted, so a task Dask runs
+    again (its worker died holding the result, or died while running it) never starts a finished
+    case over or a stopped one from scratch."""
     from .config import case_from_yaml
     from .errors import CoffeeringError
     from .runner import run_case
 
     d = Path(directory)
     case = case_from_yaml(case_yaml, str(d / "case.yaml"))
+    status = run_status(d / "run.h5")
+    if status == "finished":
+        return {"name": case.name, "status": "finished", **_stored_summary(d / "run.h5")}
+    resume = status == "resumable"
     t0 = time.perf_counter()
     try:
         s = run_case(case, d / "run.h5", threads=threads, progress=False, resume=resume,
@@ -189,7 +205,7 @@ def sweep(path, out: Path | None = None, scheduler: str | None = None, workers: 
         if status == "finished":
             rows[name] = {"name": name, "status": "skipped", **_stored_summary(d / "run.h5")}
         else:
-            todo.append((name, text, d, status == "resumable"))
+            todo.append((name, text, d))
     say = console.print if console is not None else (lambda *a, **k: None)
     say(f"sweep {spec.name or Path(path).stem}: {len(cases)} cases, {len(todo)} to run, "
         f"{len(cases) - len(todo)} finished before -> {out}")
@@ -198,13 +214,18 @@ def sweep(path, out: Path | None = None, scheduler: str | None = None, workers: 
         try:
             nw = max(1, len(client.scheduler_info()["workers"]))
             threads = max(1, (os.cpu_count() or 1) // nw) if cluster is not None else None
-            futures = {client.submit(run_one, text, str(d), threads, res, key=f"coffeering-{name}-{time.time_ns()}",
-                                     pure=False): name for name, text, d, res in todo}
-            _follow(client, futures, {name: d for name, _, d, _ in todo}, rows, console)
+            futures = {client.submit(run_one, text, str(d), threads, key=f"coffeering-{name}-{time.time_ns()}",
+                                     pure=False): name for name, text, d in todo}
+            _follow(client, futures, {name: d for name, _, d in todo}, rows, console)
         finally:
             client.close()
             if cluster is not None:
                 cluster.close()
+    for name, _ in cases:  # a case is finished when its file says so, whatever its task returned
+        st = run_status(out / name / "run.h5")
+        if rows[name]["status"] in ("finished", "skipped") and st != "finished":
+            rows[name] = {**rows[name], "status": "failed",
+                          "error": f"its run file is not complete ({st}); a rerun of the sweep resumes it"}
     table = [rows[name] for name, _ in cases]
     summary = {"sweep": str(path), "out": str(out), "cases": table}
     finished = [out / name / "run.h5" for name, _ in cases if run_status(out / name / "run.h5") == "finished"]
@@ -253,6 +274,7 @@ def _follow(client, futures: dict, dirs: dict, rows: dict, console) -> None:
                     rows[name] = fut.result()
                 except Exception as exc:  # a worker died or the task raised: the sweep goes on
                     rows[name] = {"name": name, "status": "failed", "error": f"{type(exc).__name__}: {exc}"}
+                fut.release()  # the result is here: Dask need not keep it (nor recompute it if its worker dies)
                 if bar is not None:
                     r = rows[name]
                     info = (f"done: {r['steps']} steps, t = {r['time']:.4g}, {r['wall_seconds']:.0f} s"

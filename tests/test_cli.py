@@ -99,7 +99,9 @@ def test_validate_all_quick_writes_the_report(tmp_path):
     for name, data in results.items():
         assert set(data) >= {"name", "passed", "metrics", "reference", "tolerance", "wall_seconds"}
         assert (tmp_path / data["figure"]).stat().st_size > 1000, name
-        assert f"| {name} |" in report and f"## {name}: {'pass' if data['passed'] else 'FAIL'}" in report
+        verdict = "pass" if data["passed"] else "FAIL"
+        assert f"| {name} ({'pass' if data['passed'] else '**FAIL**'}) |" in report
+        assert f"## {name}: {verdict}" in report
     assert f"coffeering {__version__}" in report and "cores" in report
     cons = results["conservation"]["metrics"]
     assert cons["steps"] >= 2000

@@ -101,3 +101,116 @@ def test_sweep_without_dask_says_how_to_install_it(tmp_path, monkeypatch):
     r = CliRunner().invoke(app, ["sweep", str(tmp_path / "sw.yaml"), "--out", str(tmp_path / "out")])
     assert r.exit_code == 2 and "pip install 'coffeering[sweep]'" in r.output
     assert not (tmp_path / "out").exists()  # nothing written before the check
+
+
+def test_a_task_run_again_never_starts_its_finished_case_over(tmp_path):
+    """What Dask does when a worker dies holding a finished case's result: it runs the task again.
+    The task reads its case's files first, so the second run returns the finished case as its file
+    says and leaves the file byte for byte as it was."""
+    import hashlib
+
+    from coffeering.config import case_to_yaml, load_case
+    from coffeering.sweep import run_one
+
+    case = load_case(tiny_case_file(tmp_path / "base.yaml"))
+    case.name = "c"
+    d = tmp_path / "c"
+    d.mkdir()
+    text = case_to_yaml(case)
+    (d / "case.yaml").write_text(text)
+    try:
+        first = run_one(text, str(d), 1)
+        assert first["status"] == "finished" and first["steps"] == 60
+        before = hashlib.sha256((d / "run.h5").read_bytes()).hexdigest()
+        again = run_one(text, str(d), 1)
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert again["status"] == "finished" and again["steps"] == first["steps"] and again["time"] == first["time"]
+    assert hashlib.sha256((d / "run.h5").read_bytes()).hexdigest() == before
+
+
+def same_run(a_path, b_path) -> None:
+    """Every complete snapshot (all datasets, points and bodies), the totals, the droplet series
+    and the deposit and escape tables of two run files are bit-identical."""
+    with h5py.File(a_path, "r") as fa, h5py.File(b_path, "r") as fb:
+        na, nb = complete_snapshots(fa), complete_snapshots(fb)
+        assert na == nb and len(na) >= 3
+
+        def walk(a, b):
+            assert sorted(a) == sorted(b), a.name
+            for key in a:
+                if isinstance(a[key], h5py.Group):
+                    walk(a[key], b[key])
+                else:
+                    assert np.array_equal(a[key][()], b[key][()]), (a.name, key)
+
+        for k in na:
+            walk(fa["snapshots"][k], fb["snapshots"][k])
+        for g in ("totals", "droplet", "deposits", "escapes"):
+            assert (g in fa) == (g in fb), g
+            if g in fa:
+                walk(fa[g], fb[g])
+
+
+@pytest.mark.parametrize("victim", ["idle", "busy"])
+def test_a_sweep_survives_a_killed_worker_with_bit_identical_files(tmp_path, victim):
+    """A short and a long case on two worker processes.  When the short one has finished and the
+    long one is part-way (at a random moment), a worker is killed with SIGKILL: the idle one that
+    ran the short case ("idle": before, Dask recomputed its lost result from scratch over the
+    finished file) or the one running the long case ("busy": its task must resume from the
+    checkpoint wherever Dask puts it).  Every case's file is then bit-identical to the same case
+    run alone, and the sweep calls both finished."""
+    import random
+    import subprocess
+    import sys
+    import time
+
+    psutil = pytest.importorskip("psutil")
+    from coffeering.config import load_case
+    from coffeering.runner import run_case
+
+    base = tiny_case_file(tmp_path / "base.yaml", every=40, ckpt=20)
+    steps = {"short": 80, "long": 480}
+    (tmp_path / "sw.yaml").write_text(yaml.safe_dump(
+        {"base": "base.yaml", "cases": [{"name": n, "set": {"run.steps": k}} for n, k in steps.items()]}))
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "coffeering.cli", "sweep", str(tmp_path / "sw.yaml"), "--workers",
+                          "2", "--out", str(out), "--no-analysis"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True)
+    # the long case this far through its steps: for the idle worker late, so that a recompute of
+    # the short case (a restarted worker, then its whole run) could not end before the sweep does
+    at = random.uniform(0.75, 0.9) if victim == "idle" else random.uniform(0.3, 0.7)
+
+    def fraction(n):
+        try:
+            return json.loads((out / n / "progress.json").read_text())["fraction"]
+        except (OSError, ValueError, KeyError):
+            return 0.0
+
+    deadline = time.time() + 300
+    while time.time() < deadline and not (fraction("short") >= 0.99 and fraction("long") >= at):
+        time.sleep(0.02)
+    workers = [c for c in psutil.Process(p.pid).children(recursive=True)
+               if "spawn_main" in " ".join(c.cmdline())]
+    assert len(workers) == 2, workers
+    for w in workers:
+        w.cpu_percent(None)
+    time.sleep(0.3)
+    busy = sorted(workers, key=lambda w: w.cpu_percent(None))
+    assert fraction("long") < 1.0, "the long case ended before the kill"
+    (busy[-1] if victim == "busy" else busy[0]).kill()
+    _, err = p.communicate(timeout=600)
+    assert p.returncode == 0, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert [c["status"] for c in summary["cases"]] == ["finished", "finished"], summary
+    try:
+        for n, k in steps.items():
+            case = load_case(base, [f"run.steps={k}"])
+            case.name = n
+            ref = tmp_path / f"ref_{n}.h5"
+            run_case(case, ref, threads=1, progress=False)
+            same_run(ref, out / n / "run.h5")
+            with h5py.File(out / n / "run.h5", "r") as f:
+                assert "summary" in f.attrs and "failure" not in f.attrs
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)

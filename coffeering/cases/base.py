@@ -82,4 +82,7 @@ def build_case(case) -> Built:
     kind = case.case.kind
     if kind not in CASES:
         raise ConfigError(f"case.kind: unknown case '{kind}' (known: {', '.join(sorted(CASES))})")
+    from .size import check_size
+
+    check_size(case)  # before any lattice is allocated
     return CASES[kind](case)

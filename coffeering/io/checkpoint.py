@@ -40,8 +40,9 @@ STATE_ARRAYS = PERSISTENT + WORK + ("pairs",)
 
 
 def checkpoint_path(run_path) -> Path:
-    p = Path(run_path)
-    return p.with_name(p.stem + ".ckpt.h5")
+    from .paths import RunPaths
+
+    return RunPaths.of(run_path).checkpoint
 
 
 def _arrays(obj) -> dict:
@@ -105,15 +106,28 @@ def read_checkpoint(run_path, arrays: bool = True) -> dict:
     p = checkpoint_path(run_path)
     if not p.exists():
         raise ConfigError(f"--resume {run_path}: no checkpoint ({p.name}) beside it")
+    bad = f"--resume {run_path}: the checkpoint {p}"
     try:
-        with h5py.File(p, "r") as f:
+        f = h5py.File(p, "r")
+    except OSError:
+        raise ConfigError(f"{bad} is not an HDF5 file (damaged or foreign)") from None
+    try:
+        with f:
+            missing = [k for k in ("case", "json") if k not in f.attrs]
+            missing += [k for k in ("par", "state") if k not in f]
+            if missing:
+                raise ConfigError(f"{bad} is incomplete: it has no {', '.join(missing)}")
             data = {"case_yaml": str(f.attrs["case"]), "meta": json.loads(f.attrs["json"])}
+            need = ("t", "step", "dt", "n", "capacity", "budget", "e0", "next_pid", "conduction", "runner")
+            lost = [k for k in need if k not in data["meta"]] if isinstance(data["meta"], dict) else list(need)
+            if lost:
+                raise ConfigError(f"{bad} is damaged: its metadata lacks {', '.join(lost)}")
             if arrays:
                 data["par"] = f["par"][()]
                 for label in ("state", "bodies", "points"):
                     data[label] = {k: f[label][k][()] for k in f[label]} if label in f else None
-    except (OSError, KeyError) as exc:
-        raise ConfigError(f"--resume {run_path}: the checkpoint {p.name} cannot be read ({exc})") from None
+    except (OSError, KeyError, ValueError, TypeError, AttributeError) as exc:
+        raise ConfigError(f"{bad} cannot be read ({type(exc).__name__}: {exc})") from None
     return data
 
 

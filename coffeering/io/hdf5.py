@@ -274,11 +274,54 @@ def write_xdmf(h5path: Path, snaps, dim: int) -> Path:
             ]
         lines.append("      </Grid>")
     lines += ["    </Grid>", "  </Domain>", "</Xdmf>", ""]
-    out = h5path.with_suffix(".xdmf")
+    from .paths import RunPaths
+
+    out = RunPaths.of(h5path).xdmf
     tmp = out.with_suffix(".xdmf.tmp")
     tmp.write_text("\n".join(lines))
     tmp.replace(out)  # atomic: a reader never sees half a file
     return out
+
+
+def run_header(path, need_snapshot: bool = True, flag: str = "") -> dict:
+    """What a reader needs to trust a run file before it reads it: {"case" (dict), "info",
+    "dim", "snapshots" (the complete ones' names), "finished" (a summary and no failure),
+    "summary"}.  Anything wrong (missing, empty, not HDF5, not a coffeering run file, a damaged
+    attribute, no complete snapshot when one is needed) is a one-line ConfigError that names the
+    file and what is wrong."""
+    import yaml
+
+    from ..errors import ConfigError
+
+    path = Path(path)
+    where = f"{flag} {path}" if flag else str(path)
+    if not path.is_file():
+        raise ConfigError(f"{where}: no such file")
+    if path.stat().st_size == 0:
+        raise ConfigError(f"{where}: the run file is empty (a run killed before its first write?)")
+    try:
+        f = h5py.File(path, "r")
+    except OSError:
+        raise ConfigError(f"{where}: not an HDF5 file") from None
+    with f:
+        missing = [k for k in ("case", "info", "dim") if k not in f.attrs]
+        missing += [] if isinstance(f.get("snapshots"), h5py.Group) else ["snapshots"]
+        if missing:
+            raise ConfigError(f"{where}: not a complete coffeering run file (it has no {', '.join(missing)})")
+        try:
+            case = yaml.safe_load(str(f.attrs["case"]))
+            info = json.loads(f.attrs["info"])
+            dim = int(f.attrs["dim"])
+            summary = json.loads(f.attrs["summary"]) if "summary" in f.attrs else None
+            names = complete_snapshots(f)
+        except (ValueError, TypeError, KeyError, OSError, yaml.YAMLError) as exc:
+            raise ConfigError(f"{where}: the run file is damaged ({type(exc).__name__}: {exc})") from None
+        if not isinstance(case, dict) or not isinstance(info, dict):
+            raise ConfigError(f"{where}: the run file is damaged (its case or info attribute is not a mapping)")
+        if need_snapshot and not names:
+            raise ConfigError(f"{where}: the run file holds no complete snapshot (a run killed during its first?)")
+        return {"case": case, "info": info, "dim": dim, "snapshots": names, "summary": summary,
+                "finished": summary is not None and "failure" not in f.attrs}
 
 
 def complete_snapshots(f) -> list[str]:

@@ -60,6 +60,39 @@ def machine() -> dict:
             "numba_threads": numba.get_num_threads()}
 
 
+def row_verdict(row: dict) -> str:
+    """A table row's own verdict: its ``passed`` if it has one, else read from a tolerance of the
+    form '< x', '<= x', '> x', '>= x' (against the value) or 'N %' / 'within N %' (against the
+    reference); 'reported' rows and tolerances in words are '-' (judged with the case)."""
+    import math
+    import re
+
+    if "passed" in row:
+        return "pass" if row["passed"] else "FAIL"
+    tol, v, ref = str(row.get("tolerance", "")).strip(), row.get("value"), row.get("reference")
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        return "-"
+    if not math.isfinite(v):
+        return "FAIL" if tol and tol != "reported" else "-"
+    m = re.fullmatch(r"(<=|>=|<|>)\s*(-?[0-9.eE+-]+)", tol)
+    if m:
+        x = float(m.group(2))
+        ok = {"<": v < x, "<=": v <= x, ">": v > x, ">=": v >= x}[m.group(1)]
+        return "pass" if ok else "FAIL"
+    m = re.fullmatch(r"(?:within\s+)?([0-9.]+)\s*%", tol)
+    if m:
+        try:
+            r = float(ref)
+        except (TypeError, ValueError):
+            return "-"
+        if r == 0 or not math.isfinite(r):
+            return "-"
+        return "pass" if abs(v / r - 1.0) <= float(m.group(1)) / 100.0 else "FAIL"
+    return "-"
+
+
 def write_report(results: list[dict], out: Path, quick: bool) -> Path:
     """DIR/report.md: one table row per metric of every case (measured, reference, tolerance,
     verdict), then per case its run time, figure and what it checks; machine and version."""
@@ -74,14 +107,17 @@ def write_report(results: list[dict], out: Path, quick: bool) -> Path:
              f"{m['coffeering']}, Python {m['python']}, numba {m['numba']}, numpy {m['numpy']}; {m['cpu']}, "
              f"{m['cores']} cores, {m['numba_threads']} numba threads; {m['platform']}.", "",
              f"**{passed} of {len(results)} cases pass**; total run time {total:.0f} s.", "",
+             "The case's verdict stands beside its name; each metric's own verdict is in the last column but one "
+             "('-': judged with the case, not alone).", "",
              "| case | metric | measured | reference | tolerance | verdict | run time (s) |",
              "|---|---|---|---|---|---|---|"]
     for r in results:
         verdict = "pass" if r["passed"] else "**FAIL**"
         rows = r.get("table") or {"(no table)": {"value": "-", "reference": "-", "tolerance": "-"}}
         for i, (key, row) in enumerate(rows.items()):
-            lines.append(f"| {r['name'] if i == 0 else ''} | {key} | {fmt_value(row['value'])} | {fmt_value(row['reference'])} "
-                         f"| {row['tolerance']} | {verdict if i == 0 else ''} | "
+            rv = row_verdict(row)
+            lines.append(f"| {r['name'] + ' (' + verdict + ')' if i == 0 else ''} | {key} | {fmt_value(row['value'])} "
+                         f"| {fmt_value(row['reference'])} | {row['tolerance']} | {'**FAIL**' if rv == 'FAIL' else rv} | "
                          f"{format(r['wall_seconds'], '.1f') if i == 0 else ''} |")
     lines.append("")
     for r in results:
