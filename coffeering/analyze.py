@@ -15,7 +15,6 @@ its case.
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -285,5 +284,7 @@ def analyze(paths, out: Path, bins: int = 20, windows: int = 5, times=None) -> d
         summary["comparison"] = {"figures": compare(results, out),
                                  "total_deposited": {r["name"]: r["total_deposited"] for r in results},
                                  "mean_range": {r["name"]: r["mean_range"] for r in results}}
-    (out / "analysis.json").write_text(json.dumps(summary, indent=2, default=float))
+    from .jsonio import dumps
+
+    (out / "analysis.json").write_text(dumps(summary))
     return summary

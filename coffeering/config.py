@@ -8,6 +8,7 @@ pure number.  Unknown keys, wrong types and out-of-range values are rejected.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
@@ -472,6 +473,8 @@ class Case(Model):
             raise ValueError("wall.pattern is centred on the drop's axis: it needs case.kind droplet_on_wall")
         if self.wall.contact_line.model != "free" and not isinstance(self.case, DropletOnWallCase):
             raise ValueError("wall.contact_line.model hysteresis needs a drop on the wall (case.kind droplet_on_wall)")
+        if self.particles.points.count > 0 and not isinstance(self.case, DropletOnWallCase):
+            raise ValueError("particles.points: point particles need a drop on a wall (case.kind droplet_on_wall)")
         T_w = self.initial.temperature + self.wall.superheat
         if T_w <= 0:
             raise ValueError(f"wall.superheat {self.wall.superheat:g}: the wall would be at T_w = T + superheat = "
@@ -517,6 +520,8 @@ def _validation_message(err: ValidationError) -> str:
     for e in err.errors():
         loc = _format_loc(e["loc"])
         msg = e["msg"].removeprefix("Value error, ")
+        if e["type"] in ("model_type", "model_attributes_type", "dict_type"):
+            msg = "should be a mapping of keys to values (a section)"  # not pydantic's class names
         text = f"{loc}: {msg}" if loc != "(top level)" else msg
         if e["type"] == "extra_forbidden":
             text = f"{loc}: unknown key"
@@ -565,7 +570,7 @@ def apply_override(data: dict, assignment: str) -> None:
         raise ConfigError(f"--set {assignment}: no field '{key.strip()}' in the case schema "
                           f"(see `coffeering schema`)")
     try:
-        value = yaml.safe_load(raw)
+        value = yaml_value(raw)
     except yaml.YAMLError:
         value = raw
     d = data
@@ -598,6 +603,16 @@ def _mapping_without_repeats(loader, node, deep=False):
 
 
 _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping_without_repeats)
+# YAML 1.1 reads 1e-3 (no dot, or no sign in the exponent) as a string; a number is meant
+_StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))
+
+
+def yaml_value(text: str) -> Any:
+    """One YAML value as a case file would read it (a --set's right-hand side)."""
+    return yaml.load(text, Loader=_StrictLoader)
 
 
 def read_yaml_file(p: Path, what: str) -> Any:

@@ -243,7 +243,9 @@ def sweep(path, out: Path | None = None, scheduler: str | None = None, workers: 
             summary["analysis"] = str(out / "analysis" / "analysis.json")
         except ConfigError as exc:
             summary["analysis_error"] = str(exc)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    from .jsonio import dumps
+
+    (out / "summary.json").write_text(dumps(summary))
     return summary
 
 

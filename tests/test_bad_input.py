@@ -280,3 +280,67 @@ def test_the_report_gives_each_metric_its_own_verdict():
     assert row_verdict({"value": 3.0, "reference": 2.0, "tolerance": "reported"}) == "-"
     assert row_verdict({"value": 3.0, "reference": 2.0, "tolerance": "< 0.5", "passed": True}) == "pass"
     assert row_verdict({"value": float("nan"), "reference": 2.0, "tolerance": "< 0.5"}) == "FAIL"
+
+
+def _leaf_fields(model, prefix=""):
+    """Dotted paths of every leaf field of the case schema (through sections and unions of them)."""
+    import typing
+
+    from pydantic import BaseModel
+
+    def models_of(ann):
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            return [ann]
+        return [m for a in typing.get_args(ann) for m in models_of(a)]
+
+    out = []
+    for name, f in model.model_fields.items():
+        subs = models_of(f.annotation)
+        if subs and not any(a in (float, int, str, bool) for a in typing.get_args(f.annotation)):
+            for m in subs:
+                out += _leaf_fields(m, f"{prefix}{name}.")
+        else:
+            out.append(f"{prefix}{name}")
+    return sorted(set(out))
+
+
+HOSTILE = [".nan", ".inf", "-.inf", "1e300", "-1e300", "1e-300", "0", "-1", "true", "'x'", "[1, 2]", "{}", "null"]
+
+
+@pytest.mark.parametrize("base", ["superheat_0.1_2d.yaml", "drop_2d_small.yaml"])
+def test_every_field_with_every_hostile_value_validates_or_fails_in_a_line(base):
+    """Each leaf field of the schema, set to each of a battery of hostile values, gives a valid
+    case that passes the pre-build checks or a one-line ConfigError naming a field: never another
+    exception."""
+    from coffeering.cases.size import preflight
+    from coffeering.config import Case, load_case
+    from coffeering.errors import ConfigError
+
+    fields = _leaf_fields(Case)
+    assert len(fields) > 60
+    bad = []
+    for field in fields:
+        for v in HOSTILE:
+            try:
+                preflight(load_case(CONFIGS / base, [f"{field}={v}"]))
+            except ConfigError as exc:
+                if "\n" in str(exc) or not str(exc).strip():
+                    bad.append((field, v, str(exc)))
+            except Exception as exc:  # noqa: BLE001 - the point of the test
+                bad.append((field, v, f"{type(exc).__name__}: {exc}"))
+    assert not bad, bad[:10]
+
+
+def test_json_outputs_hold_no_nan(tmp_path, finished):
+    """analysis.json of a run without deposits (its ring measures are undefined) and eos --json
+    parse as strict JSON: undefined numbers are null, never NaN."""
+    def strict(text):
+        return json.loads(text, parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))
+
+    r = runner.invoke(app, ["analyze", str(finished), "--out", str(tmp_path / "a")])
+    assert r.exit_code == 0, r.output
+    strict((tmp_path / "a" / "analysis.json").read_text())
+    strict(runner.invoke(app, ["eos", "--T", "1.2", "--json"]).output)  # supercritical: no binodal
+    from coffeering.jsonio import dumps
+
+    assert strict(dumps({"a": float("nan"), "b": [float("inf"), 1.5]})) == {"a": None, "b": [None, 1.5]}

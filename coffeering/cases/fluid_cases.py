@@ -23,7 +23,12 @@ def resolve_densities(case) -> dict:
     """Initial liquid and vapour densities and the temperature, from the case's choices."""
     f = case.vdw()
     T = case.initial.temperature
-    b = f.binodal(T)
+    try:
+        b = f.binodal(T)
+    except (ArithmeticError, ValueError) as exc:  # numbers so extreme the Maxwell construction fails
+        raise ConfigError(f"initial.temperature {T:g}: no liquid-vapour coexistence can be computed with this fluid "
+                          f"(fluid.alpha {case.fluid.alpha:g}, fluid.beta {case.fluid.beta:g}, fluid.kbar "
+                          f"{case.fluid.kbar:g}: {exc})") from None
     rl = b.rho_l if case.initial.rho_liquid == "binodal" else float(case.initial.rho_liquid)
     vd = case.initial.vapour_density
     if vd == "binodal":

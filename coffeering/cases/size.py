@@ -23,7 +23,16 @@ def _unit_ball(dim: int) -> float:
 
 def estimate(case) -> dict:
     """{"particles", "liquid", "vapour", "bytes", "drivers"} of ``case`` from its geometry alone
-    (the liquid lattice at dx, the vapour's at its own spacing), without building anything."""
+    (the liquid lattice at dx, the vapour's at its own spacing), without building anything; a
+    count too large for a float (a tiny dx, a huge box) is infinite."""
+    try:
+        return _estimate(case)
+    except (OverflowError, ZeroDivisionError):
+        return {"particles": math.inf, "liquid": math.inf, "vapour": math.inf, "bytes": math.inf,
+                "drivers": "case.dx against the case's lengths"}
+
+
+def _estimate(case) -> dict:
     from .fluid_cases import _vapour_spacing, particle_mass, resolve_densities
     from .wall_cases import cap_geometry
 
@@ -59,7 +68,10 @@ def estimate(case) -> dict:
         vapour = float(nvb ** (dim - 1) * (nvh + nbuf))  # the hole the drop leaves in it not taken off
         drivers = "case.diameter, case.box_factor, case.height_factor, case.dx"
     n = liquid + vapour
-    return {"particles": int(n), "liquid": int(liquid), "vapour": int(vapour),
+    if not math.isfinite(n):
+        n = liquid = math.inf
+    return {"particles": n if math.isinf(n) else int(n), "liquid": liquid if math.isinf(liquid) else int(liquid),
+            "vapour": vapour if math.isinf(vapour) else int(vapour),
             "bytes": float(n * STATE_BYTES * OVERHEAD), "drivers": drivers}
 
 
@@ -80,7 +92,9 @@ def available_memory() -> float | None:
 
 
 def human(nbytes: float) -> str:
-    for unit, scale in (("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+    if not math.isfinite(nbytes):
+        return "an unbounded amount"
+    for unit, scale in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
         if nbytes >= scale:
             return f"{nbytes / scale:.3g} {unit}"
     return f"{nbytes:.0f} B"
@@ -91,7 +105,11 @@ def check_size(case, available: float | None = None) -> dict:
     est = estimate(case)
     avail = available_memory() if available is None else available
     if avail is not None and est["bytes"] > avail:
-        raise ConfigError(f"the case needs about {human(est['bytes'])} ({est['particles']:,} particles) but "
+        if math.isinf(est["particles"]):
+            raise ConfigError(f"the case's particle count overflows a float: {est['drivers']} are out of range")
+        n = est["particles"]
+        count = f"{n:,}" if n < 1e12 else f"{n:.3g}"
+        raise ConfigError(f"the case needs about {human(est['bytes'])} ({count} particles) but "
                           f"{human(avail)} is available: reduce {est['drivers']}")
     return est
 
@@ -101,7 +119,7 @@ def preflight(case) -> dict:
     point-particle count in the initial drop (check_point_fraction).  Returns the size estimate."""
     from .wall_cases import cap_geometry
 
-    est = check_size(case)
+    est = check_size(case)  # resolves the phases' densities too: a vapour denser than the liquid is refused
     pts = case.particles.points
     if pts.count and case.case.kind == "droplet_on_wall":
         R, yc = cap_geometry(case.case.diameter, case.case.initial_contact_angle)
@@ -113,6 +131,8 @@ def check_point_fraction(count: int, d_p: float, R: float, centre_height: float,
     """Refuse at once a point-particle count that random placement cannot reach: the particles'
     volume fraction in the part of the drop they may occupy (its cap shrunk by ``margin``) above
     random sequential adsorption's jamming limit (discs 0.547, spheres 0.384)."""
+    if count > 0 and d_p >= R:
+        raise ConfigError(f"particles.points.diameter {d_p:g}: not smaller than the drop's radius {R:g}")
     Rm = R - margin
     s = margin - centre_height  # the lowest allowed height, from the drop's centre
     if Rm <= 0 or s >= Rm:

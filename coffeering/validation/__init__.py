@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 from typing import Callable
@@ -27,7 +26,9 @@ def run_validation(name: str, quick: bool, out: Path) -> dict:
     result["name"] = name
     result["quick"] = quick
     result["wall_seconds"] = time.perf_counter() - t0
-    (out / f"{name}.json").write_text(json.dumps(result, indent=2, default=float))
+    from ..jsonio import dumps
+
+    (out / f"{name}.json").write_text(dumps(result))
     return result
 
 
