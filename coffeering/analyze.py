@@ -1,4 +1,4 @@
-"""``coffeering analyze``: what the drops left on the wall (MODEL.md §8).
+"""``coffeering analyze``: what the drops left on the wall (docs/model.md §8).
 
 For each run file: the radial histogram of the deposit about the drop's initial centroid (in the
 wall plane; periodic-aware), normalised per unit length in 2D (both sides of the centre counted

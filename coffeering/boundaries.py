@@ -1,4 +1,4 @@
-"""The open top's particle exchange (MODEL.md §4; physics.boundary for the buffer layer).
+"""The open top's particle exchange (docs/model.md §4; physics.boundary for the buffer layer).
 
 Called at the start of every step, while the state is consistent (densities, long-range
 densities and rates all belong to the current positions):

@@ -1,7 +1,7 @@
-"""Case files: YAML checked by pydantic models (the only schema; DESIGN.md).
+"""Case files: YAML checked by pydantic models (the only schema; docs/design.md).
 
 Every field has a description, a unit and a default.  Units are the dimensionless units of
-MODEL.md §2 (length 2.81 nm, time 1 ns, mass 1.247e-23 kg, temperature 562 K); "1" marks a
+docs/model.md §2 (length 2.81 nm, time 1 ns, mass 1.247e-23 kg, temperature 562 K); "1" marks a
 pure number.  Unknown keys, wrong types and out-of-range values are rejected.
 """
 
@@ -34,7 +34,7 @@ class Model(BaseModel):
 
 # ------------------------------------------------------------------------------------------
 class Fluid(Model):
-    """The van der Waals fluid and its transport coefficients (MODEL.md §2)."""
+    """The van der Waals fluid and its transport coefficients (docs/model.md §2)."""
 
     alpha: float = F(74379.1386, "vdW attraction alpha-bar", "p*·(1/rho*)^2", gt=0)
     beta: float = F(0.583371015, "vdW co-volume beta-bar", "1/rho*", gt=0)
@@ -60,7 +60,7 @@ class VapourRatio(Model):
 
 
 class Initial(Model):
-    """The initial state (MODEL.md §6)."""
+    """The initial state (docs/model.md §6)."""
 
     temperature: float = F(0.6, "initial temperature of liquid and vapour", "T* = 562 K", gt=0)
     rho_liquid: float | Literal["binodal"] = F(1.3875, "initial liquid density, or 'binodal' for the "
@@ -107,7 +107,7 @@ class Body(Model):
 
 
 class LongRange(Model):
-    """Range H of the long-range cohesive kernel (MODEL.md §3: a modelling choice that moves
+    """Range H of the long-range cohesive kernel (docs/model.md §3: a modelling choice that moves
     the coexistence point; the coexistence validation decides the default)."""
 
     mode: Literal["adaptive", "fixed", "hybrid"] = F(
@@ -192,7 +192,7 @@ class WallPattern(Model):
 
 
 class Wall(Model):
-    """The heated no-slip wall at the bottom (y = 0 in 2D, z = 0 in 3D; MODEL.md §4)."""
+    """The heated no-slip wall at the bottom (y = 0 in 2D, z = 0 in 3D; docs/model.md §4)."""
 
     superheat: float = F(0.1, "wall superheat dT: the wall is held at T_w = T_l + dT (T_l the initial "
                          "temperature)", "T* = 562 K")
@@ -221,7 +221,7 @@ class Wall(Model):
 
 
 class OpenTop(Model):
-    """The open top of the box (MODEL.md §4): a buffer layer of zero-gradient particles above the
+    """The open top of the box (docs/model.md §4): a buffer layer of zero-gradient particles above the
     plane (Tafuni et al. 2018); outflow and inflow."""
 
     buffer_factor: float = F(2.2, "thickness of the buffer layer in initial vapour smoothing lengths (it must "
@@ -229,7 +229,7 @@ class OpenTop(Model):
     pressure: Literal["fixed", "zero_gradient"] = F(
         "zero_gradient", "fixed: a pressure outlet, the buffer holds the initial vapour pressure (its density from that "
         "pressure at the temperature it extrapolates), so the box's pressure stays near the vapour pressure while "
-        "the drop fills it with vapour; zero_gradient: the buffer copies the fluid's density too (MODEL.md §4's "
+        "the drop fills it with vapour; zero_gradient: the buffer copies the fluid's density too (docs/model.md §4's "
         "zero normal gradient; the box pressure then rises with the vapour the drop makes)", "1")
     target_pressure: float | None = F(None, "the outlet pressure of the fixed mode; null: the initial vapour's "
                                       "pressure p(rho_v, T_l)", "p* = 4438 Pa", gt=0)
@@ -240,7 +240,7 @@ class OpenTop(Model):
 
 
 class PointParticlesConfig(Model):
-    """Point particles (nano-particles, one-way coupled by Schiller–Naumann drag; MODEL.md §5),
+    """Point particles (nano-particles, one-way coupled by Schiller–Naumann drag; docs/model.md §5),
     placed at random (seeded) inside the initial drop."""
 
     count: int = F(0, "number of point particles (0: none)", "1", ge=0)
@@ -251,7 +251,7 @@ class PointParticlesConfig(Model):
     confine: bool = F(True, "the liquid's surface holds a particle that is in the liquid: one that finds itself "
                       "in the vapour is put back on the surface (rho = the phases' mid density), and one whose "
                       "liquid has gone within release_height of the wall is left there, deposited "
-                      "(coffeering's capture model; false: drag alone, MODEL.md §5)", "1")
+                      "(coffeering's capture model, docs/model.md §5; false: drag alone, as in the study)", "1")
     release_height: float | None = F(None, "height above the wall below which a particle the liquid leaves is "
                                      "deposited; null: the liquid's smoothing length", "L* = 2.81 nm", gt=0)
     brownian: bool = F(True, "Brownian motion: the drag relaxation's exact Ornstein–Uhlenbeck update with the "
@@ -276,7 +276,7 @@ class PointParticlesConfig(Model):
 
 
 class RigidGroup(Model):
-    """Rigid particles (micro-particles, two-way coupled; MODEL.md §5): discs (2D) or spheres (3D)
+    """Rigid particles (micro-particles, two-way coupled; docs/model.md §5): discs (2D) or spheres (3D)
     made of child particles on the fluid lattice."""
 
     count: int = F(1, "number of bodies of this group", "1", ge=1)
@@ -301,7 +301,7 @@ class Particles(Model):
 
 
 class Numerics(Model):
-    """Discretisation and time stepping (MODEL.md §3, §7)."""
+    """Discretisation and time stepping (docs/model.md §3, §7)."""
 
     smoothing_factor: float = F(1.8, "eps_k in h = eps_k (m/rho)^(1/d)", "1", gt=0.5, le=4)
     long_range: LongRange = Field(default_factory=LongRange, description="long-range cohesion range")
@@ -395,7 +395,7 @@ class DropCase(Model):
 
 
 class DropletOnWallCase(Model):
-    """A sessile drop on the heated wall, periodic sides, open top (MODEL.md §6)."""
+    """A sessile drop on the heated wall, periodic sides, open top (docs/model.md §6)."""
 
     kind: Literal["droplet_on_wall"] = "droplet_on_wall"
     dx: float = F(0.25, "liquid lattice spacing", "L* = 2.81 nm", gt=0)

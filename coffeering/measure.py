@@ -1,4 +1,4 @@
-"""Droplet measures of a state with a wall (MODEL.md §8), per output.
+"""Droplet measures of a state with a wall (docs/model.md §8), per output.
 
 The liquid is every fluid particle denser than the threshold rho* = (rho_l + rho_v) / 2, the
 mean of the binodal densities at the initial temperature (the middle of the diffuse interface;

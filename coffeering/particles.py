@@ -1,6 +1,6 @@
 """Point particles (nano-particles): their state, their placement in the drop, their events.
 
-One-way coupled (MODEL.md §5): the fluid moves them, they do not act on it.  After each fluid
+One-way coupled (docs/model.md §5): the fluid moves them, they do not act on it.  After each fluid
 step the backend samples the fluid at every suspended particle (velocity, density, temperature,
 viscosity) and advances it by the exact drag relaxation (physics/particles.py) with gravity and,
 with ``brownian``, the exact Ornstein–Uhlenbeck noise of Brownian motion; a particle that comes

@@ -1,4 +1,4 @@
-"""Rigid particles (micro-particles, two-way coupled; MODEL.md §5, the study's eqs. 10-16).
+"""Rigid particles (micro-particles, two-way coupled; docs/model.md §5, the study's eqs. 10-16).
 
 A body is a disc (2D) or sphere (3D) of diameter D_r made of child particles on the fluid's
 lattice (spacing dx, the fluid's particle mass), which replace the fluid particles there.  The

@@ -1,4 +1,4 @@
-"""The simulation: a built case, one backend, and the time loop (MODEL.md §7).
+"""The simulation: a built case, one backend, and the time loop (docs/model.md §7).
 
 Kick–drift–kick (velocity Verlet) with an adaptive step, second order:
 
@@ -100,7 +100,7 @@ HOLD_ROWS = 3.0
 
 @dataclass
 class Budget:
-    """What has crossed the box's boundaries since t = 0 (MODEL.md §4), in the units of E.
+    """What has crossed the box's boundaries since t = 0 (docs/model.md §4), in the units of E.
 
     Closure: E(t) - E(0) = wall_heat + wall_work + top_work + body_work + solid_work - energy_out
     + energy_in, and mass(t) + mass_out - mass_in = mass(0)."""
@@ -568,7 +568,7 @@ class Simulation:
         return out
 
     def closure(self) -> dict:
-        """Mass and energy closure of the budget (MODEL.md §4) since t = 0."""
+        """Mass and energy closure of the budget (docs/model.md §4) since t = 0."""
         b = self.budget
         now = self.totals()
         m0 = self.e0["mass"]

@@ -1,6 +1,6 @@
-"""Van der Waals thermodynamics of the coffeering fluid (MODEL.md §2–3).
+"""Van der Waals thermodynamics of the coffeering fluid (docs/model.md §2–3).
 
-All quantities are dimensionless (MODEL.md §2 gives the scales).  The fluid is
+All quantities are dimensionless (docs/model.md §2 gives the scales).  The fluid is
 
     p(rho, T) = rho kbar T / (1 - beta rho) - alpha rho^2       (van der Waals)
     u(rho, T) = c_v T - alpha rho                               (mean-field energy)
@@ -196,7 +196,7 @@ def _bisect(f, lo: float, hi: float, iters: int = 200) -> float:
     return 0.5 * (lo + hi)
 
 
-#: The study's fluid (MODEL.md §2) with the default c_v = d/2 kbar for d = 2 and 3.
+#: The study's fluid (docs/model.md §2) with the default c_v = d/2 kbar for d = 2 and 3.
 def study_fluid(dim: int = 2) -> VdWFluid:
     kbar = 32846.97509
     return VdWFluid(alpha=74379.1386, beta=0.583371015, kbar=kbar, cv=0.5 * dim * kbar)

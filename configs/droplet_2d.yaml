@@ -1,4 +1,4 @@
-# A 2D drop on a heated wall: the study's droplet-on-wall case (MODEL.md §6) at a laptop size.
+# A 2D drop on a heated wall: the study's droplet-on-wall case (docs/model.md §6) at a laptop size.
 # 7.5 D box, periodic sides, open top with a buffer layer; ~270 particles, about a minute on 2 cores.
 name: droplet_2d
 dim: 2

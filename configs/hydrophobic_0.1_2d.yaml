@@ -1,4 +1,4 @@
-# 2D counterpart of the study's hydrophobic deposition case (MODEL.md §6): a drop of D = 8 on a
+# 2D counterpart of the study's hydrophobic deposition case (docs/model.md §6): a drop of D = 8 on a
 # hydrophobic wall 0.1 hotter, point particles of diameter 0.25 (polystyrene) and four rigid discs placed at random
 # inside it, run to the end of evaporation (liquid under 5 % of its initial volume).
 # At dx = 0.25 (the 3D cases' resolution; at 0.5 the drop held ~100 liquid particles, too coarse

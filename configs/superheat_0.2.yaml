@@ -1,4 +1,4 @@
-# The study's 3D deposition case at superheat 0.2 (MODEL.md §6): a drop of D = 8 (a hemisphere)
+# The study's 3D deposition case at superheat 0.2 (docs/model.md §6): a drop of D = 8 (a hemisphere)
 # on a hydrophilic wall 0.2 hotter than the liquid at T_l = 0.6, vapour at 0.008 rho_l, a 7.5 D box
 # with an open top; 8000 point particles of diameter 0.25 and 14 rigid particles (7 of diameter
 # 1, 7 of 0.5) of polystyrene, placed at random inside the drop.  ~130,000 particles at dx = 0.25:
@@ -13,7 +13,7 @@ case:
   diameter: 8.0
   box_factor: 7.5
   height_factor: 7.5
-  initial_contact_angle: 180   # a whole sphere resting on the wall (MODEL.md §6): 8000 particles fit in it
+  initial_contact_angle: 180   # a whole sphere resting on the wall (docs/model.md §6): 8000 particles fit in it
 initial:
   temperature: 0.6
   rho_liquid: 1.3875

@@ -1,4 +1,4 @@
-"""Signs and factors of the pair terms, fixed by conservation (MODEL.md §3).
+"""Signs and factors of the pair terms, fixed by conservation (docs/model.md §3).
 
 The semi-discrete rates must satisfy, for any state of an isolated periodic box,
     sum_a m_a a_a = 0                      (momentum, to round-off)
@@ -126,7 +126,7 @@ def test_pressure_pair_is_repulsive_and_cohesion_attractive():
 @pytest.mark.parametrize("dim", [2, 3])
 def test_viscous_pair_continuum_limit(dim):
     """On a lattice, the pairwise viscous sum of a quadratic velocity field reproduces
-    (eta/rho)(lap v + grad div v), the divergence of eta (grad v + grad v^T) (MODEL.md §3), for a
+    (eta/rho)(lap v + grad div v), the divergence of eta (grad v + grad v^T) (docs/model.md §3), for a
     field with both parts non-zero: within 3 % for a wide kernel (h = 3 dx), where the lattice
     sums approach the kernel's moments.  At the default h = 1.8 dx the 2D lattice's second moment
     sum_b V_b F r^2 / d is 0.961 (3D 0.983) and its fourth moments are anisotropic by up to 9 %:

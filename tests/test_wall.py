@@ -1,4 +1,4 @@
-"""The heated wall, the open top and the books, on small 2D drops (MODEL.md §4, §6)."""
+"""The heated wall, the open top and the books, on small 2D drops (docs/model.md §4, §6)."""
 
 import math
 

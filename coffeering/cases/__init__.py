@@ -1,4 +1,4 @@
-"""Case builders, registered by name (DESIGN.md): each turns a validated Case into an initial
+"""Case builders, registered by name (docs/design.md): each turns a validated Case into an initial
 State, its Domain and a dictionary of derived facts (actual densities, spacings, counts)."""
 
 from .base import CASES, Built, Domain, build_case, register_case

@@ -1,6 +1,6 @@
 """The periodic fluid cases: ``slab`` (a flat film in its vapour) and ``drop`` (a free drop).
 
-Every fluid particle has the same mass m (MODEL.md §6).  The liquid sits on a square/cubic
+Every fluid particle has the same mass m (docs/model.md §6).  The liquid sits on a square/cubic
 lattice of spacing dx and m is chosen so that this lattice's SPH density is exactly rho_l
 (:func:`lattice_kernel_sum`); the vapour sits on a lattice of spacing dx (rho_l/rho_v)^(1/d),
 fitted to the box, so it starts at rho_v.  Every particle starts at rest at the initial

@@ -1,4 +1,4 @@
-"""``droplet_on_wall``: a sessile drop on the heated wall, periodic sides, open top (MODEL.md §6).
+"""``droplet_on_wall``: a sessile drop on the heated wall, periodic sides, open top (docs/model.md §6).
 
 The drop is a cap of a disc (2D) or sphere (3D) of diameter D cut by the wall at the initial
 contact angle (90 degrees: a hemisphere; 180: the whole disc touching the wall).  The liquid

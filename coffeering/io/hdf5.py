@@ -1,6 +1,6 @@
 """HDF5 run files and their XDMF companion.
 
-Layout of ``run.h5`` (every array in the dimensionless units of MODEL.md §2)::
+Layout of ``run.h5`` (every array in the dimensionless units of docs/model.md §2)::
 
     /                      attrs: coffeering_version, backend, precision, threads, numba_version,
                                   command_line, created, dim, units, case (resolved YAML),

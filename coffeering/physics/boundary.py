@@ -1,4 +1,4 @@
-"""The heated wall's mirror images and the open top's bookkeeping (MODEL.md §4).
+"""The heated wall's mirror images and the open top's bookkeeping (docs/model.md §4).
 
 Heated wall.  A fluid particle a near the wall plane y = y_w (y: the wall-normal axis) meets
 the image b' of every fluid particle b near it: the position R x_b, reflected through the

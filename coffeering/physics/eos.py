@@ -1,4 +1,4 @@
-"""Van der Waals equation of state, per particle (MODEL.md §2–3; Nugent & Posch 2000).
+"""Van der Waals equation of state, per particle (docs/model.md §2–3; Nugent & Posch 2000).
 
     p   = p_r - alpha rho^2,   p_r = rho kbar T / (1 - beta rho)    (repulsive part: short range)
     u   = c_v T - alpha rho                                          (mean-field internal energy)

@@ -1,4 +1,4 @@
-"""The hyperbolic kernel of Yang, Liu & Peng (2014), support 2h (MODEL.md §3).
+"""The hyperbolic kernel of Yang, Liu & Peng (2014), support 2h (docs/model.md §3).
 
     W(q) = sigma_d / h^d * { q^3 - 6 q + 6    0 <= q < 1
                            { (2 - q)^3        1 <= q < 2

@@ -1,4 +1,4 @@
-"""SPH pair terms of the vdW fluid (MODEL.md §3; Nugent & Posch 2000; Sigalotti et al. 2003).
+"""SPH pair terms of the vdW fluid (docs/model.md §3; Nugent & Posch 2000; Sigalotti et al. 2003).
 
 Symmetric tensors are 6-tuples (xx, yy, zz, xy, xz, yz); vectors are 3-tuples or three scalars.
 In 2D every z component is zero and the same formulas hold.
@@ -47,7 +47,7 @@ def long_range_pair(h_a, h_b, mode, factor, length):
 
 
 def smoothing_length_from_density(m, rho, eps_k, dim):
-    """h = eps_k (m / rho)^(1/d) (MODEL.md §3)."""
+    """h = eps_k (m / rho)^(1/d) (docs/model.md §3)."""
     return eps_k * (m / rho) ** (1.0 / dim)
 
 
@@ -118,7 +118,7 @@ def stress_pressure(rho, T, beta, kbar, chi):
 
 def stress_long(rho, grx, gry, grz, lap, K, alpha):
     """C = M_H / rho^2 with M_H = alpha rho^2 I + M_C, and the Korteweg tensor
-    M_C = K (rho lap rho + |grad rho|^2 / 2) I - K grad rho (x) grad rho (MODEL.md §3)."""
+    M_C = K (rho lap rho + |grad rho|^2 / 2) I - K grad rho (x) grad rho (docs/model.md §3)."""
     inv = 1.0 / (rho * rho)
     iso = alpha + K * (rho * lap + 0.5 * (grx * grx + gry * gry + grz * grz)) * inv
     return (
@@ -179,7 +179,7 @@ def heat_flux_cleary(kappa_a, kappa_b, m_b, rho_a, rho_b, T_a, T_b, x_dot_grad, 
 
 
 def step_limit(h, rho, c, eta, kappa, cv, acc, cfl, visc, therm, force, e, dedt, cool):
-    """Largest stable step for one particle (MODEL.md §7): acoustic C h/c, viscous
+    """Largest stable step for one particle (docs/model.md §7): acoustic C h/c, viscous
     C rho h^2/eta, thermal C rho c_v h^2/kappa (skipped when therm <= 0), force C sqrt(h/|a|),
     and cooling C e/|de/dt| while de/dt < 0 (skipped when cool <= 0).
 
@@ -213,7 +213,7 @@ def viscous_pair(m_b, eta_a, eta_b, rho_a, rho_b, x_dot_grad, r2, h_ab, eps, dx,
         dv_a/dt = -sum_b m_b (eta_a + eta_b) / (2 rho_a rho_b) F_ab [v_ab + (d + 2) (e_ab . v_ab) e_ab],
         F_ab = -x_ab . grad_a W_ab / (r^2 + eps h^2) >= 0,  e_ab = x_ab / r,
 
-    whose continuum limit is (eta/rho)(lap v + grad div v), the divergence of MODEL.md's viscous
+    whose continuum limit is (eta/rho)(lap v + grad div v), the divergence of the study's viscous
     stress (second moments of the kernel: sum_b V_b F v_ab -> -lap v / 2 and
     sum_b V_b F e (e . v_ab) -> -(lap v + 2 grad div v) / (2 (d + 2))); the form of Espanol &
     Revenga (2003) without bulk viscosity.  Returns (ax, ay, az, heat) with heat = -a . v_ab >= 0,

@@ -1,4 +1,4 @@
-"""Point particles (nano-particles, one-way coupled; MODEL.md §5, the study's eqs. 17-20).
+"""Point particles (nano-particles, one-way coupled; docs/model.md §5, the study's eqs. 17-20).
 
     dV_p/dt = (3/8)(rho_f / rho_p)(C_D / r_p) |U - V_p| (U - V_p) + g,
     Re_p    = rho_f D_p |U - V_p| / mu_f,
@@ -71,7 +71,7 @@ def surface_return(rho, rho_mid, gx, gy, gz, reach):
     than reach): the liquid around the particle has gone.  With reach one smoothing length, a lone
     vapour particle's density bump (peak m W(0, h), below the phases' mid density) is not taken
     for a surface: its step is about two smoothing lengths.
-    The capture model is coffeering's (MODEL.md §5 moves point particles by drag alone): a
+    The capture model is coffeering's (the study moved point particles by drag alone; docs/model.md §5): a
     nano-particle at a liquid surface is held by capillarity, whose energy (~gamma pi r^2) exceeds
     the drag's work by orders of magnitude, so the receding surface carries it along."""
     g2 = gx * gx + gy * gy + gz * gz

@@ -1,4 +1,4 @@
-"""Phase-dependent transport coefficients (MODEL.md §2, a choice the study left open).
+"""Phase-dependent transport coefficients (docs/model.md §2, a choice the study left open).
 
 Viscosity and conductivity are linear in density between their vapour value (at rho_v_ref)
 and their liquid value (at rho_l_ref), clipped at both ends, so that a particle in the

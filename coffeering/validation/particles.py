@@ -1,5 +1,5 @@
 """Suspended-particle validations: the drag on a fixed sphere (3D) and disc (2D) in a periodic
-array at Re = 1 (MODEL.md §8, case 1)."""
+array at Re = 1 (docs/model.md §8, case 1)."""
 
 from __future__ import annotations
 

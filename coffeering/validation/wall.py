@@ -1,5 +1,5 @@
 """Heated-wall validations: the contact angle against the wall-attraction factor, the
-evaporation of a sessile drop, and the flow inside an evaporating drop (MODEL.md §4, §8)."""
+evaporation of a sessile drop, and the flow inside an evaporating drop (docs/model.md §4, §8)."""
 
 from __future__ import annotations
 
