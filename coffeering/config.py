@@ -654,9 +654,27 @@ def load_case(path: str | Path | None, overrides: list[str] | None = None) -> Ca
         except ConfigError as exc:
             raise ConfigError(f"{label}: {exc}") from None
     try:
-        return Case.model_validate(data)
+        case = Case.model_validate(data)
     except ValidationError as exc:
         raise ConfigError(f"{label}: {_validation_message(exc)}") from None
+    unused = unused_sections(case)
+    if unused:
+        raise ConfigError(f"{label}: {unused}")
+    return case
+
+
+def unused_sections(case: Case) -> str | None:
+    """Why a case file sets what its kind does not use (the wall and the open top exist only for
+    droplet_on_wall: a value set there would be silently ignored), or None.  Checked for case files
+    and --set, not for cases built in code (unit tests pair a wall's parameters with a bare box)."""
+    if isinstance(case.case, DropletOnWallCase):
+        return None
+    for label, section, default in (("wall", case.wall, Wall()), ("top", case.top, OpenTop())):
+        if section != default:
+            changed = [k for k in type(section).model_fields if getattr(section, k) != getattr(default, k)]
+            return (f"{label}.{changed[0]}: case.kind {case.case.kind} has no {label} (only droplet_on_wall has "
+                    f"one); remove the {label} section")
+    return None
 
 
 def case_from_yaml(text: str, label: str) -> Case:

@@ -106,10 +106,15 @@ def test_a_wall_below_absolute_zero_is_refused():
     one_line_error(r, "wall.superheat")
 
 
-def test_a_field_the_case_kind_does_not_use_is_refused():
-    r = runner.invoke(app, ["run", str(CONFIGS / "superheat_0.1_2d.yaml"), "--set", "initial.velocity=[1, 0]",
-                            "--steps", "1", "--quiet"])
-    one_line_error(r, "initial.velocity")
+@pytest.mark.parametrize("config,assignment,field", [
+    ("superheat_0.1_2d.yaml", "initial.velocity=[1, 0]", "initial.velocity"),
+    ("drop_2d_small.yaml", "wall.superheat=0.3", "wall.superheat"),
+    ("slab_2d_small.yaml", "top.pressure=fixed", "top.pressure"),
+    ("drop_2d_small.yaml", "particles.points.count=3", "particles.points"),
+])
+def test_a_field_the_case_kind_does_not_use_is_refused(config, assignment, field):
+    r = runner.invoke(app, ["run", str(CONFIGS / config), "--set", assignment, "--steps", "1", "--quiet"])
+    one_line_error(r, field)
 
 
 def test_duplicate_keys_and_empty_files_are_errors(tmp_path):
@@ -344,3 +349,11 @@ def test_json_outputs_hold_no_nan(tmp_path, finished):
     from coffeering.jsonio import dumps
 
     assert strict(dumps({"a": float("nan"), "b": [float("inf"), 1.5]})) == {"a": None, "b": [None, 1.5]}
+
+
+def test_the_summary_is_not_wrapped_off_a_terminal(tmp_path):
+    deep = tmp_path / ("a_rather_long_directory_name_" * 3) / "run.h5"
+    r = small_run(deep)
+    assert r.exit_code == 0, r.output
+    (line,) = [ln for ln in r.output.splitlines() if "output ->" in ln]
+    assert line.rstrip().endswith(str(deep)) and len(line) > 100

@@ -226,7 +226,7 @@ def deposition_pattern(quick: bool, out: Path) -> dict:
             "counts": c, "ring": ring, "mean_range": r["mean_range"], "initial_contact_radius": r["initial_contact_radius"],
             "one_state": bool(c["suspended"] + c["deposited"] + c["escaped"] == c["total"] == 60),
             "peak_over_pinned_radius": (peak / R_pin) if (peak is not None and R_pin == R_pin) else float("nan"),
-            "ring": ring, "is_ring": bool(peak is not None and ratio is not None and abs(peak / R_pin - 1) <= 0.15
+            "is_ring": bool(peak is not None and ratio is not None and abs(peak / R_pin - 1) <= 0.15
                                           and ratio >= 2.0),
             "figures": r["figures"]}
     passed = (all(v["one_state"] for v in out_rows.values()) and out_rows["hysteresis"]["is_ring"]
