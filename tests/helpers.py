@@ -135,3 +135,18 @@ def run_under_cudasim(script: str, timeout: int = 900, args=()):
     if not real:
         script = SIM_FAST_BLOCKS + script
     return subprocess.run([sys.executable, "-c", script, *args], env=env, capture_output=True, text=True, timeout=timeout)
+
+
+def assert_same_groups(a, b, same_keys: bool = False) -> None:
+    """Every dataset under the HDF5 group ``a`` equals, bit for bit, the one at the same path
+    under ``b`` (with ``same_keys``, the groups also hold the same names)."""
+    import h5py
+    import numpy as np
+
+    if same_keys:
+        assert sorted(a) == sorted(b), a.name
+    for key in a:
+        if isinstance(a[key], h5py.Group):
+            assert_same_groups(a[key], b[key], same_keys)
+        else:
+            assert np.array_equal(a[key][()], b[key][()]), (a.name, key)

@@ -285,6 +285,10 @@ def test_the_report_gives_each_metric_its_own_verdict():
     assert row_verdict({"value": 3.0, "reference": 2.0, "tolerance": "reported"}) == "-"
     assert row_verdict({"value": 3.0, "reference": 2.0, "tolerance": "< 0.5", "passed": True}) == "pass"
     assert row_verdict({"value": float("nan"), "reference": 2.0, "tolerance": "< 0.5"}) == "FAIL"
+    assert row_verdict({"value": 0.012, "reference": 0, "tolerance": "3 %"}) == "pass"  # a relative error
+    assert row_verdict({"value": -0.04, "reference": 0, "tolerance": "3 %"}) == "FAIL"
+    assert row_verdict({"value": 0.7, "reference": 0, "tolerance": "4"}) == "pass"
+    assert row_verdict({"value": 4.5, "reference": 0, "tolerance": "4"}) == "FAIL"
 
 
 def _leaf_fields(model, prefix=""):

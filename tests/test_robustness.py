@@ -23,7 +23,7 @@ from typer.testing import CliRunner
 from coffeering.cli import app
 from coffeering.io.hdf5 import complete_snapshots
 
-from .helpers import STEPS, tiny_case_file
+from .helpers import STEPS, assert_same_groups, tiny_case_file
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
@@ -72,15 +72,8 @@ def assert_same_run(ref_path, path):
         assert max(sb) == max(sa) == STEPS
         assert set(sa) <= set(sb)
 
-        def walk(a, b):
-            for key in a:
-                if isinstance(a[key], h5py.Group):
-                    walk(a[key], b[key])
-                else:
-                    assert np.array_equal(a[key][()], b[key][()]), (a.name, key)
-
         for s in sa:
-            walk(sa[s], sb[s])
+            assert_same_groups(sa[s], sb[s])
         ta, tb = list(fa["totals"]["step"][()]), list(fb["totals"]["step"][()])
         for key in fa["totals"]:
             x = fa["totals"][key][()]

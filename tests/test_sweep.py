@@ -17,7 +17,7 @@ pytest.importorskip("dask.distributed")
 from coffeering.cli import app  # noqa: E402
 from coffeering.io.hdf5 import complete_snapshots  # noqa: E402
 
-from .helpers import tiny_case_file  # noqa: E402
+from .helpers import assert_same_groups, tiny_case_file  # noqa: E402
 
 
 def test_sweep_of_two_cases_matches_sequential_runs_and_skips_on_rerun(tmp_path):
@@ -135,21 +135,12 @@ def same_run(a_path, b_path) -> None:
     with h5py.File(a_path, "r") as fa, h5py.File(b_path, "r") as fb:
         na, nb = complete_snapshots(fa), complete_snapshots(fb)
         assert na == nb and len(na) >= 3
-
-        def walk(a, b):
-            assert sorted(a) == sorted(b), a.name
-            for key in a:
-                if isinstance(a[key], h5py.Group):
-                    walk(a[key], b[key])
-                else:
-                    assert np.array_equal(a[key][()], b[key][()]), (a.name, key)
-
         for k in na:
-            walk(fa["snapshots"][k], fb["snapshots"][k])
+            assert_same_groups(fa["snapshots"][k], fb["snapshots"][k], same_keys=True)
         for g in ("totals", "droplet", "deposits", "escapes"):
             assert (g in fa) == (g in fb), g
             if g in fa:
-                walk(fa[g], fb[g])
+                assert_same_groups(fa[g], fb[g], same_keys=True)
 
 
 @pytest.mark.parametrize("victim", ["idle", "busy"])

@@ -63,8 +63,10 @@ def machine() -> dict:
 
 def row_verdict(row: dict) -> str:
     """A table row's own verdict: its ``passed`` if it has one, else read from a tolerance of the
-    form '< x', '<= x', '> x', '>= x' (against the value) or 'N %' / 'within N %' (against the
-    reference); 'reported' rows and tolerances in words are '-' (judged with the case)."""
+    form '< x', '<= x', '> x', '>= x' (against the value), 'N %' / 'within N %' (against the
+    reference; a reference of 0: the value is a relative error) or a bare number (|value -
+    reference| at most that); 'reported' rows and tolerances in words are '-' (judged with the
+    case)."""
     import math
     import re
 
@@ -82,15 +84,21 @@ def row_verdict(row: dict) -> str:
         x = float(m.group(2))
         ok = {"<": v < x, "<=": v <= x, ">": v > x, ">=": v >= x}[m.group(1)]
         return "pass" if ok else "FAIL"
+    try:
+        r = float(ref)
+    except (TypeError, ValueError):
+        r = math.nan
     m = re.fullmatch(r"(?:within\s+)?([0-9.]+)\s*%", tol)
-    if m:
+    if m and math.isfinite(r):
+        # against a reference of 0 the value is itself a relative error
+        err = abs(v) if r == 0 else abs(v / r - 1.0)
+        return "pass" if err <= float(m.group(1)) / 100.0 else "FAIL"
+    m = re.fullmatch(r"(?:within\s+)?([0-9.eE+-]+)", tol)
+    if m and math.isfinite(r):
         try:
-            r = float(ref)
-        except (TypeError, ValueError):
+            return "pass" if abs(v - r) <= float(m.group(1)) else "FAIL"
+        except ValueError:
             return "-"
-        if r == 0 or not math.isfinite(r):
-            return "-"
-        return "pass" if abs(v / r - 1.0) <= float(m.group(1)) / 100.0 else "FAIL"
     return "-"
 
 

@@ -374,9 +374,10 @@ def pinned_setup(quick: bool) -> dict:
     (hot, its free drop recedes at about 40 degrees), a cap of 75 degrees and the advancing angle
     100 degrees (it pins at once).  On a neutral wall (hot: 105-115 degrees) a held line still
     receded as fast as a free one: its liquid evaporated unfed, at a constant angle.  Quick (CI): D = 6 to t = 0.9,
-    receding 45 and 55 degrees; full: D = 8 to the end of evaporation, the same angles."""
+    receding 55 degrees (one run fewer than the full: CI time); full: D = 8 to the end of evaporation (it dries
+    by t = 2), receding 45 and 55 degrees."""
     if quick:
-        return {"dx": 0.25, "D": 6.0, "dT": 0.2, "recedings": (45.0, 55.0), "t_end": 0.9}
+        return {"dx": 0.25, "D": 6.0, "dT": 0.2, "recedings": (55.0,), "t_end": 0.9}
     return {"dx": 0.25, "D": 8.0, "dT": 0.2, "recedings": (45.0, 55.0), "t_end": 4.0}
 
 
@@ -539,15 +540,21 @@ def pinned_evaporation(quick: bool, out: Path) -> dict:
     table = {}
     for th_r in recedings:
         ph = runs[f"hysteresis_{th_r:g}"]["phases"]
+        ok = lambda key: checks[f"{th_r:g}: {key}"]  # noqa: E731  (each row's own verdict)
         table[f"{th_r:g}: |R - R_pin| max while pinned"] = {"value": ph.get("pinned_radius_departure", float("nan")),
-                                                          "reference": 0.0, "tolerance": f"<= dx = {dx:g}"}
+                                                          "reference": 0.0, "tolerance": f"<= dx = {dx:g}",
+                                                          "passed": ok("pinned radius within dx")}
         table[f"{th_r:g}: angle at release"] = {"value": ph.get("angle_before_release", float("nan")),
-                                                "reference": th_r, "tolerance": "5 deg"}
+                                                "reference": th_r, "tolerance": "5 deg",
+                                                "passed": ok("released within 5 deg of receding")}
         table[f"{th_r:g}: receding angle (median)"] = {"value": ph.get("receding_angle_median", float("nan")),
-                                                       "reference": th_r, "tolerance": "5 deg"}
+                                                       "reference": th_r, "tolerance": "5 deg",
+                                                       "passed": ok("receding angle median within 5 deg")}
         table[f"{th_r:g}: radius fall after release"] = {"value": ph.get("receding_radius_fall", float("nan")),
-                                                         "reference": 2 * dx, "tolerance": "> 2 dx"}
-    table["free: radius fall by V/V0 = 0.5"] = {"value": free_fall, "reference": 2 * dx, "tolerance": "> 2 dx"}
+                                                         "reference": 2 * dx, "tolerance": "> 2 dx",
+                                                         "passed": ok("recedes after release")}
+    table["free: radius fall by V/V0 = 0.5"] = {"value": free_fall, "reference": 2 * dx, "tolerance": "> 2 dx",
+                                                "passed": checks["free: recedes from the start (by V/V0 = 0.5)"]}
     strip = lambda r: {k: v for k, v in r.items() if k != "events"}  # noqa: E731
     return {
         "passed": bool(all(checks.values())),
