@@ -116,13 +116,16 @@ def surface_tension(quick: bool, out: Path) -> dict:
     R_s = R_e - delta (Delta p from the core's virial pressure and the box's; R_e the equimolar
     radius, which a diffuse interface's width puts a constant delta outside R_s): 1 / Delta p is
     linear in R_e with slope 1 / sigma_L.  Pass: sigma_L within 5 % of the film's at each
-    temperature.  dx = 0.5; quick (CI): T = 0.6, drops D = 12, 16, 20, 1,000 steps (after the 1,000
+    temperature.  dx = 0.5, drops D = 16, 24, 32; quick (CI): T = 0.6, 1,000 steps (after the 1,000
     relaxation steps; the film's sigma moved by 0.15 % from 1,000 to 2,000, the drops' Delta p R_e by
-    0.5-1.4 %); full: T = 0.6 and 0.7, drops D = 16, 24, 32, 6,000 steps."""
+    0.5-1.4 %); full: T = 0.6 and 0.7, 6,000 steps.  Smaller drops are not a cheaper quick: at D = 12,
+    16, 20 each drop's Delta p R_e came out 36,950 / 34,800 / 35,270 (not monotone in R), so the
+    fit's slope is set by the noise (it gave sigma_L 2.5 % from the film's, a pass the larger drops
+    do not support)."""
     dx = 0.5
     steps_film, steps_drop = (1000, 1000) if quick else (6000, 6000)
     temps = (0.6,) if quick else (0.6, 0.7)
-    sizes = (12.0, 16.0, 20.0) if quick else (16.0, 24.0, 32.0)  # quick: CI time (the drops' cost ~ D^2)
+    sizes = (16.0, 24.0, 32.0)
     rows = []
     for T in temps:
         film = film_tension(T, 2, dx, steps_film)
