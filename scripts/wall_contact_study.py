@@ -7,7 +7,9 @@ advancing 100 degrees) and reflect with a free line.  Prints, per run, the depos
 distance from the axis over the pinned contact radius and how many deposited before the end,
 and writes the numbers to JSON.  About 2.5-3 minutes per run on 2 cores.
 
-    python scripts/wall_contact_study.py [--diameter 8] [--out wall_contact_study]
+    python scripts/wall_contact_study.py [--diameter 8] [--dx 0.25] [--runs NAME ...] [--out DIR]
+
+(--dx 0.5 and 0.125 with --runs hysteresis_stick: the resolution study of the deposit.)
 """
 
 from __future__ import annotations
@@ -48,26 +50,30 @@ def deposit_profile(path: Path, bins: int = 6, span: float = 1.2) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--diameter", type=float, default=8.0)
+    ap.add_argument("--dx", type=float, default=0.25)
+    ap.add_argument("--runs", nargs="+", choices=list(RUNS), default=list(RUNS))
     ap.add_argument("--out", type=Path, default=Path("wall_contact_study"))
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     results = {}
-    for name, (line, contact) in RUNS.items():
+    for name in args.runs:
+        line, contact = RUNS[name]
         cl = ({"model": "free"} if line == "free" else
               {"model": "hysteresis", "receding_angle": 45.0, "advancing_angle": 100.0})
-        data = pinned_case(0.25, args.diameter, 0.2, cl, 8.0, name=name, points=60).model_dump()
+        data = pinned_case(args.dx, args.diameter, 0.2, cl, 8.0, name=name, points=60).model_dump()
         data["particles"]["points"]["wall_contact"] = contact
-        path = args.out / f"{name}_D{args.diameter:g}.h5"
+        path = args.out / f"{name}_D{args.diameter:g}_dx{args.dx:g}.h5"
         for old in (path, path.with_name(path.stem + ".ckpt.h5")):
             old.unlink(missing_ok=True)  # this script's own output folder
         summary = run_case(Case.model_validate(data), path, progress=False)
-        results[name] = {**deposit_profile(path), "wall_seconds": summary["wall_seconds"]}
+        results[name] = {**deposit_profile(path), "wall_seconds": summary["wall_seconds"], "dx": args.dx}
         r = results[name]
         print(f"{name}: deposits per {r['bin_edges_over_R'][1]:.1f} R_pin bin {r['deposits_per_bin']} "
               f"(+{r['beyond']} beyond), {r['deposited_before_end']} of {r['deposited']} before the end "
               f"(t = {r['t_end']:.3g}), {summary['wall_seconds']:.0f} s", flush=True)
-    (args.out / "wall_contact_study.json").write_text(json.dumps(results, indent=2))
-    print(f"wrote {args.out / 'wall_contact_study.json'}")
+    js = args.out / f"wall_contact_study_D{args.diameter:g}_dx{args.dx:g}.json"
+    js.write_text(json.dumps(results, indent=2))
+    print(f"wrote {js}")
 
 
 if __name__ == "__main__":
