@@ -124,6 +124,10 @@ def run(
         if steps is not None or t_end is not None:
             case.run.steps, case.run.t_end = steps, t_end
         out = out or Path("runs") / f"{case.name}.h5"
+    from .cases.size import preflight
+
+    label = str(resume if resume is not None else case_file)
+    _in_file(label, preflight, case)  # first (before numba's import) and before the summary: the only line
     from .backends import check_backend, check_threads
 
     if backend is not None:
@@ -141,10 +145,6 @@ def run(
     if resume is None:
         claim_run(paths, xdmf=case.output.xdmf, overwrite=overwrite)
     _check_writable(out, exists_ok=overwrite or resume is not None)
-    from .cases.size import preflight
-
-    label = str(resume if resume is not None else case_file)
-    _in_file(label, preflight, case)  # refused before the summary: the error is the only line
     console = _console()
     _print_summary(console, case, out)
     from .runner import Interrupted, run_case

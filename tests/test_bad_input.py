@@ -247,7 +247,7 @@ def test_an_impossible_point_count_is_refused_at_once():
     r = runner.invoke(app, ["run", str(CONFIGS / "superheat_0.1_2d.yaml"), "--set", "particles.points.count=200000",
                             "--steps", "1", "--quiet"])
     one_line_error(r, "particles.points.count")
-    assert time.perf_counter() - t0 < 1.0 + 0.5  # the case is built first (a second here at most)
+    assert time.perf_counter() - t0 < 1.0  # refused before anything is built
 
 
 @pytest.mark.parametrize("config", ["drop_2d_small.yaml", "superheat_0.1_2d.yaml", "slab_2d_small.yaml", "droplet_3d.yaml"])
