@@ -125,7 +125,11 @@ def run_status(run: Path) -> str:
             if "failure" in f.attrs:
                 return "failed"
             if "summary" in f.attrs:
-                return "finished"
+                try:
+                    json.loads(f.attrs["summary"])
+                    return "finished"
+                except (ValueError, TypeError):
+                    pass  # a damaged summary: not a finished run (resumed or run again below)
     except OSError:
         return "new"  # unreadable (killed before its first flush): start again
     return "resumable" if checkpoint_path(run).exists() else "new"

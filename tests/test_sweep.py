@@ -205,3 +205,20 @@ def test_a_sweep_survives_a_killed_worker_with_bit_identical_files(tmp_path, vic
                 assert "summary" in f.attrs and "failure" not in f.attrs
     finally:
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+
+
+def test_the_skip_logic_does_not_trust_a_damaged_file(tmp_path):
+    """A run file whose summary attribute is damaged, or that is not HDF5, is not a finished case."""
+    from coffeering.sweep import run_status
+
+    run = tmp_path / "run.h5"
+    with h5py.File(run, "w") as f:
+        f.attrs["summary"] = "{not json"
+    assert run_status(run) == "new"
+    (tmp_path / "run.ckpt.h5").write_bytes(b"")
+    assert run_status(run) == "resumable"
+    run.write_bytes(b"garbage")
+    assert run_status(run) == "new"
+    with h5py.File(run, "w") as f:
+        f.attrs["summary"] = json.dumps({"steps": 3})
+    assert run_status(run) == "finished"
