@@ -127,7 +127,7 @@ def run(
     from .cases.size import preflight
 
     label = str(resume if resume is not None else case_file)
-    _in_file(label, preflight, case)  # first (before numba's import) and before the summary: the only line
+    size = _in_file(label, preflight, case)  # first (before numba's import) and before the summary: the only line
     from .backends import check_backend, check_threads
 
     if backend is not None:
@@ -144,9 +144,9 @@ def run(
     paths = run_paths(out)
     if resume is None:
         claim_run(paths, xdmf=case.output.xdmf, overwrite=overwrite)
-    _check_writable(out, exists_ok=overwrite or resume is not None)
+    _check_writable(out)
     console = _console()
-    _print_summary(console, case, out)
+    _print_summary(console, case, out, size)
     from .runner import Interrupted, run_case
 
     try:
@@ -190,10 +190,10 @@ def _in_file(label: str, fn, *args, **kwargs):
         raise ConfigError(f"{label}: {msg}") from None
 
 
-def _check_writable(out: Path, exists_ok: bool = False) -> None:
+def _check_writable(out: Path) -> None:
     """Before the run: the output's directory can be made and written to (a probe file is
-    created and removed: os.access says yes to root on a read-only mount), and an existing
-    output is not replaced unless asked."""
+    created and removed: os.access says yes to root on a read-only mount).  What exists there
+    is io.paths.claim_run's to judge."""
     import os
     import tempfile
 
@@ -204,10 +204,6 @@ def _check_writable(out: Path, exists_ok: bool = False) -> None:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"--out {out}: cannot create the directory: {exc.strerror}") from None
-    if out.is_dir():
-        raise ConfigError(f"--out {out}: is a directory")
-    if out.exists() and not exists_ok:
-        raise ConfigError(f"--out {out}: exists (--overwrite replaces it, --resume {out} continues it)")
     try:
         fd, probe = tempfile.mkstemp(prefix=".coffeering-probe-", dir=parent)
         os.close(fd)
@@ -216,7 +212,8 @@ def _check_writable(out: Path, exists_ok: bool = False) -> None:
         raise ConfigError(f"--out {out}: the directory is not writable ({exc.strerror})") from None
 
 
-def _print_summary(console, case, out: Path) -> None:
+def _print_summary(console, case, out: Path, est: dict) -> None:
+    """The case, its backend and ``est``, its size (cases.size.preflight's estimate)."""
     from .thermo import VdWFluid
 
     f: VdWFluid = case.vdw()
@@ -231,9 +228,8 @@ def _print_summary(console, case, out: Path) -> None:
 
     chosen, why = resolve_backend(case.numerics.backend)
     console.print(f"  backend: {chosen} ({why}), {case.numerics.precision}")
-    from .cases.size import available_memory, estimate, human
+    from .cases.size import available_memory, human
 
-    est = estimate(case)
     avail = available_memory()
     console.print(f"  size: about {est['particles']:,} particles, {human(est['bytes'])} of memory"
                   + (f" ({human(avail)} available)" if avail is not None else ""))
