@@ -84,48 +84,6 @@ def test_validate_unknown_case_exits_2():
     assert r.exit_code == 2 and "unknown validation case" in r.output
 
 
-def test_validate_all_quick_writes_the_report(tmp_path):
-    """`validate --all --quick` (CI-sized, every case: the README gives its run time): every case
-    writes its JSON and figure, report.md has a row per case with its verdict, run time, machine
-    and version; the cases that pass on this code do (conservation to its formula-free limits:
-    momentum 1e-10, energy 0.5 %, mass exact; the T = 0.6 film at the binodal), and the exit code
-    says whether all passed."""
-    from coffeering import __version__
-    from coffeering.validation import REGISTRY
-
-    r = runner.invoke(app, ["validate", "--all", "--quick", "--out", str(tmp_path)])
-    report = (tmp_path / "report.md").read_text()
-    results = {name: json.loads((tmp_path / f"{name}.json").read_text()) for name in REGISTRY}
-    for name, data in results.items():
-        assert set(data) >= {"name", "passed", "metrics", "reference", "tolerance", "wall_seconds"}
-        assert (tmp_path / data["figure"]).stat().st_size > 1000, name
-        verdict = "pass" if data["passed"] else "FAIL"
-        assert f"| {name} ({'pass' if data['passed'] else '**FAIL**'}) |" in report
-        assert f"## {name}: {verdict}" in report
-    assert f"coffeering {__version__}" in report and "cores" in report
-    cons = results["conservation"]["metrics"]
-    assert cons["steps"] >= 2000
-    assert cons["momentum_change_relative"] < 1e-10
-    assert cons["energy_drift_relative_max"] < 5e-3
-    assert cons["mass_change"] == 0.0
-    for name in ("conservation", "drop_stability", "contact_angle", "droplet_flow", "brownian"):
-        assert results[name]["passed"], name
-    # deposition_pattern: every particle in one state in both runs (its ring criterion fails at CI
-    # size: README, "Validation")
-    for run in results["deposition_pattern"]["metrics"]["runs"].values():
-        assert run["one_state"]
-    # coexistence: at T = 0.6, the study's temperature, the default (fixed-range) film reaches the
-    # Maxwell binodal within the targets, 2 % for the liquid and 10 % for the vapour; at 0.7 and 0.8
-    # the vapour does not yet (the sparse vapour lacks its own mean-field cohesion: README)
-    # contact_angle: w = 1 is a symmetry plane (90 degrees); above 1 the drop spreads, below it beads up
-    angles = dict(zip(results["contact_angle"]["metrics"]["factors"], results["contact_angle"]["metrics"]["angles"]))
-    assert angles[0.75] > 100.0 and angles[1.5] < 80.0 and abs(angles[1.0] - 90.0) < 5.0
-    (film,) = [p for p in results["coexistence"]["points"] if p["T"] == 0.6 and p["dim"] == 2]
-    assert film["mode"] == "fixed" and film["steps"] == 3000
-    assert abs(film["err_l"]) < 0.02 and abs(film["err_v"]) < 0.10
-    assert r.exit_code == (0 if all(d["passed"] for d in results.values()) else 1), r.output
-
-
 def test_validate_all_with_names_exits_2():
     r = runner.invoke(app, ["validate", "--all", "conservation"])
     assert r.exit_code == 2 and "not both" in r.output

@@ -8,6 +8,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 SCRIPT = r"""
 import re, sys
 from numba import cuda
@@ -32,6 +34,7 @@ print("OK")
 """
 
 
+@pytest.mark.heavy(110)
 def test_every_kernel_compiles_to_ptx():
     # NVVM compiles on one core: a process per core shares out the kernels
     m = max(1, min(4, os.cpu_count() or 1))

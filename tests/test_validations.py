@@ -1,0 +1,116 @@
+"""`coffeering validate NAME --quick` for every registered case (CI-sized runs), one test per
+case so that the suite's workers share them out: each case writes its JSON, figure and report
+row with its verdict; the cases that pass on this code do (conservation to its formula-free
+limits: momentum 1e-10, energy 0.5 %, mass exact; the T = 0.6 film at the binodal), and the exit
+code says whether all that ran passed.  `--all` itself, and the report's assembly, are tested
+on two stand-in cases (the physics is tested here, case by case)."""
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from coffeering.cli import app
+from coffeering.validation import REGISTRY
+
+runner = CliRunner()
+
+#: the cases run together because they read the same run files (wall.pinned_run)
+GROUPS = [("pinned_evaporation", "evaporation_flux", "deposition_pattern")]
+#: the cases that pass on this code, quick
+MUST_PASS = {"conservation", "drop_stability", "contact_angle", "droplet_flow", "brownian"}
+
+
+def _batches() -> list[tuple[str, ...]]:
+    grouped = {n for g in GROUPS for n in g}
+    return list(GROUPS) + [(n,) for n in REGISTRY if n not in grouped]
+
+
+def test_every_case_is_in_one_batch():
+    names = [n for b in _batches() for n in b]
+    assert sorted(names) == sorted(REGISTRY) and len(names) == len(set(names))
+
+
+def _check(name: str, data: dict) -> None:
+    if name == "conservation":
+        cons = data["metrics"]
+        assert cons["steps"] >= 2000
+        assert cons["momentum_change_relative"] < 1e-10
+        assert cons["energy_drift_relative_max"] < 5e-3
+        assert cons["mass_change"] == 0.0
+    elif name == "deposition_pattern":
+        # every particle in one state in both runs (the ring criterion itself fails at CI size:
+        # README, "Validation")
+        for run in data["metrics"]["runs"].values():
+            assert run["one_state"]
+    elif name == "contact_angle":
+        # w = 1 is a symmetry plane (90 degrees); above 1 the drop spreads, below it beads up
+        angles = dict(zip(data["metrics"]["factors"], data["metrics"]["angles"]))
+        assert angles[0.75] > 100.0 and angles[1.5] < 80.0 and abs(angles[1.0] - 90.0) < 5.0
+    elif name == "coexistence":
+        # at T = 0.6, the study's temperature, the default (fixed-range) film reaches the Maxwell
+        # binodal within the targets, 2 % for the liquid and 10 % for the vapour; at 0.7 and 0.8
+        # the vapour does not yet (the sparse vapour lacks its own mean-field cohesion: README)
+        (film,) = [p for p in data["points"] if p["T"] == 0.6 and p["dim"] == 2]
+        assert film["mode"] == "fixed" and film["steps"] == 3000
+        assert abs(film["err_l"]) < 0.02 and abs(film["err_v"]) < 0.10
+    if name in MUST_PASS:
+        assert data["passed"], name
+
+
+@pytest.mark.parametrize("batch", _batches(), ids=lambda b: "+".join(b))
+def test_quick_validation(tmp_path, batch):
+    r = runner.invoke(app, ["validate", *batch, "--quick", "--out", str(tmp_path)])
+    report = (tmp_path / "report.md").read_text()
+    assert "validation report (quick)" in report
+    results = {}
+    for name in batch:
+        data = json.loads((tmp_path / f"{name}.json").read_text())
+        results[name] = data
+        assert set(data) >= {"name", "passed", "metrics", "reference", "tolerance", "wall_seconds"}
+        assert data["name"] == name and data["quick"] is True
+        assert (tmp_path / data["figure"]).stat().st_size > 1000, name
+        assert f"| {name} ({'pass' if data['passed'] else '**FAIL**'}) |" in report
+        assert f"## {name}: {'pass' if data['passed'] else 'FAIL'}" in report
+        _check(name, data)
+    assert r.exit_code == (0 if all(d["passed"] for d in results.values()) else 1), r.output
+
+
+def _stand_in(passed: bool):
+    def case(quick: bool, out):
+        """A stand-in case: one metric against its reference."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots()
+        ax.plot([0, 1], [0, 1 if passed else 2])
+        fig.savefig(out / f"{'good' if passed else 'bad'}.png")
+        plt.close(fig)
+        return {"passed": passed, "metrics": {"x": 1.0 if passed else 2.0}, "reference": "x = 1",
+                "tolerance": "1 %", "figure": f"{'good' if passed else 'bad'}.png",
+                "table": {"x": {"value": 1.0 if passed else 2.0, "reference": 1.0, "tolerance": "1 %"}}}
+    return case
+
+
+@pytest.mark.parametrize("cases,code", [({"good": True}, 0), ({"good": True, "bad": False}, 1)])
+def test_validate_all_runs_every_case_and_writes_the_report(tmp_path, monkeypatch, cases, code):
+    """`--all` runs every registered case in order, writes report.md with a row per case (its
+    verdict beside its name, each metric's own verdict), its run time, machine and version, and
+    exits 1 when any case fails."""
+    from coffeering import __version__
+
+    monkeypatch.setattr("coffeering.validation.REGISTRY", {n: _stand_in(p) for n, p in cases.items()})
+    r = runner.invoke(app, ["validate", "--all", "--quick", "--out", str(tmp_path)])
+    assert r.exit_code == code, r.output
+    report = (tmp_path / "report.md").read_text()
+    for name, passed in cases.items():
+        data = json.loads((tmp_path / f"{name}.json").read_text())
+        assert data["passed"] is passed and data["wall_seconds"] >= 0.0
+        assert f"| {name} ({'pass' if passed else '**FAIL**'}) | x | {1 if passed else 2} | 1 | 1 % | " \
+               f"{'pass' if passed else '**FAIL**'} |" in report
+        assert f"## {name}: {'pass' if passed else 'FAIL'}" in report and f"![{name}]" in report
+        assert "A stand-in case" in report
+    assert f"**{sum(cases.values())} of {len(cases)} cases pass**" in report
+    assert f"coffeering {__version__}" in report and "cores" in report
