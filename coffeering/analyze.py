@@ -42,8 +42,14 @@ def load_run(path: Path) -> dict:
     case, info, dim, names = head["case"], head["info"], head["dim"], head["snapshots"]
     try:
         with h5py.File(path, "r") as f:
-            run = {"path": str(path), "name": case.get("name", path.stem), "dim": dim, "info": info, "case": case,
-                   "box": info.get("box")}
+            run = {
+                "path": str(path),
+                "name": case.get("name", path.stem),
+                "dim": dim,
+                "info": info,
+                "case": case,
+                "box": info.get("box"),
+            }
             for group in ("deposits", "escapes", "droplet"):
                 run[group] = {k: f[group][k][()] for k in f[group]} if group in f else {}
             run["snapshot_times"] = [float(f["snapshots"][n].attrs["time"]) for n in names]
@@ -102,17 +108,27 @@ def analyze_run(run: dict, bins: int = 20, windows: int = 5) -> dict:
         ring["ring_width"] = float(edges[hi + 1] - edges[lo])
         inner = centres < 0.5 * centres[k]
         centre_density = float(np.sum(counts[inner]) / np.sum(measure[inner])) if inner.any() else float("nan")
-        ring["ring_to_centre"] = (float(density[k] / centre_density) if centre_density > 0 else None)
+        ring["ring_to_centre"] = float(density[k] / centre_density) if centre_density > 0 else None
     t_end = float(max(run["snapshot_times"])) if run["snapshot_times"] else 0.0
     w_edges = np.linspace(0.0, max(t_end, float(t_dep.max()) if t_dep.size else 0.0, 1e-12), windows + 1)
     per_window = []
-    for a, b in zip(w_edges[:-1], w_edges[1:]):
+    for a, b in zip(w_edges[:-1], w_edges[1:], strict=False):
         sel = (t_dep >= a) & ((t_dep < b) | (b == w_edges[-1]) & (t_dep <= b))
-        per_window.append({"t0": float(a), "t1": float(b), "deposited": int(sel.sum()),
-                           "mean_distance": float(r[sel].mean()) if sel.any() else None})
+        per_window.append(
+            {
+                "t0": float(a),
+                "t1": float(b),
+                "deposited": int(sel.sum()),
+                "mean_distance": float(r[sel].mean()) if sel.any() else None,
+            }
+        )
     states = run["final_states"]
-    counts_state = {"suspended": int(np.sum(states == 0)), "deposited": int(np.sum(states == 1)),
-                    "escaped": int(np.sum(states == 2)), "total": int(states.size)}
+    counts_state = {
+        "suspended": int(np.sum(states == 0)),
+        "deposited": int(np.sum(states == 1)),
+        "escaped": int(np.sum(states == 2)),
+        "total": int(states.size),
+    }
     return {
         "name": run["name"],
         "path": run["path"],
@@ -125,8 +141,9 @@ def analyze_run(run: dict, bins: int = 20, windows: int = 5) -> dict:
         "histogram": {"edges": edges.tolist(), "counts": counts.tolist(), "density": density.tolist(), "unit": unit},
         "ring": ring,
         "windows": per_window,
-        "droplet": {k: np.asarray(drop[k]).tolist() for k in ("time", "volume", "contact_radius", "contact_angle")
-                    if k in drop},
+        "droplet": {
+            k: np.asarray(drop[k]).tolist() for k in ("time", "volume", "contact_radius", "contact_angle") if k in drop
+        },
     }
 
 
@@ -237,7 +254,7 @@ def write_figures(run: dict, res: dict, out: Path, stem: str, times) -> list[str
     d = res["droplet"]
     if d:
         fig, axs = plt.subplots(1, 3, figsize=(10, 3))
-        for ax, k in zip(axs, ("volume", "contact_radius", "contact_angle")):
+        for ax, k in zip(axs, ("volume", "contact_radius", "contact_angle"), strict=True):
             ax.plot(d["time"], d[k])
             ax.set_xlabel("time")
             ax.set_ylabel(k.replace("_", " "))
@@ -281,9 +298,11 @@ def analyze(paths, out: Path, bins: int = 20, windows: int = 5, times=None) -> d
         results.append(res)
     summary = {"runs": results, "bins": bins, "windows": windows}
     if len(results) > 1:
-        summary["comparison"] = {"figures": compare(results, out),
-                                 "total_deposited": {r["name"]: r["total_deposited"] for r in results},
-                                 "mean_range": {r["name"]: r["mean_range"] for r in results}}
+        summary["comparison"] = {
+            "figures": compare(results, out),
+            "total_deposited": {r["name"]: r["total_deposited"] for r in results},
+            "mean_range": {r["name"]: r["mean_range"] for r in results},
+        }
     from .jsonio import dumps
 
     (out / "analysis.json").write_text(dumps(summary))

@@ -48,8 +48,7 @@ def _pair_K(sim, st, i: int, j: int) -> float:
     par = sim.par
     dim = dom.dim
     nax = dom.normal_axis
-    H = long_range_pair(float(st.h[i]), float(st.h[j]), int(par[P.P_LR_MODE]), par[P.P_LR_FACTOR],
-                        par[P.P_LR_LENGTH])
+    H = long_range_pair(float(st.h[i]), float(st.h[j]), int(par[P.P_LR_MODE]), par[P.P_LR_FACTOR], par[P.P_LR_LENGTH])
     d = st.pos[:dim, i] - st.pos[:dim, j]
     for k in range(dim):
         if dom.periodic[k]:
@@ -63,14 +62,21 @@ def _pair_K(sim, st, i: int, j: int) -> float:
 
 def _set_sum(sim, st, idx_a, idx_b, distinct: bool = False) -> float:
     """sum over i in idx_a, j in idx_b of m_i m_j K_ij (distinct: without the pairs i = j)."""
-    return sum(float(st.m[i] * st.m[j]) * _pair_K(sim, st, i, j) for i in idx_a for j in idx_b
-               if not (distinct and i == j))
+    return sum(
+        float(st.m[i] * st.m[j]) * _pair_K(sim, st, i, j) for i in idx_a for j in idx_b if not (distinct and i == j)
+    )
 
 
 def _single(sim, st, i: int) -> float:
     """The energy particle i carries across the plane on its own (physics.boundary.removal_energy)."""
-    return removal_energy(float(st.m[i]), float(st.e[i]), float(np.sum(st.vel[:, i] ** 2)), float(st.rho_lr[i]),
-                          float(st.m[i]) * _pair_K(sim, st, i, i), sim.par[P.P_ALPHA])
+    return removal_energy(
+        float(st.m[i]),
+        float(st.e[i]),
+        float(np.sum(st.vel[:, i] ** 2)),
+        float(st.rho_lr[i]),
+        float(st.m[i]) * _pair_K(sim, st, i, i),
+        sim.par[P.P_ALPHA],
+    )
 
 
 def exchange_energies(sim, leaving: np.ndarray, entering: np.ndarray, rows=None) -> tuple[float, float]:
@@ -86,8 +92,11 @@ def exchange_energies(sim, leaving: np.ndarray, entering: np.ndarray, rows=None)
     st = sim.state if rows is None else rows
     alpha = sim.par[P.P_ALPHA]
     out = sum(_single(sim, st, c) for c in leaving) + alpha * _set_sum(sim, st, leaving, leaving, distinct=True)
-    inn = (sum(_single(sim, st, k) for k in entering) - alpha * _set_sum(sim, st, entering, entering, distinct=True)
-           + 2.0 * alpha * _set_sum(sim, st, entering, leaving))
+    inn = (
+        sum(_single(sim, st, k) for k in entering)
+        - alpha * _set_sum(sim, st, entering, entering, distinct=True)
+        + 2.0 * alpha * _set_sum(sim, st, entering, leaving)
+    )
     return out, inn
 
 

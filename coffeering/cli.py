@@ -12,8 +12,11 @@ from typing import List, Optional
 
 import typer
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
-                  help="SPH simulation of evaporating van der Waals droplets and the deposits they leave.")
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    help="SPH simulation of evaporating van der Waals droplets and the deposits they leave.",
+)
 
 
 def _print_version(value: bool) -> None:
@@ -25,8 +28,11 @@ def _print_version(value: bool) -> None:
 
 
 @app.callback()
-def _options(version: bool = typer.Option(False, "--version", callback=_print_version, is_eager=True,
-                                          help="Print the version and exit.")) -> None:
+def _options(
+    version: bool = typer.Option(
+        False, "--version", callback=_print_version, is_eager=True, help="Print the version and exit."
+    ),
+) -> None:
     pass
 
 
@@ -56,14 +62,14 @@ def user_errors(fn):
             return fn(*args, **kwargs)
         except RunFailed as exc:  # the run started and failed: exit 3
             typer.echo(f"error: {exc}", err=True)
-            raise typer.Exit(code=3)
+            raise typer.Exit(code=3) from None
         except CoffeeringError as exc:
             _fail(str(exc))
         except OSError as exc:
             _fail(f"{exc.filename or ''}: {exc.strerror or exc}" if exc.filename else str(exc))
         except KeyboardInterrupt:
             typer.echo("error: interrupted", err=True)
-            raise typer.Exit(code=130)
+            raise typer.Exit(code=130) from None
 
     return wrapper
 
@@ -73,21 +79,28 @@ def user_errors(fn):
 def run(
     case_file: Optional[Path] = typer.Argument(None, help="case YAML file (not with --resume)", metavar="CASE.yaml"),
     out: Optional[Path] = typer.Option(None, "--out", help="output HDF5 path (default runs/<name>.h5)"),
-    steps: Optional[int] = typer.Option(None, "--steps", min=0,
-                                        help="number of steps from the start of the run; replaces the case's "
-                                             "run.steps and run.t_end (give --t-end too to keep both limits)"),
-    t_end: Optional[float] = typer.Option(None, "--t-end", min=0.0,
-                                          help="physical end time; replaces the case's run.t_end and run.steps "
-                                               "(give --steps too to keep both limits)"),
+    steps: Optional[int] = typer.Option(
+        None,
+        "--steps",
+        min=0,
+        help="number of steps from the start of the run; replaces the case's "
+        "run.steps and run.t_end (give --t-end too to keep both limits)",
+    ),
+    t_end: Optional[float] = typer.Option(
+        None,
+        "--t-end",
+        min=0.0,
+        help="physical end time; replaces the case's run.t_end and run.steps (give --steps too to keep both limits)",
+    ),
     set_: List[str] = typer.Option([], "--set", help="override a case field: a.b=VALUE (repeatable)"),
     threads: Optional[int] = typer.Option(None, "--threads", min=1, help="CPU threads (default: all)"),
     quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
-    resume: Optional[Path] = typer.Option(None, "--resume", metavar="RUN.h5",
-                                          help="continue RUN.h5 from its last checkpoint (RUN.ckpt.h5)"),
+    resume: Optional[Path] = typer.Option(
+        None, "--resume", metavar="RUN.h5", help="continue RUN.h5 from its last checkpoint (RUN.ckpt.h5)"
+    ),
     overwrite: bool = typer.Option(False, "--overwrite", help="replace an existing output file"),
     backend: Optional[str] = typer.Option(None, "--backend", help="auto | cpu | cuda (default numerics.backend)"),
-    precision: Optional[str] = typer.Option(None, "--precision",
-                                            help="float64 | float32 (default numerics.precision)"),
+    precision: Optional[str] = typer.Option(None, "--precision", help="float64 | float32 (default numerics.precision)"),
 ):
     """Run a case into an HDF5 file, with its XDMF and checkpoint beside it.
 
@@ -112,8 +125,11 @@ def run(
         head = run_header(resume, flag="--resume")
         if head["finished"] and steps is None and t_end is None:
             s = head["summary"]
-            typer.echo(f"{resume}: already finished ({s['steps']} steps to t = {s['time']:.6g}); nothing to resume "
-                       f"(--steps or --t-end beyond that continues it)", err=True)
+            typer.echo(
+                f"{resume}: already finished ({s['steps']} steps to t = {s['time']:.6g}); nothing to resume "
+                f"(--steps or --t-end beyond that continues it)",
+                err=True,
+            )
             return
         case = case_from_yaml(read_checkpoint(resume, arrays=False)["case_yaml"], str(resume))
         out = resume
@@ -150,17 +166,27 @@ def run(
     from .runner import Interrupted, run_case
 
     try:
-        summary = _in_file(label, run_case, case, out, steps=steps if resume is not None else None,
-                           t_end=t_end if resume is not None else None, threads=threads, progress=not quiet,
-                           console=console, resume=resume is not None,
-                           command_line=" ".join(shlex.quote(a) for a in ["coffeering", *sys.argv[1:]]))
+        summary = _in_file(
+            label,
+            run_case,
+            case,
+            out,
+            steps=steps if resume is not None else None,
+            t_end=t_end if resume is not None else None,
+            threads=threads,
+            progress=not quiet,
+            console=console,
+            resume=resume is not None,
+            command_line=" ".join(shlex.quote(a) for a in ["coffeering", *sys.argv[1:]]),
+        )
     except Interrupted as exc:
         typer.echo(str(exc), err=True)
-        raise typer.Exit(code=130)
+        raise typer.Exit(code=130) from None
     console.print(
         f"[bold]done[/]: {summary['steps']} steps to t = {summary['time']:.6g} in {summary['wall_seconds']:.1f} s; "
         f"mass change {summary['mass_change']:.3g}, relative energy change {summary['energy_change_relative']:.3g}, "
-        f"momentum change {max(abs(x) for x in summary['momentum_change']):.3g}")
+        f"momentum change {max(abs(x) for x in summary['momentum_change']):.3g}"
+    )
     b = summary.get("budget")
     if b is not None:
         rel = b["energy_closure_relative_to_wall_heat"]
@@ -169,8 +195,11 @@ def run(
             f"mass closure {b['mass_closure_relative']:.2e} (relative); heat through the wall {b['wall_heat']:.6g}, "
             f"energy out {b['energy_out']:.6g}, in {b['energy_in']:.6g}, top work {b['top_work']:.6g}, "
             f"wall work {b['wall_work']:.3g}; energy closure error {b['energy_closure_error']:.4g}"
-            + (f" ({rel:.2%} of the wall heat)" if rel is not None else ""))
-    console.print(f"wrote {out}" + (f" and {paths.xdmf}" if case.output.xdmf else "") + f" (checkpoint {paths.checkpoint})")
+            + (f" ({rel:.2%} of the wall heat)" if rel is not None else "")
+        )
+    console.print(
+        f"wrote {out}" + (f" and {paths.xdmf}" if case.output.xdmf else "") + f" (checkpoint {paths.checkpoint})"
+    )
 
 
 def _in_file(label: str, fn, *args, **kwargs):
@@ -219,11 +248,15 @@ def _print_summary(console, case, out: Path, est: dict) -> None:
     f: VdWFluid = case.vdw()
     g = case.case
     lr = case.numerics.long_range
-    console.print(f"[bold]coffeering[/] case [cyan]{case.name}[/]: {g.kind}, {case.dim}D, dx = {g.dx:g}, "
-                  f"T = {case.initial.temperature:g} (T/T_c = {case.initial.temperature / f.T_c:.3f})"
-                  + (", isothermal" if case.thermal.isothermal else ""))
-    console.print(f"  long range {lr.mode} (factor {lr.factor:g}), eps_k = {case.numerics.smoothing_factor:g}, "
-                  f"run: steps = {case.run.steps}, t_end = {case.run.t_end}; output -> {out}")
+    console.print(
+        f"[bold]coffeering[/] case [cyan]{case.name}[/]: {g.kind}, {case.dim}D, dx = {g.dx:g}, "
+        f"T = {case.initial.temperature:g} (T/T_c = {case.initial.temperature / f.T_c:.3f})"
+        + (", isothermal" if case.thermal.isothermal else "")
+    )
+    console.print(
+        f"  long range {lr.mode} (factor {lr.factor:g}), eps_k = {case.numerics.smoothing_factor:g}, "
+        f"run: steps = {case.run.steps}, t_end = {case.run.t_end}; output -> {out}"
+    )
     from .backends import resolve_backend
 
     chosen, why = resolve_backend(case.numerics.backend)
@@ -231,14 +264,18 @@ def _print_summary(console, case, out: Path, est: dict) -> None:
     from .cases.size import available_memory, human
 
     avail = available_memory()
-    console.print(f"  size: about {est['particles']:,} particles, {human(est['bytes'])} of memory"
-                  + (f" ({human(avail)} available)" if avail is not None else ""))
+    console.print(
+        f"  size: about {est['particles']:,} particles, {human(est['bytes'])} of memory"
+        + (f" ({human(avail)} available)" if avail is not None else "")
+    )
 
 
 @app.command()
 @user_errors
 def eos(
-    case_file: Optional[Path] = typer.Argument(None, help="case YAML (default: the study's fluid)", metavar="[CASE.yaml]"),
+    case_file: Optional[Path] = typer.Argument(
+        None, help="case YAML (default: the study's fluid)", metavar="[CASE.yaml]"
+    ),
     T: float = typer.Option(0.6, "--T", help="temperature"),
     as_json: bool = typer.Option(False, "--json", help="print JSON"),
     set_: List[str] = typer.Option([], "--set", help="override a case field: a.b=VALUE"),
@@ -279,8 +316,9 @@ def analyze(
     out: Path = typer.Option(Path("analysis"), "--out", help="output directory"),
     bins: int = typer.Option(20, "--bins", min=1, help="radial histogram bins"),
     windows: int = typer.Option(5, "--windows", min=1, help="time windows of the deposition record"),
-    times: Optional[List[float]] = typer.Option(None, "--time", help="snapshot times of the morphology figures "
-                                                "(repeat the option; default: 4 over the run)"),
+    times: Optional[List[float]] = typer.Option(
+        None, "--time", help="snapshot times of the morphology figures (repeat the option; default: 4 over the run)"
+    ),
 ):
     """Analyse run files: deposition histograms, ring measures, deposit maps, droplet series.
 
@@ -293,19 +331,25 @@ def analyze(
         c = r["counts"]
         ring = r["ring"]
         peak = f"{ring['peak_radius']:.3g}" if ring["peak_radius"] is not None else "-"
-        typer.echo(f"{r['name']}: deposited {c['deposited']}, suspended {c['suspended']}, escaped {c['escaped']}; "
-                   f"ring peak radius {peak}, mean range "
-                   f"{r['mean_range']:.3g}" if r["mean_range"] is not None else f"{r['name']}: no deposit")
+        typer.echo(
+            f"{r['name']}: deposited {c['deposited']}, suspended {c['suspended']}, escaped {c['escaped']}; "
+            f"ring peak radius {peak}, mean range "
+            f"{r['mean_range']:.3g}"
+            if r["mean_range"] is not None
+            else f"{r['name']}: no deposit"
+        )
     typer.echo(f"wrote {out}/analysis.json and {sum(len(r['figures']) for r in res['runs'])} figures")
 
 
 @app.command()
 @user_errors
 def sweep(
-    sweep_file: Path = typer.Argument(..., help="sweep YAML: a base case and a grid or list of overrides",
-                                      metavar="SWEEP.yaml"),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="address of a running Dask scheduler "
-                                            "(default: a local cluster)"),
+    sweep_file: Path = typer.Argument(
+        ..., help="sweep YAML: a base case and a grid or list of overrides", metavar="SWEEP.yaml"
+    ),
+    scheduler: Optional[str] = typer.Option(
+        None, "--scheduler", help="address of a running Dask scheduler (default: a local cluster)"
+    ),
     workers: int = typer.Option(2, "--workers", min=1, help="local cluster: worker processes"),
     out: Optional[Path] = typer.Option(None, "--out", help="output directory (default sweeps/<name>)"),
     no_analysis: bool = typer.Option(False, "--no-analysis", help="skip the analyze comparison at the end"),
@@ -320,16 +364,21 @@ def sweep(
     from .sweep import sweep as _sweep
 
     console = _console()
-    res = _sweep(sweep_file, out=out, scheduler=scheduler, workers=workers, console=console,
-                 analysis=not no_analysis)
+    res = _sweep(sweep_file, out=out, scheduler=scheduler, workers=workers, console=console, analysis=not no_analysis)
     tab = Table(title=f"coffeering sweep -> {res['out']}")
     for col in ("case", "status", "steps", "t", "wall s", "deposited", "mean range"):
         tab.add_column(col)
     fmt = lambda v, f: "-" if v is None else format(v, f)  # noqa: E731
     for r in res["cases"]:
-        tab.add_row(r["name"], r["status"] if r["status"] != "failed" else f"[red]failed[/]: {r.get('error', '')}",
-                    fmt(r.get("steps"), "d"), fmt(r.get("time"), ".4g"), fmt(r.get("wall_seconds"), ".1f"),
-                    fmt(r.get("deposited"), "d"), fmt(r.get("mean_range"), ".3g"))
+        tab.add_row(
+            r["name"],
+            r["status"] if r["status"] != "failed" else f"[red]failed[/]: {r.get('error', '')}",
+            fmt(r.get("steps"), "d"),
+            fmt(r.get("time"), ".4g"),
+            fmt(r.get("wall_seconds"), ".1f"),
+            fmt(r.get("deposited"), "d"),
+            fmt(r.get("mean_range"), ".3g"),
+        )
     Console().print(tab)
     typer.echo(f"wrote {res['out']}/summary.json" + (f" and {res['analysis']}" if res.get("analysis") else ""))
     if any(r["status"] == "failed" for r in res["cases"]):
@@ -389,8 +438,14 @@ def validate(
         first = True
         for key, row in r.get("table", {}).items():
             case = f"{r['name']} ({'pass' if r['passed'] else 'FAIL'})"
-            tab.add_row(case if first else "", shade[row_verdict(row)], key, fmt_value(row["value"]),
-                        fmt_value(row["reference"]), str(row["tolerance"]))
+            tab.add_row(
+                case if first else "",
+                shade[row_verdict(row)],
+                key,
+                fmt_value(row["value"]),
+                fmt_value(row["reference"]),
+                str(row["tolerance"]),
+            )
             first = False
     console.print(tab)
     report = write_report(results, out, quick=quick)

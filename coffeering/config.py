@@ -39,20 +39,38 @@ class Fluid(Model):
     alpha: float = F(74379.1386, "vdW attraction alpha-bar", "p*·(1/rho*)^2", gt=0)
     beta: float = F(0.583371015, "vdW co-volume beta-bar", "1/rho*", gt=0)
     kbar: float = F(32846.97509, "gas constant k-bar", "e*/T* per unit mass", gt=0)
-    cv: float | None = F(None, "heat capacity at constant volume per unit mass; null: d/2 kbar "
-                         "(mean-field monatomic fluid)", "e*/T* per unit mass", gt=0)
+    cv: float | None = F(
+        None,
+        "heat capacity at constant volume per unit mass; null: d/2 kbar (mean-field monatomic fluid)",
+        "e*/T* per unit mass",
+        gt=0,
+    )
     eta_liquid: float = F(101.0, "shear viscosity of the liquid", "eta* = 4.44e-6 Pa·s", gt=0)
     eta_vapour: float = F(10.0, "shear viscosity of the vapour", "eta* = 4.44e-6 Pa·s", gt=0)
     kappa_liquid: float = F(10425020.05, "thermal conductivity of the liquid", "kappa* = 6.235e-8 W/(m·K)", gt=0)
     kappa_vapour: float = F(104250.2005, "thermal conductivity of the vapour", "kappa* = 6.235e-8 W/(m·K)", gt=0)
-    korteweg: float = F(0.0, "Korteweg coefficient K of the gradient tensor M_C (0: cohesion alone "
-                        "gives the surface tension)", "p*·L*^2/rho*^2", ge=0)
-    transport_rho_liquid: float | None = F(None, "density at which the liquid viscosity and conductivity "
-                                           "apply (linear blend below, clipped); null: the binodal liquid "
-                                           "density at the initial temperature", "rho* = 562 kg/m^3", gt=0)
-    transport_rho_vapour: float | None = F(None, "density at which the vapour viscosity and conductivity "
-                                           "apply; null: the binodal vapour density at the initial "
-                                           "temperature", "rho* = 562 kg/m^3", gt=0)
+    korteweg: float = F(
+        0.0,
+        "Korteweg coefficient K of the gradient tensor M_C (0: cohesion alone gives the surface tension)",
+        "p*·L*^2/rho*^2",
+        ge=0,
+    )
+    transport_rho_liquid: float | None = F(
+        None,
+        "density at which the liquid viscosity and conductivity "
+        "apply (linear blend below, clipped); null: the binodal liquid "
+        "density at the initial temperature",
+        "rho* = 562 kg/m^3",
+        gt=0,
+    )
+    transport_rho_vapour: float | None = F(
+        None,
+        "density at which the vapour viscosity and conductivity "
+        "apply; null: the binodal vapour density at the initial "
+        "temperature",
+        "rho* = 562 kg/m^3",
+        gt=0,
+    )
 
 
 class VapourRatio(Model):
@@ -63,19 +81,33 @@ class Initial(Model):
     """The initial state (docs/model.md §6)."""
 
     temperature: float = F(0.6, "initial temperature of liquid and vapour", "T* = 562 K", gt=0)
-    rho_liquid: float | Literal["binodal"] = F(1.3875, "initial liquid density, or 'binodal' for the "
-                                               "Maxwell liquid density at the initial temperature",
-                                               "rho* = 562 kg/m^3")
+    rho_liquid: float | Literal["binodal"] = F(
+        1.3875,
+        "initial liquid density, or 'binodal' for the Maxwell liquid density at the initial temperature",
+        "rho* = 562 kg/m^3",
+    )
     vapour_density: float | Literal["binodal"] | VapourRatio = F(
-        "binodal", "initial vapour density: a number, {ratio: r} (a fraction of rho_liquid), or 'binodal'",
-        "rho* = 562 kg/m^3")
+        "binodal",
+        "initial vapour density: a number, {ratio: r} (a fraction of rho_liquid), or 'binodal'",
+        "rho* = 562 kg/m^3",
+    )
 
-    velocity: list[float] | None = F(None, "uniform initial velocity of the fluid (one entry per dimension); "
-                                     "null: at rest", "v* = 2.81 m/s", min_length=2, max_length=3)
-    relax_steps: int = F(1000, "before t = 0: this many isothermal steps at the initial temperature with "
-                         "damped velocities, so the lattice's sharp interfaces settle before the energy "
-                         "equation starts (otherwise vapour beside the liquid is launched at sonic speed "
-                         "and cools adiabatically)", "1", ge=0)
+    velocity: list[float] | None = F(
+        None,
+        "uniform initial velocity of the fluid (one entry per dimension); null: at rest",
+        "v* = 2.81 m/s",
+        min_length=2,
+        max_length=3,
+    )
+    relax_steps: int = F(
+        1000,
+        "before t = 0: this many isothermal steps at the initial temperature with "
+        "damped velocities, so the lattice's sharp interfaces settle before the energy "
+        "equation starts (otherwise vapour beside the liquid is launched at sonic speed "
+        "and cools adiabatically)",
+        "1",
+        ge=0,
+    )
     relax_damping: float = F(0.02, "velocity damping per relaxation step (v <- (1 - d) v)", "1", ge=0, lt=1)
 
     @model_validator(mode="after")
@@ -88,19 +120,28 @@ class Initial(Model):
 
 
 class Thermal(Model):
-    isothermal: bool = F(False, "hold every particle at a fixed temperature (coexistence studies); "
-                         "energy is then not conserved", "1")
+    isothermal: bool = F(
+        False, "hold every particle at a fixed temperature (coexistence studies); energy is then not conserved", "1"
+    )
     temperature: float | None = F(None, "the held temperature; null: the initial temperature", "T* = 562 K", gt=0)
 
 
 class Body(Model):
     gravity: float | Literal["standard"] = F(
-        "standard", "gravitational acceleration along -y (2D) or -z (3D); 'standard' is 9.81 m/s^2 "
-        f"= {STANDARD_GRAVITY:.4g} in these units, negligible at this scale", "L*/t*^2 = 2.81e9 m/s^2")
+        "standard",
+        "gravitational acceleration along -y (2D) or -z (3D); 'standard' is 9.81 m/s^2 "
+        f"= {STANDARD_GRAVITY:.4g} in these units, negligible at this scale",
+        "L*/t*^2 = 2.81e9 m/s^2",
+    )
 
-    acceleration: list[float] | None = F(None, "a uniform body acceleration vector (one entry per dimension) "
-                                         "used instead of gravity, e.g. to drive a periodic flow", "L*/t*^2",
-                                         min_length=2, max_length=3)
+    acceleration: list[float] | None = F(
+        None,
+        "a uniform body acceleration vector (one entry per dimension) "
+        "used instead of gravity, e.g. to drive a periodic flow",
+        "L*/t*^2",
+        min_length=2,
+        max_length=3,
+    )
 
     def value(self) -> float:
         return STANDARD_GRAVITY if self.gravity == "standard" else float(self.gravity)
@@ -111,17 +152,29 @@ class LongRange(Model):
     the coexistence point; the coexistence validation decides the default)."""
 
     mode: Literal["adaptive", "fixed", "hybrid"] = F(
-        "fixed", "adaptive: H_ab = factor·h_ab (the study's H = 2h); fixed: H = length (a molecular range, "
+        "fixed",
+        "adaptive: H_ab = factor·h_ab (the study's H = 2h); fixed: H = length (a molecular range, "
         "the default: an exact pair potential, so energy is conserved and the free drop is stable); "
         "hybrid: H_ab = max(length, h_ab) (closer coexistence, but a free drop's vapour goes unstable). "
-        "See `coffeering validate coexistence` and the README", "1")
-    factor: float = F(2.0, "H / h in the adaptive mode; also the default length of the fixed and hybrid "
-                      "modes, factor·h of the initial liquid", "1", gt=0)
-    grad_h: bool = F(False, "adaptive mode: include the grad-h term that makes the cohesive force the gradient "
-                     "of the cohesive energy where h varies (see physics.pairs.cohesion_grad_h)", "1")
-    length: float | None = F(None, "H for the fixed and hybrid modes; null: factor·h of the initial liquid (2 h_l)",
-                             "L* = 2.81 nm",
-                             gt=0)
+        "See `coffeering validate coexistence` and the README",
+        "1",
+    )
+    factor: float = F(
+        2.0,
+        "H / h in the adaptive mode; also the default length of the fixed and hybrid "
+        "modes, factor·h of the initial liquid",
+        "1",
+        gt=0,
+    )
+    grad_h: bool = F(
+        False,
+        "adaptive mode: include the grad-h term that makes the cohesive force the gradient "
+        "of the cohesive energy where h varies (see physics.pairs.cohesion_grad_h)",
+        "1",
+    )
+    length: float | None = F(
+        None, "H for the fixed and hybrid modes; null: factor·h of the initial liquid (2 h_l)", "L* = 2.81 nm", gt=0
+    )
 
 
 #: wall-attraction factors of the named wettability presets: chosen from the contact-angle curve
@@ -142,13 +195,19 @@ class ContactLine(Model):
     it follows the edge outward too (the line advances); below the receding angle the line is
     released and recedes, and pins again where it is once the angle is back up."""
 
-    model: Literal["free", "hysteresis"] = F("free", "free: the line moves as the fluid's forces move it; "
-                                             "hysteresis: held while the angle is at or above receding_angle, "
-                                             "advancing only above advancing_angle", "1")
-    receding_angle: float | None = F(None, "below this contact angle a pinned line recedes (hysteresis)", "degree",
-                                     gt=0, lt=180)
-    advancing_angle: float | None = F(None, "above this contact angle a pinned line advances (hysteresis)",
-                                      "degree", gt=0, lt=180)
+    model: Literal["free", "hysteresis"] = F(
+        "free",
+        "free: the line moves as the fluid's forces move it; "
+        "hysteresis: held while the angle is at or above receding_angle, "
+        "advancing only above advancing_angle",
+        "1",
+    )
+    receding_angle: float | None = F(
+        None, "below this contact angle a pinned line recedes (hysteresis)", "degree", gt=0, lt=180
+    )
+    advancing_angle: float | None = F(
+        None, "above this contact angle a pinned line advances (hysteresis)", "degree", gt=0, lt=180
+    )
     check_every: int = F(10, "steps between the contact-angle measurements that decide pinned or not", "1", ge=1)
     band: float = F(1.0, "width of the held ring of wall-layer liquid, inside the contact radius", "dx", gt=0)
 
@@ -158,8 +217,9 @@ class ContactLine(Model):
             if self.receding_angle is None or self.advancing_angle is None:
                 raise ValueError("model hysteresis needs receding_angle and advancing_angle (degrees)")
             if self.receding_angle > self.advancing_angle:
-                raise ValueError(f"receding_angle ({self.receding_angle:g}) is above advancing_angle "
-                                 f"({self.advancing_angle:g})")
+                raise ValueError(
+                    f"receding_angle ({self.receding_angle:g}) is above advancing_angle ({self.advancing_angle:g})"
+                )
         return self
 
 
@@ -170,11 +230,17 @@ class WallPattern(Model):
 
     radius: float = F(..., "radius of the patch about the drop's axis, in the wall plane", "L* = 2.81 nm", gt=0)
     inside: float | Literal["hydrophilic", "neutral", "hydrophobic"] = F(
-        ..., "wall-attraction factor inside the patch (a number >= 0 or a preset, as wettability)", "1")
+        ..., "wall-attraction factor inside the patch (a number >= 0 or a preset, as wettability)", "1"
+    )
     outside: float | Literal["hydrophilic", "neutral", "hydrophobic"] = F(
-        ..., "wall-attraction factor outside the patch", "1")
-    width: float | None = F(None, "width delta of the tanh step between the two factors; null: half the "
-                            "liquid's lattice spacing", "L* = 2.81 nm", gt=0)
+        ..., "wall-attraction factor outside the patch", "1"
+    )
+    width: float | None = F(
+        None,
+        "width delta of the tanh step between the two factors; null: half the liquid's lattice spacing",
+        "L* = 2.81 nm",
+        gt=0,
+    )
 
     @model_validator(mode="after")
     def _check(self):
@@ -194,20 +260,33 @@ class WallPattern(Model):
 class Wall(Model):
     """The heated no-slip wall at the bottom (y = 0 in 2D, z = 0 in 3D; docs/model.md §4)."""
 
-    superheat: float = F(0.1, "wall superheat dT: the wall is held at T_w = T_l + dT (T_l the initial "
-                         "temperature)", "T* = 562 K")
+    superheat: float = F(
+        0.1, "wall superheat dT: the wall is held at T_w = T_l + dT (T_l the initial temperature)", "T* = 562 K"
+    )
     wettability: float | Literal["hydrophilic", "neutral", "hydrophobic"] = F(
-        "hydrophilic", "wall-attraction factor w scaling the cohesion between the fluid and its wall images "
-        "(1: a 90 degree wall, above 1 wets, below 1 repels), or a preset: " +
-        ", ".join(f"{k} = {v:g}" for k, v in WETTABILITY_PRESETS.items()), "1")
+        "hydrophilic",
+        "wall-attraction factor w scaling the cohesion between the fluid and its wall images "
+        "(1: a 90 degree wall, above 1 wets, below 1 repels), or a preset: "
+        + ", ".join(f"{k} = {v:g}" for k, v in WETTABILITY_PRESETS.items()),
+        "1",
+    )
 
-    repulsion: float = F(0.01, "strength of the wall's short repulsion below half a liquid spacing "
-                         "(physics.boundary.wall_repulsion), in units of the liquid's squared sound speed", "1",
-                         ge=0)
-    pattern: WallPattern | None = F(None, "a wettability patch about the drop's axis ({radius, inside, outside, "
-                                    "width}); null: wettability everywhere", "1")
-    contact_line: ContactLine = Field(default_factory=ContactLine, description="how the contact line moves: "
-                                      "free, or pinned by contact-angle hysteresis")
+    repulsion: float = F(
+        0.01,
+        "strength of the wall's short repulsion below half a liquid spacing "
+        "(physics.boundary.wall_repulsion), in units of the liquid's squared sound speed",
+        "1",
+        ge=0,
+    )
+    pattern: WallPattern | None = F(
+        None,
+        "a wettability patch about the drop's axis ({radius, inside, outside, width}); null: wettability everywhere",
+        "1",
+    )
+    contact_line: ContactLine = Field(
+        default_factory=ContactLine,
+        description="how the contact line moves: free, or pinned by contact-angle hysteresis",
+    )
 
     def factor(self) -> float:
         w = self.wettability
@@ -224,19 +303,36 @@ class OpenTop(Model):
     """The open top of the box (docs/model.md §4): a buffer layer of zero-gradient particles above the
     plane (Tafuni et al. 2018); outflow and inflow."""
 
-    buffer_factor: float = F(2.2, "thickness of the buffer layer in initial vapour smoothing lengths (it must "
-                             "cover the reach of the fluid particles below the plane: 2 h)", "1", ge=1.0)
+    buffer_factor: float = F(
+        2.2,
+        "thickness of the buffer layer in initial vapour smoothing lengths (it must "
+        "cover the reach of the fluid particles below the plane: 2 h)",
+        "1",
+        ge=1.0,
+    )
     pressure: Literal["fixed", "zero_gradient"] = F(
-        "zero_gradient", "fixed: a pressure outlet, the buffer holds the initial vapour pressure (its density from that "
+        "zero_gradient",
+        "fixed: a pressure outlet, the buffer holds the initial vapour pressure (its density from that "
         "pressure at the temperature it extrapolates), so the box's pressure stays near the vapour pressure while "
         "the drop fills it with vapour; zero_gradient: the buffer copies the fluid's density too (docs/model.md §4's "
-        "zero normal gradient; the box pressure then rises with the vapour the drop makes)", "1")
-    target_pressure: float | None = F(None, "the outlet pressure of the fixed mode; null: the initial vapour's "
-                                      "pressure p(rho_v, T_l)", "p* = 4438 Pa", gt=0)
-    inflow: bool = F(True, "refill the buffer's outer edge where it thins while the buffer moves inwards (the "
-                     "box's pressure dropped): without it inflow empties the buffer", "1")
-    inflow_gap: float = F(1.5, "an edge point with no buffer particle within this many buffer spacings receives "
-                          "one", "1", gt=0.5)
+        "zero normal gradient; the box pressure then rises with the vapour the drop makes)",
+        "1",
+    )
+    target_pressure: float | None = F(
+        None,
+        "the outlet pressure of the fixed mode; null: the initial vapour's pressure p(rho_v, T_l)",
+        "p* = 4438 Pa",
+        gt=0,
+    )
+    inflow: bool = F(
+        True,
+        "refill the buffer's outer edge where it thins while the buffer moves inwards (the "
+        "box's pressure dropped): without it inflow empties the buffer",
+        "1",
+    )
+    inflow_gap: float = F(
+        1.5, "an edge point with no buffer particle within this many buffer spacings receives one", "1", gt=0.5
+    )
 
 
 class PointParticlesConfig(Model):
@@ -245,34 +341,58 @@ class PointParticlesConfig(Model):
 
     count: int = F(0, "number of point particles (0: none)", "1", ge=0)
     diameter: float = F(0.25, "particle diameter D_p", "L* = 2.81 nm", gt=0)
-    density: float = F(1050.0 / 562.0, "particle material density (default polystyrene, 1050 kg/m^3)",
-                       "rho* = 562 kg/m^3", gt=0)
+    density: float = F(
+        1050.0 / 562.0, "particle material density (default polystyrene, 1050 kg/m^3)", "rho* = 562 kg/m^3", gt=0
+    )
     seed: int = F(0, "random seed of the placement (the same seed gives the same run)", "1", ge=0)
-    confine: bool = F(True, "the liquid's surface holds a particle that is in the liquid: one that finds itself "
-                      "in the vapour is put back on the surface (rho = the phases' mid density), and one whose "
-                      "liquid has gone within release_height of the wall is left there, deposited "
-                      "(coffeering's capture model, docs/model.md §5; false: drag alone, as in the study)", "1")
-    release_height: float | None = F(None, "height above the wall below which a particle the liquid leaves is "
-                                     "deposited; null: the liquid's smoothing length", "L* = 2.81 nm", gt=0)
-    brownian: bool = F(True, "Brownian motion: the drag relaxation's exact Ornstein–Uhlenbeck update with the "
-                       "thermal velocity variance k_B T / m_p of the fluid's temperature at the particle, so the "
-                       "particle diffuses with the Stokes–Einstein D = k_B T / (3 pi mu D_p) (counter-based random "
-                       "numbers from seed, particle id and step: reproducible, and a resumed run is bit-identical)",
-                       "1")
-    adhesion_distance: float = F(0.1, "a suspended particle whose gap to the wall (height minus radius) falls to "
-                                 "this deposits: the last molecular layer of liquid (0.1 = 0.28 nm, about one water "
-                                 "molecule) cannot lift it off against its van der Waals attraction to the wall",
-                                 "L* = 2.81 nm", ge=0)
+    confine: bool = F(
+        True,
+        "the liquid's surface holds a particle that is in the liquid: one that finds itself "
+        "in the vapour is put back on the surface (rho = the phases' mid density), and one whose "
+        "liquid has gone within release_height of the wall is left there, deposited "
+        "(coffeering's capture model, docs/model.md §5; false: drag alone, as in the study)",
+        "1",
+    )
+    release_height: float | None = F(
+        None,
+        "height above the wall below which a particle the liquid leaves is "
+        "deposited; null: the liquid's smoothing length",
+        "L* = 2.81 nm",
+        gt=0,
+    )
+    brownian: bool = F(
+        True,
+        "Brownian motion: the drag relaxation's exact Ornstein–Uhlenbeck update with the "
+        "thermal velocity variance k_B T / m_p of the fluid's temperature at the particle, so the "
+        "particle diffuses with the Stokes–Einstein D = k_B T / (3 pi mu D_p) (counter-based random "
+        "numbers from seed, particle id and step: reproducible, and a resumed run is bit-identical)",
+        "1",
+    )
+    adhesion_distance: float = F(
+        0.1,
+        "a suspended particle whose gap to the wall (height minus radius) falls to "
+        "this deposits: the last molecular layer of liquid (0.1 = 0.28 nm, about one water "
+        "molecule) cannot lift it off against its van der Waals attraction to the wall",
+        "L* = 2.81 nm",
+        ge=0,
+    )
     wall_contact: Literal["stick", "reflect"] = F(
-        "stick", "what the wall does to a particle that reaches it. stick: one whose gap falls to "
+        "stick",
+        "what the wall does to a particle that reaches it. stick: one whose gap falls to "
         "adhesion_distance deposits (an attractive particle–wall interaction; Bhardwaj et al. 2010, Langmuir "
         "26:7833, found such particles coat the footprint evenly). reflect: the wall repels it (the double layers "
         "of like-charged particles and wall, e.g. polystyrene or titania at high pH on glass): it bounces off, "
         "stays suspended and is carried on, and only the wedge or the drying liquid deposits it (the coffee ring's "
-        "case in the same study)", "1")
-    wedge: bool = F(True, "with confine: a particle the liquid holds where the liquid beneath it is thinner than "
-                    "its diameter (the summation density one diameter above the wall is below the phases' mid "
-                    "density: the wedge at the contact line) is jammed against the wall and deposits there", "1")
+        "case in the same study)",
+        "1",
+    )
+    wedge: bool = F(
+        True,
+        "with confine: a particle the liquid holds where the liquid beneath it is thinner than "
+        "its diameter (the summation density one diameter above the wall is below the phases' mid "
+        "density: the wedge at the contact line) is jammed against the wall and deposits there",
+        "1",
+    )
 
 
 class RigidGroup(Model):
@@ -281,11 +401,11 @@ class RigidGroup(Model):
 
     count: int = F(1, "number of bodies of this group", "1", ge=1)
     diameter: float = F(1.0, "body diameter D_r", "L* = 2.81 nm", gt=0)
-    density: float = F(1050.0 / 562.0, "material density (default polystyrene, 1050 kg/m^3)", "rho* = 562 kg/m^3",
-                       gt=0)
+    density: float = F(1050.0 / 562.0, "material density (default polystyrene, 1050 kg/m^3)", "rho* = 562 kg/m^3", gt=0)
     fixed: bool = F(False, "held in place (flow past a body); its force is still recorded", "1")
-    positions: list[list[float]] | None = F(None, "centres, one per body; null: at random (seeded) inside the "
-                                            "drop, not overlapping", "L* = 2.81 nm")
+    positions: list[list[float]] | None = F(
+        None, "centres, one per body; null: at random (seeded) inside the drop, not overlapping", "L* = 2.81 nm"
+    )
 
     @model_validator(mode="after")
     def _n(self):
@@ -305,59 +425,103 @@ class Numerics(Model):
 
     smoothing_factor: float = F(1.8, "eps_k in h = eps_k (m/rho)^(1/d)", "1", gt=0.5, le=4)
     long_range: LongRange = Field(default_factory=LongRange, description="long-range cohesion range")
-    h_iterations: int = F(1, "density/smoothing-length passes per step (1: h from the previous density)", "1",
-                          ge=1, le=10)
+    h_iterations: int = F(
+        1, "density/smoothing-length passes per step (1: h from the previous density)", "1", ge=1, le=10
+    )
     initial_h_iterations: int = F(5, "density/smoothing-length passes before the first step", "1", ge=1, le=50)
-    conduction_eps: float = F(0.01, "eps in the Cleary–Monaghan denominator r^2 + eps h^2 (and in the "
-                              "Korteweg Laplacian's r^2 + eps H^2)", "1", gt=0, le=1)
-    laplacian_norm: bool = F(True, "scale the viscous and conduction pair sums by the factor that makes them exact "
-                             "in the bulk of the liquid's lattice at rest (cases.lattice.laplacian_norm: 1.084 in "
-                             "2D, 1.040 in 3D at smoothing_factor 1.8); false: the bare sums, which act with "
-                             "that much less viscosity and conductivity than the fluid states", "1")
+    conduction_eps: float = F(
+        0.01,
+        "eps in the Cleary–Monaghan denominator r^2 + eps h^2 (and in the Korteweg Laplacian's r^2 + eps H^2)",
+        "1",
+        gt=0,
+        le=1,
+    )
+    laplacian_norm: bool = F(
+        True,
+        "scale the viscous and conduction pair sums by the factor that makes them exact "
+        "in the bulk of the liquid's lattice at rest (cases.lattice.laplacian_norm: 1.084 in "
+        "2D, 1.040 in 3D at smoothing_factor 1.8); false: the bare sums, which act with "
+        "that much less viscosity and conductivity than the fluid states",
+        "1",
+    )
     cfl: float = F(0.25, "acoustic limit dt <= cfl·h/(c + |v|)", "1", gt=0, le=1)
     viscous_safety: float = F(0.125, "viscous limit dt <= C·rho h^2/eta", "1", gt=0, le=1)
     thermal_safety: float = F(0.1, "thermal limit dt <= C·rho c_v h^2/kappa", "1", gt=0, le=1)
     force_safety: float = F(0.25, "force limit dt <= C·sqrt(h/|a|)", "1", gt=0, le=1)
-    cooling_safety: float = F(0.2, "cooling limit dt <= C·e/|de/dt| while a particle cools (e = c_v T): keeps T "
-                              "positive while an evaporating particle expands (physics.pairs.step_limit)", "1",
-                              gt=0, le=1)
-    noslip_beta_max: float = F(8.0, "cap of the no-slip extrapolation factor 1 + d_child/d_fluid into rigid bodies "
-                               "(Morris, Fox & Zhu 1997, who capped it at 1.5; 8 leaves the linear extrapolation "
-                               "whole for a fluid particle dx/2 or more from the surface: with 1.5 the drag of the "
-                               "2D validation disc at D/dx = 10 was 2.4 % lower than with 8)", "1", ge=1, le=20)
+    cooling_safety: float = F(
+        0.2,
+        "cooling limit dt <= C·e/|de/dt| while a particle cools (e = c_v T): keeps T "
+        "positive while an evaporating particle expands (physics.pairs.step_limit)",
+        "1",
+        gt=0,
+        le=1,
+    )
+    noslip_beta_max: float = F(
+        8.0,
+        "cap of the no-slip extrapolation factor 1 + d_child/d_fluid into rigid bodies "
+        "(Morris, Fox & Zhu 1997, who capped it at 1.5; 8 leaves the linear extrapolation "
+        "whole for a fluid particle dx/2 or more from the surface: with 1.5 the drag of the "
+        "2D validation disc at D/dx = 10 was 2.4 % lower than with 8)",
+        "1",
+        ge=1,
+        le=20,
+    )
     dt_max: float | None = F(None, "upper bound of the step; null: none", "t* = 1 ns", gt=0)
     dt_min: float = F(1e-9, "a step below this stops the run with an error", "t* = 1 ns", gt=0)
-    backend: Literal["auto", "cpu", "cuda"] = F("auto", "compute backend; auto: cuda when a usable GPU is present, "
-                                                "else the CPU", "1")
-    precision: Literal["float64", "float32"] = F("float64", "floating-point precision of the particle arrays and the "
-                                                 "pair passes (float32: the GPU's fast path; the books and the "
-                                                 "reductions stay in float64)", "1")
-    gpu_strategy: Literal["gather", "tiles"] = F("gather", "cuda, the pair passes: one thread per particle "
-                                                 "gathering over its neighbours (gather), or a block per cell "
-                                                 "staging its stencil's particles through shared memory "
-                                                 "(tiles)", "1")
+    backend: Literal["auto", "cpu", "cuda"] = F(
+        "auto", "compute backend; auto: cuda when a usable GPU is present, else the CPU", "1"
+    )
+    precision: Literal["float64", "float32"] = F(
+        "float64",
+        "floating-point precision of the particle arrays and the "
+        "pair passes (float32: the GPU's fast path; the books and the "
+        "reductions stay in float64)",
+        "1",
+    )
+    gpu_strategy: Literal["gather", "tiles"] = F(
+        "gather",
+        "cuda, the pair passes: one thread per particle "
+        "gathering over its neighbours (gather), or a block per cell "
+        "staging its stencil's particles through shared memory "
+        "(tiles)",
+        "1",
+    )
     threads: int | None = F(None, "CPU threads; null: all cores (numba's default)", "1", ge=1)
 
 
 class Output(Model):
     every_steps: int | None = F(None, "write a snapshot every this many steps", "1", ge=1)
-    every_time: float | None = F(None, "write a snapshot every this much physical time; with neither set, "
-                                 "20 snapshots over the run", "t* = 1 ns", gt=0)
+    every_time: float | None = F(
+        None,
+        "write a snapshot every this much physical time; with neither set, 20 snapshots over the run",
+        "t* = 1 ns",
+        gt=0,
+    )
     totals_every: int = F(10, "append the totals time series every this many steps", "1", ge=1)
     xdmf: bool = F(True, "write an XDMF file beside the HDF5 for ParaView", "1")
-    checkpoint_every_steps: int | None = F(None, "write a checkpoint (RUN.ckpt.h5, the whole state, replaced "
-                                           "atomically) every this many steps; with neither checkpoint field "
-                                           "set, one with every snapshot", "1", ge=1)
-    checkpoint_every_time: float | None = F(None, "write a checkpoint every this much physical time",
-                                            "t* = 1 ns", gt=0)
+    checkpoint_every_steps: int | None = F(
+        None,
+        "write a checkpoint (RUN.ckpt.h5, the whole state, replaced "
+        "atomically) every this many steps; with neither checkpoint field "
+        "set, one with every snapshot",
+        "1",
+        ge=1,
+    )
+    checkpoint_every_time: float | None = F(None, "write a checkpoint every this much physical time", "t* = 1 ns", gt=0)
 
 
 class Run(Model):
     steps: int | None = F(None, "number of steps (with t_end: whichever comes first)", "1", ge=0)
     t_end: float | None = F(None, "physical end time", "t* = 1 ns", ge=0)
-    stop_liquid_fraction: float | None = F(None, "cases with a wall: stop when the drop's liquid volume falls "
-                                           "below this fraction of its initial value (the end of evaporation; "
-                                           "checked at every totals row)", "1", gt=0, lt=1)
+    stop_liquid_fraction: float | None = F(
+        None,
+        "cases with a wall: stop when the drop's liquid volume falls "
+        "below this fraction of its initial value (the end of evaporation; "
+        "checked at every totals row)",
+        "1",
+        gt=0,
+        lt=1,
+    )
 
     @model_validator(mode="after")
     def _one(self):
@@ -372,8 +536,13 @@ class SlabCase(Model):
 
     kind: Literal["slab"] = "slab"
     dx: float = F(0.25, "liquid lattice spacing", "L* = 2.81 nm", gt=0)
-    box: list[float] = F([24.0, 48.0], "box lengths, one per dimension (snapped to the liquid lattice)",
-                         "L* = 2.81 nm", min_length=2, max_length=3)
+    box: list[float] = F(
+        [24.0, 48.0],
+        "box lengths, one per dimension (snapped to the liquid lattice)",
+        "L* = 2.81 nm",
+        min_length=2,
+        max_length=3,
+    )
     thickness: float = F(12.0, "liquid film thickness", "L* = 2.81 nm", gt=0)
 
     @model_validator(mode="after")
@@ -402,8 +571,13 @@ class DropletOnWallCase(Model):
     diameter: float = F(8.0, "drop diameter D (of the sphere or disc the drop is cut from)", "L* = 2.81 nm", gt=0)
     box_factor: float = F(7.5, "box side along the wall as a multiple of D", "1", gt=1)
     height_factor: float = F(7.5, "box height (wall to open top) as a multiple of D", "1", gt=0.5)
-    initial_contact_angle: float = F(90.0, "contact angle of the initial cap: 90 a hemisphere, 180 a full "
-                                     "disc or sphere touching the wall", "degree", gt=10, le=180)
+    initial_contact_angle: float = F(
+        90.0,
+        "contact angle of the initial cap: 90 a hemisphere, 180 a full disc or sphere touching the wall",
+        "degree",
+        gt=10,
+        le=180,
+    )
 
 
 class PeriodicBoxCase(Model):
@@ -411,8 +585,13 @@ class PeriodicBoxCase(Model):
 
     kind: Literal["periodic_box"] = "periodic_box"
     dx: float = F(0.25, "lattice spacing", "L* = 2.81 nm", gt=0)
-    box: list[float] = F([10.0, 10.0], "box lengths, one per dimension (snapped to the lattice)", "L* = 2.81 nm",
-                         min_length=2, max_length=3)
+    box: list[float] = F(
+        [10.0, 10.0],
+        "box lengths, one per dimension (snapped to the lattice)",
+        "L* = 2.81 nm",
+        min_length=2,
+        max_length=3,
+    )
 
 
 CaseGeometry = Annotated[Union[SlabCase, DropCase, DropletOnWallCase, PeriodicBoxCase], Field(discriminator="kind")]
@@ -423,8 +602,9 @@ class Case(Model):
 
     name: str = F("case", "a label for the run", "1")
     dim: Literal[2, 3] = F(2, "dimension", "1")
-    case: CaseGeometry = Field(default_factory=DropCase, description="the case builder and its geometry "
-                               "(kind: drop when omitted)")
+    case: CaseGeometry = Field(
+        default_factory=DropCase, description="the case builder and its geometry (kind: drop when omitted)"
+    )
     fluid: Fluid = Field(default_factory=Fluid)
     initial: Initial = Field(default_factory=Initial)
     thermal: Thermal = Field(default_factory=Thermal)
@@ -459,16 +639,20 @@ class Case(Model):
             raise ValueError(f"case.box has {len(self.case.box)} lengths for dim = {self.dim}")
         f = self.vdw()
         if isinstance(self.initial.rho_liquid, float) and self.initial.rho_liquid * f.beta >= 1.0:
-            raise ValueError(f"initial.rho_liquid {self.initial.rho_liquid:g} is not below the close-packing "
-                             f"density 1/beta = {1.0 / f.beta:.5g}")
+            raise ValueError(
+                f"initial.rho_liquid {self.initial.rho_liquid:g} is not below the close-packing "
+                f"density 1/beta = {1.0 / f.beta:.5g}"
+            )
         tl, tv = self.fluid.transport_rho_liquid, self.fluid.transport_rho_vapour
         if tl is not None and tv is not None and not tv < tl:
             raise ValueError(f"fluid.transport_rho_vapour {tv:g} must be below fluid.transport_rho_liquid {tl:g}")
         if self.body.acceleration is not None and len(self.body.acceleration) != self.dim:
             raise ValueError(f"body.acceleration has {len(self.body.acceleration)} entries for dim = {self.dim}")
         if self.wall.pattern is not None and self.fluid.korteweg > 0:
-            raise ValueError("wall.pattern needs fluid.korteweg = 0 (the patch's edge force is the mean-field "
-                             "cohesion's, not the Korteweg stress's)")
+            raise ValueError(
+                "wall.pattern needs fluid.korteweg = 0 (the patch's edge force is the mean-field "
+                "cohesion's, not the Korteweg stress's)"
+            )
         if self.wall.pattern is not None and not isinstance(self.case, DropletOnWallCase):
             raise ValueError("wall.pattern is centred on the drop's axis: it needs case.kind droplet_on_wall")
         if self.wall.contact_line.model != "free" and not isinstance(self.case, DropletOnWallCase):
@@ -477,18 +661,23 @@ class Case(Model):
             raise ValueError("particles.points: point particles need a drop on a wall (case.kind droplet_on_wall)")
         T_w = self.initial.temperature + self.wall.superheat
         if T_w <= 0:
-            raise ValueError(f"wall.superheat {self.wall.superheat:g}: the wall would be at T_w = T + superheat = "
-                             f"{T_w:g}, not above absolute zero")
+            raise ValueError(
+                f"wall.superheat {self.wall.superheat:g}: the wall would be at T_w = T + superheat = "
+                f"{T_w:g}, not above absolute zero"
+            )
         if self.initial.velocity is not None:
             if not isinstance(self.case, PeriodicBoxCase):
-                raise ValueError(f"initial.velocity is used by case.kind periodic_box only (a {self.case.kind} "
-                                 f"starts at rest); remove it")
+                raise ValueError(
+                    f"initial.velocity is used by case.kind periodic_box only (a {self.case.kind} "
+                    f"starts at rest); remove it"
+                )
             if len(self.initial.velocity) != self.dim:
                 raise ValueError(f"initial.velocity has {len(self.initial.velocity)} entries for dim = {self.dim}")
         if self.initial.temperature >= f.T_c and not isinstance(self.case, PeriodicBoxCase):
             raise ValueError(
                 f"initial.temperature {self.initial.temperature:g} is not below the critical temperature "
-                f"{f.T_c:.5g} of this fluid: no liquid-vapour case exists there")
+                f"{f.T_c:.5g} of this fluid: no liquid-vapour case exists there"
+            )
         return self
 
     # ---- derived ---------------------------------------------------------------------
@@ -507,9 +696,11 @@ def _format_loc(loc) -> str:
     # drop pydantic's union-branch tags (e.g. 'float', 'literal['binodal']', 'drop')
     out = []
     for p in parts:
-        if p in ("float", "int", "bool", "str", "VapourRatio", "drop", "slab", "droplet_on_wall",
-                 "periodic_box") or p.startswith("literal[") \
-                or p.startswith("function-"):
+        if (
+            p in ("float", "int", "bool", "str", "VapourRatio", "drop", "slab", "droplet_on_wall", "periodic_box")
+            or p.startswith("literal[")
+            or p.startswith("function-")
+        ):
             continue
         out.append(p)
     return ".".join(out) if out else "(top level)"
@@ -567,8 +758,7 @@ def apply_override(data: dict, assignment: str) -> None:
     key, _, raw = assignment.partition("=")
     keys = [k for k in key.strip().split(".") if k]
     if not keys or not _known_path(Case, keys):
-        raise ConfigError(f"--set {assignment}: no field '{key.strip()}' in the case schema "
-                          f"(see `coffeering schema`)")
+        raise ConfigError(f"--set {assignment}: no field '{key.strip()}' in the case schema (see `coffeering schema`)")
     try:
         value = yaml_value(raw)
     except yaml.YAMLError:
@@ -596,8 +786,11 @@ def _mapping_without_repeats(loader, node, deep=False):
             continue  # the base constructor reports it
         if key in seen:
             raise yaml.constructor.ConstructorError(
-                None, None, f"key '{key}' given twice (lines {seen[key] + 1} and {key_node.start_mark.line + 1})",
-                key_node.start_mark)
+                None,
+                None,
+                f"key '{key}' given twice (lines {seen[key] + 1} and {key_node.start_mark.line + 1})",
+                key_node.start_mark,
+            )
         seen[key] = key_node.start_mark.line
     return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
 
@@ -607,7 +800,8 @@ _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _m
 _StrictLoader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
     re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
-    list("-+0123456789."))
+    list("-+0123456789."),
+)
 
 
 def yaml_value(text: str) -> Any:
@@ -672,8 +866,10 @@ def unused_sections(case: Case) -> str | None:
     for label, section, default in (("wall", case.wall, Wall()), ("top", case.top, OpenTop())):
         if section != default:
             changed = [k for k in type(section).model_fields if getattr(section, k) != getattr(default, k)]
-            return (f"{label}.{changed[0]}: case.kind {case.case.kind} has no {label} (only droplet_on_wall has "
-                    f"one); remove the {label} section")
+            return (
+                f"{label}.{changed[0]}: case.kind {case.case.kind} has no {label} (only droplet_on_wall has "
+                f"one); remove the {label} section"
+            )
     return None
 
 

@@ -46,20 +46,40 @@ def fit_sphere(pts: np.ndarray) -> tuple[np.ndarray, float]:
     return c, R
 
 
-def droplet_measures(pos: np.ndarray, rho: np.ndarray, m: np.ndarray, T: np.ndarray, domain, dx: float,
-                     rho_l: float, rho_v: float, rho_l0: float, threshold: float | None = None) -> dict:
+def droplet_measures(
+    pos: np.ndarray,
+    rho: np.ndarray,
+    m: np.ndarray,
+    T: np.ndarray,
+    domain,
+    dx: float,
+    rho_l: float,
+    rho_v: float,
+    rho_l0: float,
+    threshold: float | None = None,
+) -> dict:
     """Measures of the drop; pos is (d, N) (or (3, N)), the other arrays (N,)."""
     dim = domain.dim
     nax = dim - 1
     pos = pos[:dim]
     thr = 0.5 * (rho_l + rho_v) if threshold is None else threshold
     liq = rho > thr
-    out = {"threshold": thr, "liquid_mass": float(m[liq].sum()), "volume": float(m[liq].sum()) / rho_l0,
-           "n_liquid": int(liq.sum())}
+    out = {
+        "threshold": thr,
+        "liquid_mass": float(m[liq].sum()),
+        "volume": float(m[liq].sum()) / rho_l0,
+        "n_liquid": int(liq.sum()),
+    }
     nan = float("nan")
     if liq.sum() < 3:
-        out.update(centroid=[nan] * dim, contact_radius=nan, contact_angle=nan, mean_temperature=nan,
-                   wall_layer_temperature=nan, n_interface=0)
+        out.update(
+            centroid=[nan] * dim,
+            contact_radius=nan,
+            contact_angle=nan,
+            mean_temperature=nan,
+            wall_layer_temperature=nan,
+            n_interface=0,
+        )
         return out
     wl = m[liq]
     c = np.zeros(dim)
@@ -110,8 +130,9 @@ def droplet_measures(pos: np.ndarray, rho: np.ndarray, m: np.ndarray, T: np.ndar
     return out
 
 
-def vapour_pressure(rho: np.ndarray, T: np.ndarray, m: np.ndarray, threshold: float, fluid,
-                    where: np.ndarray | None = None) -> float:
+def vapour_pressure(
+    rho: np.ndarray, T: np.ndarray, m: np.ndarray, threshold: float, fluid, where: np.ndarray | None = None
+) -> float:
     """Volume-weighted mean vdW pressure of the vapour (the particles below the threshold), of
     those selected by ``where`` if given."""
     from .physics.eos import vdw_pressure
@@ -130,14 +151,24 @@ def sim_measures(sim) -> dict:
     st = sim.state
     n = st.n
     info = sim.info
-    out = droplet_measures(st.pos[:, :n], st.rho[:n], st.m[:n], st.T[:n], sim.domain, info["dx"],
-                           info["rho_l_binodal"], info["rho_v_binodal"], info["rho_l"])
+    out = droplet_measures(
+        st.pos[:, :n],
+        st.rho[:n],
+        st.m[:n],
+        st.T[:n],
+        sim.domain,
+        info["dx"],
+        info["rho_l_binodal"],
+        info["rho_v_binodal"],
+        info["rho_l"],
+    )
     box = st.kind[:n] == 0
     out["vapour_pressure"] = vapour_pressure(st.rho[:n], st.T[:n], st.m[:n], out["threshold"], sim.case.fluid, box)
     if sim.domain.top:
         nax = sim.domain.normal_axis
         upper = box & (st.pos[nax, :n] > sim.domain.wall_pos + 0.5 * sim.domain.top_height)
-        out["ambient_pressure"] = vapour_pressure(st.rho[:n], st.T[:n], st.m[:n], out["threshold"],
-                                                  sim.case.fluid, upper)
+        out["ambient_pressure"] = vapour_pressure(
+            st.rho[:n], st.T[:n], st.m[:n], out["threshold"], sim.case.fluid, upper
+        )
     out["pinned"] = 1.0 if sim.contact_line["pinned"] else 0.0
     return out

@@ -5,8 +5,8 @@ step the backend samples the fluid at every suspended particle (velocity, densit
 viscosity) and advances it by the exact drag relaxation (physics/particles.py) with gravity and,
 with ``brownian``, the exact Ornstein–Uhlenbeck noise of Brownian motion; a particle that comes
 within the adhesion distance of the wall deposits (frozen, its time and position recorded), as
-does a held particle in the contact line's wedge; one that crosses the open top escapes.  Every particle is at every moment exactly one of: suspended (0), deposited
-(1), escaped (2).
+does a held particle in the contact line's wedge; one that crosses the open top escapes.  Every
+particle is at every moment exactly one of: suspended (0), deposited (1), escaped (2).
 """
 
 from __future__ import annotations
@@ -73,8 +73,17 @@ class PointParticles:
         return {name: int(np.sum(self.state == k)) for k, name in STATE_NAMES.items()}
 
 
-def place_in_cap(count: int, d_p: float, centre: np.ndarray, R: float, dim: int, wall_pos: float, seed: int,
-                 margin: float, avoid: list | None = None) -> np.ndarray:
+def place_in_cap(
+    count: int,
+    d_p: float,
+    centre: np.ndarray,
+    R: float,
+    dim: int,
+    wall_pos: float,
+    seed: int,
+    margin: float,
+    avoid: list | None = None,
+) -> np.ndarray:
     """``count`` points at random (seeded) inside the drop's cap (the ball of radius R about
     ``centre``, above the wall), at least ``margin`` inside its surface and above the wall and at
     least d_p apart, and clear of the spheres ``avoid`` [(centre, radius)] (rigid bodies) by d_p.
@@ -91,8 +100,10 @@ def place_in_cap(count: int, d_p: float, centre: np.ndarray, R: float, dim: int,
     while len(out) < count:
         tries += 1
         if tries > limit:
-            raise ConfigError(f"particles.points: could not place {count} particles of diameter {d_p:g} in the drop "
-                              f"(placed {len(out)}); fewer or smaller particles")
+            raise ConfigError(
+                f"particles.points: could not place {count} particles of diameter {d_p:g} in the drop "
+                f"(placed {len(out)}); fewer or smaller particles"
+            )
         p = lo[:dim] + rng.random(dim) * (hi[:dim] - lo[:dim])
         if np.sum((p - centre[:dim]) ** 2) > (R - margin) ** 2 or p[dim - 1] - wall_pos < margin:
             continue
@@ -128,18 +139,25 @@ def build_points(case, info: dict, domain, bodies=None) -> PointParticles | None
 
     margin = max(cfg.diameter, info["dx"])
     check_point_fraction(cfg.count, cfg.diameter, R, centre[dim - 1] - domain.wall_pos, margin, dim)
-    pts = place_in_cap(cfg.count, cfg.diameter, centre, R, dim, domain.wall_pos, cfg.seed,
-                       margin=margin, avoid=avoid)
+    pts = place_in_cap(cfg.count, cfg.diameter, centre, R, dim, domain.wall_pos, cfg.seed, margin=margin, avoid=avoid)
     pos = np.zeros((3, cfg.count))
     pos[:dim] = pts.T
-    return PointParticles(pos=pos, vel=np.zeros((3, cfg.count)), diameter=np.full(cfg.count, cfg.diameter),
-                          density=np.full(cfg.count, cfg.density), pid=np.arange(cfg.count, dtype=np.int64),
-                          h=np.full(cfg.count, case.numerics.smoothing_factor * info["dx"]), confine=cfg.confine,
-                          rho_mid=0.5 * (info["rho_l_binodal"] + info["rho_v_binodal"]),
-                          release_height=(cfg.release_height if cfg.release_height is not None
-                                          else case.numerics.smoothing_factor * info["dx"]),
-                          h_surface=case.numerics.smoothing_factor * info["dx"], brownian=cfg.brownian,
-                          seed=cfg.seed, adhesion=cfg.adhesion_distance, wedge=cfg.wedge,
-                          reflect=cfg.wall_contact == "reflect")
-
-
+    return PointParticles(
+        pos=pos,
+        vel=np.zeros((3, cfg.count)),
+        diameter=np.full(cfg.count, cfg.diameter),
+        density=np.full(cfg.count, cfg.density),
+        pid=np.arange(cfg.count, dtype=np.int64),
+        h=np.full(cfg.count, case.numerics.smoothing_factor * info["dx"]),
+        confine=cfg.confine,
+        rho_mid=0.5 * (info["rho_l_binodal"] + info["rho_v_binodal"]),
+        release_height=(
+            cfg.release_height if cfg.release_height is not None else case.numerics.smoothing_factor * info["dx"]
+        ),
+        h_surface=case.numerics.smoothing_factor * info["dx"],
+        brownian=cfg.brownian,
+        seed=cfg.seed,
+        adhesion=cfg.adhesion_distance,
+        wedge=cfg.wedge,
+        reflect=cfg.wall_contact == "reflect",
+    )

@@ -13,9 +13,10 @@ cancel in the sum).  The body moves with its material mass M = rho_s V and momen
 gyroscopic term); its children are placed and moved rigidly, x_c = X + Q r_c, v_c = V + Omega x (x_c - X).
 
 Contacts.  A body whose surface comes within dx of the wall (no room left for a layer of fluid
-particles between them) has reached it and stays there (at rest, like a deposited particle).  Two bodies closer than the sum of their radii plus dx/2
-and approaching lose their normal relative velocity (a perfectly inelastic impulse along the
-line of centres: momentum conserving), so no body overlaps another.  A fixed body (flow past a
+particles between them) has reached it and stays there (at rest, like a deposited particle).  Two
+bodies closer than the sum of their radii plus dx/2 and approaching lose their normal relative
+velocity (a perfectly inelastic impulse along the line of centres: momentum conserving), so no
+body overlaps another.  A fixed body (flow past a
 sphere) never moves; its force is still recorded.
 """
 
@@ -179,8 +180,9 @@ def add_bodies(state, domain, specs: list[dict], dx: float, dim: int, fluid_mass
         keep &= np.sum(d * d, axis=1) >= (R + 0.5 * dx) ** 2
         off = child_offsets(R, dx, dim)
         if len(off) == 0:
-            raise ConfigError(f"particles.rigid: a body of diameter {sp['diameter']:g} holds no lattice point at "
-                              f"dx = {dx:g}")
+            raise ConfigError(
+                f"particles.rigid: a body of diameter {sp['diameter']:g} holds no lattice point at dx = {dx:g}"
+            )
         kids.append(c + off)
         kid_body += [b] * len(off)
         kid_ref.append(off)
@@ -212,9 +214,18 @@ def add_bodies(state, domain, specs: list[dict], dx: float, dim: int, fluid_mass
     inertia = 0.5 * M * R**2 if dim == 2 else 0.4 * M * R**2
     X = np.zeros((3, nb))
     X[:dim] = np.array([s["centre"] for s in specs]).T
-    bodies = RigidBodies(X=X, V=np.zeros((3, nb)), omega=np.zeros((3, nb)), Q=np.tile(np.eye(3), (nb, 1, 1)),
-                         mass=M, inertia=inertia, radius=R, fixed=np.array([bool(s.get("fixed")) for s in specs]),
-                         on_wall=np.zeros(nb, bool), dim=dim)
+    bodies = RigidBodies(
+        X=X,
+        V=np.zeros((3, nb)),
+        omega=np.zeros((3, nb)),
+        Q=np.tile(np.eye(3), (nb, 1, 1)),
+        mass=M,
+        inertia=inertia,
+        radius=R,
+        fixed=np.array([bool(s.get("fixed")) for s in specs]),
+        on_wall=np.zeros(nb, bool),
+        dim=dim,
+    )
     return st, bodies
 
 
@@ -228,12 +239,14 @@ def place_bodies(radii: list[float], centre: np.ndarray, R: float, dim: int, wal
             p = centre[:dim] + (2 * rng.random(dim) - 1) * R
             if np.linalg.norm(p - centre[:dim]) > R - r - dx or p[dim - 1] - wall_pos < r + dx:
                 continue
-            if all(np.linalg.norm(p - q) >= r + rq + dx for q, rq in zip(out, radii)):
+            if all(np.linalg.norm(p - q) >= r + rq + dx for q, rq in zip(out, radii, strict=False)):
                 out.append(p)
                 break
         else:
-            raise ConfigError(f"particles.rigid: could not place a body of diameter {2 * r:g} in the drop "
-                              f"(placed {len(out)}); fewer or smaller bodies")
+            raise ConfigError(
+                f"particles.rigid: could not place a body of diameter {2 * r:g} in the drop "
+                f"(placed {len(out)}); fewer or smaller bodies"
+            )
     return out
 
 
@@ -247,8 +260,12 @@ def build_bodies(case, built, info: dict):
     radii_random = []
     for g in groups:
         for k in range(g.count):
-            sp = {"diameter": g.diameter, "density": g.density, "fixed": g.fixed,
-                  "centre": g.positions[k] if g.positions is not None else None}
+            sp = {
+                "diameter": g.diameter,
+                "density": g.density,
+                "fixed": g.fixed,
+                "centre": g.positions[k] if g.positions is not None else None,
+            }
             if sp["centre"] is not None and len(sp["centre"]) != dim:
                 raise ConfigError(f"particles.rigid: a position has {len(sp['centre'])} coordinates for dim = {dim}")
             specs.append(sp)
@@ -256,10 +273,18 @@ def build_bodies(case, built, info: dict):
                 radii_random.append(0.5 * g.diameter)
     if radii_random:
         if "centre" not in info or not built.domain.wall:
-            raise ConfigError("particles.rigid: bodies without positions are placed in a drop on a wall; give "
-                              "positions for this case")
-        cs = place_bodies(radii_random, np.asarray(info["centre"], float), 0.5 * info["diameter"], dim,
-                          built.domain.wall_pos, info["dx"], case.particles.seed)
+            raise ConfigError(
+                "particles.rigid: bodies without positions are placed in a drop on a wall; give positions for this case"
+            )
+        cs = place_bodies(
+            radii_random,
+            np.asarray(info["centre"], float),
+            0.5 * info["diameter"],
+            dim,
+            built.domain.wall_pos,
+            info["dx"],
+            case.particles.seed,
+        )
         it = iter(cs)
         for sp in specs:
             if sp["centre"] is None:

@@ -24,8 +24,14 @@ class Schedule:
     """When to write snapshots: every N steps, every dt of physical time, or (neither set)
     20 snapshots over the run.  ``next_time`` is the schedule's state (a checkpoint keeps it)."""
 
-    def __init__(self, every_steps: int | None, every_time: float | None, steps: int | None, t_end: float | None,
-                 default: bool = True):
+    def __init__(
+        self,
+        every_steps: int | None,
+        every_time: float | None,
+        steps: int | None,
+        t_end: float | None,
+        default: bool = True,
+    ):
         self.every_steps = every_steps
         self.every_time = every_time
         if default and self.every_steps is None and self.every_time is None:
@@ -69,8 +75,10 @@ def check_free_disk(out: Path, n_particles: int, dim: int, snapshots: int = 3) -
     parent = out.parent if str(out.parent) else Path(".")
     free = shutil.disk_usage(parent).free
     if free < need:
-        raise ConfigError(f"{out}: only {free / 1e6:.1f} MB free on its disk; the run needs about {need / 1e6:.1f} MB "
-                          f"for its first snapshot and checkpoint ({n_particles} particles)")
+        raise ConfigError(
+            f"{out}: only {free / 1e6:.1f} MB free on its disk; the run needs about {need / 1e6:.1f} MB "
+            f"for its first snapshot and checkpoint ({n_particles} particles)"
+        )
 
 
 class Interrupted(Exception):
@@ -78,13 +86,25 @@ class Interrupted(Exception):
 
     def __init__(self, step: int, t: float, out: Path):
         self.step, self.t, self.out = step, t, out
-        super().__init__(f"interrupted at step {step} (t = {t:.6g}): wrote a final snapshot and a checkpoint; "
-                         f"continue with: coffeering run --resume {out}")
+        super().__init__(
+            f"interrupted at step {step} (t = {t:.6g}): wrote a final snapshot and a checkpoint; "
+            f"continue with: coffeering run --resume {out}"
+        )
 
 
-def run_case(case, out: Path, steps: int | None = None, t_end: float | None = None, threads: int | None = None,
-             backend: str | None = None, progress: bool = True, console=None, command_line: str | None = None,
-             resume: bool = False, progress_file: Path | None = None) -> dict:
+def run_case(
+    case,
+    out: Path,
+    steps: int | None = None,
+    t_end: float | None = None,
+    threads: int | None = None,
+    backend: str | None = None,
+    progress: bool = True,
+    console=None,
+    command_line: str | None = None,
+    resume: bool = False,
+    progress_file: Path | None = None,
+) -> dict:
     """Run a validated case to ``steps`` / ``t_end`` (default: the case's ``run`` section) and
     write ``out`` (HDF5), its XDMF and checkpoints (``RUN.ckpt.h5``).  With ``resume`` the run
     continues from the checkpoint beside ``out`` (same targets unless given).  Returns the
@@ -119,12 +139,21 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
     sim = Simulation(case, backend_name=backend, threads=threads, restore_from=saved)
     if not resume:
         check_free_disk(out, sim.state.n, case.dim)
-    writer = RunWriter(out, case, sim.backend, sim.info, case.dim, command_line=command_line,
-                       xdmf=case.output.xdmf, resume=runner_saved.get("rows") if saved else None)
+    writer = RunWriter(
+        out,
+        case,
+        sim.backend,
+        sim.info,
+        case.dim,
+        command_line=command_line,
+        xdmf=case.output.xdmf,
+        resume=runner_saved.get("rows") if saved else None,
+    )
     sched = Schedule.snapshots(case.output, steps, t_end)
     ck = case.output
     ckpt = Schedule(ck.checkpoint_every_steps, ck.checkpoint_every_time, steps, t_end, default=False)
     every_tot = case.output.totals_every
+
     def snapshot():
         nonlocal last_snap
         writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim), sim.points, sim.bodies)
@@ -145,10 +174,19 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
         v0 = sim.droplet()["volume"]
 
     def checkpoint():
-        write_checkpoint(sim, out, {
-            "steps_target": steps, "t_end_target": t_end, "snapshot_next_time": sched.next_time,
-            "checkpoint_next_time": ckpt.next_time, "last_snapshot_step": last_snap, "v0": v0,
-            "rows": writer.counts(sim.step)})
+        write_checkpoint(
+            sim,
+            out,
+            {
+                "steps_target": steps,
+                "t_end_target": t_end,
+                "snapshot_next_time": sched.next_time,
+                "checkpoint_next_time": ckpt.next_time,
+                "last_snapshot_step": last_snap,
+                "v0": v0,
+                "rows": writer.counts(sim.step),
+            },
+        )
 
     if not saved:
         checkpoint()
@@ -158,9 +196,17 @@ def run_case(case, out: Path, steps: int | None = None, t_end: float | None = No
     if progress:
         from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-        bar = Progress(TextColumn("step {task.fields[step]}"), BarColumn(), TextColumn("t = {task.fields[t]:.4g}"),
-                       TextColumn("dt = {task.fields[dt]:.3g}"), TimeElapsedColumn(), TextColumn("ETA"),
-                       TimeRemainingColumn(), console=console, transient=False)
+        bar = Progress(
+            TextColumn("step {task.fields[step]}"),
+            BarColumn(),
+            TextColumn("t = {task.fields[t]:.4g}"),
+            TextColumn("dt = {task.fields[dt]:.3g}"),
+            TimeElapsedColumn(),
+            TextColumn("ETA"),
+            TimeRemainingColumn(),
+            console=console,
+            transient=False,
+        )
         total = t_end if t_end is not None else steps
         task = bar.add_task("run", total=total, step=sim.step, t=sim.t, dt=sim.dt)
         bar.start()

@@ -49,8 +49,11 @@ def build_params(case, info: dict, domain=None) -> np.ndarray:
     par[P.P_KORTEWEG] = f.korteweg
     par[P.P_COND_EPS] = case.numerics.conduction_eps
     par[P.P_NOSLIP_BETA] = case.numerics.noslip_beta_max
-    par[P.P_LAP_NORM] = (laplacian_norm(case.dim, case.numerics.smoothing_factor, case.numerics.conduction_eps)
-                         if case.numerics.laplacian_norm else 1.0)
+    par[P.P_LAP_NORM] = (
+        laplacian_norm(case.dim, case.numerics.smoothing_factor, case.numerics.conduction_eps)
+        if case.numerics.laplacian_norm
+        else 1.0
+    )
     lr = case.numerics.long_range
     par[P.P_LR_MODE] = {"adaptive": P.LR_ADAPTIVE, "fixed": P.LR_FIXED, "hybrid": P.LR_HYBRID}[lr.mode]
     par[P.P_LR_FACTOR] = lr.factor
@@ -61,8 +64,8 @@ def build_params(case, info: dict, domain=None) -> np.ndarray:
     g = case.body.value()
     par[P.P_GX + case.dim - 1] = -g
     if case.body.acceleration is not None:
-        par[P.P_GX: P.P_GX + 3] = 0.0
-        par[P.P_GX: P.P_GX + case.dim] = case.body.acceleration
+        par[P.P_GX : P.P_GX + 3] = 0.0
+        par[P.P_GX : P.P_GX + case.dim] = case.body.acceleration
     par[P.P_NORMAL_AXIS] = case.dim - 1
     par[P.P_WALL_W] = 1.0
     if domain is not None and domain.wall:
@@ -77,7 +80,7 @@ def build_params(case, info: dict, domain=None) -> np.ndarray:
             par[P.P_PAT_IN], par[P.P_PAT_OUT] = pat.factors()
             par[P.P_PAT_WIDTH] = pat.width if pat.width is not None else 0.5 * info["dx"]
             centre = info.get("centre", 0.5 * (domain.lo + domain.length)[: case.dim])
-            par[P.P_PAT_C0: P.P_PAT_C0 + case.dim] = centre[: case.dim]
+            par[P.P_PAT_C0 : P.P_PAT_C0 + case.dim] = centre[: case.dim]
         par[P.P_WALL_R0] = 0.5 * info["dx"]
         vdw = case.vdw()
         par[P.P_WALL_D] = case.wall.repulsion * vdw.sound_speed_isothermal(info["rho_l"], case.initial.temperature) ** 2
@@ -90,7 +93,8 @@ def build_params(case, info: dict, domain=None) -> np.ndarray:
 
             f = case.fluid
             par[P.P_TOP_PRESSURE] = case.top.target_pressure or vdw_pressure(
-                info["rho_v"], case.initial.temperature, f.alpha, f.beta, f.kbar)
+                info["rho_v"], case.initial.temperature, f.alpha, f.beta, f.kbar
+            )
     return par
 
 
@@ -176,8 +180,16 @@ class Simulation:
         self.refill_checks = 0  # steps whose open top looked only for the inflow's refill sites
         #: the contact line's state (wall.contact_line: hysteresis; checkpointed): pinned or not,
         #: the pin's axis and radius, the angle and radius last measured and when
-        self.contact_line = {"pinned": False, "centre": [0.0, 0.0, 0.0], "radius": 0.0, "angle": float("nan"),
-                             "measured_radius": float("nan"), "checked_step": -1, "pins": 0, "releases": 0}
+        self.contact_line = {
+            "pinned": False,
+            "centre": [0.0, 0.0, 0.0],
+            "radius": 0.0,
+            "angle": float("nan"),
+            "measured_radius": float("nan"),
+            "checked_step": -1,
+            "pins": 0,
+            "releases": 0,
+        }
         built = build_case(case)
         self.domain = built.domain
         self.info = built.info
@@ -186,11 +198,17 @@ class Simulation:
         built.state, self.bodies = build_bodies(case, built, self.info)
         self._state = built.state
         self.par = build_params(case, self.info, self.domain)
-        self.backend = select_backend(self.backend_name or case.numerics.backend, self.domain, self.par, case.dim,
-                                      case.numerics.smoothing_factor,
-                                      threads=self.threads if self.threads is not None else case.numerics.threads,
-                                      precision=case.numerics.precision, strategy=case.numerics.gpu_strategy,
-                                      allow_simulator=self.allow_simulator)
+        self.backend = select_backend(
+            self.backend_name or case.numerics.backend,
+            self.domain,
+            self.par,
+            case.dim,
+            case.numerics.smoothing_factor,
+            threads=self.threads if self.threads is not None else case.numerics.threads,
+            precision=case.numerics.precision,
+            strategy=case.numerics.gpu_strategy,
+            allow_simulator=self.allow_simulator,
+        )
         st = self._state
         if case.numerics.precision == "float32":
             st.cast(np.float32)
@@ -281,10 +299,14 @@ class Simulation:
             if i is not None and 0 <= i < st.n:
                 v = float(np.sqrt(np.sum(st.vel[:, i] ** 2)))
                 a = float(np.sqrt(np.sum(st.acc[:, i] ** 2)))
-                who = (f", set by particle id {int(st.pid[i])} (density {st.rho[i]:.3g}, speed {v:.3g}, "
-                       f"acceleration {a:.3g})")
-            raise SimulationError(f"step {self.step + 1}: time step {dt:.3g} fell below numerics.dt_min "
-                                  f"({num.dt_min:g}) at t = {self.t:.6g}{who}")
+                who = (
+                    f", set by particle id {int(st.pid[i])} (density {st.rho[i]:.3g}, speed {v:.3g}, "
+                    f"acceleration {a:.3g})"
+                )
+            raise SimulationError(
+                f"step {self.step + 1}: time step {dt:.3g} fell below numerics.dt_min "
+                f"({num.dt_min:g}) at t = {self.t:.6g}{who}"
+            )
         return dt
 
     def _check_finite(self) -> None:
@@ -297,20 +319,31 @@ class Simulation:
         n = st.n
         if np.isfinite(probe):
             i = int(np.argmin(st.T[:n]))
-            raise SimulationError(f"step {self.step + 1}: temperature {st.T[i]:.3g} <= 0 at particle id "
-                                  f"{int(st.pid[i])} (t = {self.t:.6g}, density {st.rho[i]:.3g})")
+            raise SimulationError(
+                f"step {self.step + 1}: temperature {st.T[i]:.3g} <= 0 at particle id "
+                f"{int(st.pid[i])} (t = {self.t:.6g}, density {st.rho[i]:.3g})"
+            )
         # name the quantity bad at the fewest particles: a NaN spreads from its origin to the
         # neighbours' rates and velocities within a step, so the rarest is nearest the cause
-        fields = (("temperature", st.T), ("thermal energy", st.e), ("density", st.rho), ("position", st.pos),
-                  ("velocity", st.vel), ("acceleration", st.acc), ("energy rate", st.dudt))
+        fields = (
+            ("temperature", st.T),
+            ("thermal energy", st.e),
+            ("density", st.rho),
+            ("position", st.pos),
+            ("velocity", st.vel),
+            ("acceleration", st.acc),
+            ("energy rate", st.dudt),
+        )
         bad = {name: ~np.isfinite(arr[..., :n]).reshape(-1, n).all(axis=0) for name, arr in fields}
         found = [(int(m.sum()), name) for name, m in bad.items() if m.any()]
         if found:
             name = min(found, key=lambda x: x[0])[1]  # ties: the first in the order above
             idx = int(np.flatnonzero(bad[name])[0])
             total = int(np.logical_or.reduce(list(bad.values())).sum())
-            raise SimulationError(f"step {self.step + 1}: non-finite {name} at particle id {int(st.pid[idx])} "
-                                  f"(t = {self.t:.6g}; {total} particle(s) with non-finite values)")
+            raise SimulationError(
+                f"step {self.step + 1}: non-finite {name} at particle id {int(st.pid[idx])} "
+                f"(t = {self.t:.6g}; {total} particle(s) with non-finite values)"
+            )
         raise SimulationError(f"step {self.step + 1}: non-finite values (t = {self.t:.6g})")
 
     def totals(self) -> dict:
@@ -328,11 +361,15 @@ class Simulation:
         and torque they put on each rigid body (its children's accelerations, reduced)."""
         self.backend.rates(self._state, vel)
         if self.bodies is not None:
-            self.backend.bodies_reduce(self._state, self.bodies, self.par[P.P_GX: P.P_GX + 3])
+            self.backend.bodies_reduce(self._state, self.bodies, self.par[P.P_GX : P.P_GX + 3])
 
     def _hysteresis(self) -> bool:
-        return (self.domain.wall and self.case.wall.contact_line.model == "hysteresis" and not self._relaxing
-                and self.t >= 0.0)
+        return (
+            self.domain.wall
+            and self.case.wall.contact_line.model == "hysteresis"
+            and not self._relaxing
+            and self.t >= 0.0
+        )
 
     def _contact_line(self, st) -> None:
         """Contact-angle hysteresis (config.ContactLine): every check_every steps the drop's angle
@@ -354,8 +391,17 @@ class Simulation:
             h = self.state
             n = h.n
             fluid = h.kind[:n] == P.KIND_FLUID
-            m = droplet_measures(h.pos[:, :n][:, fluid], h.rho[:n][fluid], h.m[:n][fluid], h.T[:n][fluid],
-                                 self.domain, dx, info["rho_l_binodal"], info["rho_v_binodal"], info["rho_l"])
+            m = droplet_measures(
+                h.pos[:, :n][:, fluid],
+                h.rho[:n][fluid],
+                h.m[:n][fluid],
+                h.T[:n][fluid],
+                self.domain,
+                dx,
+                info["rho_l_binodal"],
+                info["rho_v_binodal"],
+                info["rho_l"],
+            )
             theta, R = m["contact_angle"], m["contact_radius"]
             cl["checked_step"] = self.step
             cl["angle"], cl["measured_radius"] = float(theta), float(R)
@@ -366,7 +412,7 @@ class Simulation:
                     cl["pins"] += 1
                     cl["radius"] = float(R)
                     c = [0.0, 0.0, 0.0]
-                    c[:self.case.dim] = m["centroid"]
+                    c[: self.case.dim] = m["centroid"]
                     cl["centre"] = c
                 elif held and theta > cfg.advancing_angle:
                     cl["radius"] = max(cl["radius"], float(R))  # advancing: the ring follows the edge out
@@ -382,15 +428,23 @@ class Simulation:
             # the first held, the second rolled over it onto the wall outside (2D, dx = 0.25: the
             # radius of a pinned drop grew by 1.8 dx), with two the third (2.3 dx, a hemisphere on
             # a wall whose own angle is 40 degrees)
-            pin = (float(c[0]), float(c[1]), float(c[2]), float(r_in), float(HOLD_ROWS * dx), float(0.5 * (
-                info["rho_l_binodal"] + info["rho_v_binodal"])), float(self.domain.wall_pos), int(nax))
+            pin = (
+                float(c[0]),
+                float(c[1]),
+                float(c[2]),
+                float(r_in),
+                float(HOLD_ROWS * dx),
+                float(0.5 * (info["rho_l_binodal"] + info["rho_v_binodal"])),
+                float(self.domain.wall_pos),
+                int(nax),
+            )
             self.budget.wall_work -= self.backend.pin(st, pin)
 
     def _book_rates(self, dt_half: float) -> None:
         """Add half a step of the boundary fluxes of the current rates to the budget (the kicks
         apply the rates half a step at a time, so this trapezoid is what the kicks integrate)."""
         b = self.budget
-        g = self.par[P.P_GX: P.P_GX + 3]
+        g = self.par[P.P_GX : P.P_GX + 3]
         q_wall, p_wall, p_top, gv, p_solid = self.backend.book_sums(self._state, g)
         if self.domain.wall:
             b.wall_heat += dt_half * q_wall
@@ -430,8 +484,10 @@ class Simulation:
             y = st.pos[nax, :n]
             i = int(np.argmin(y))
             if y[i] < d.wall_pos:
-                raise SimulationError(f"step {self.step + 1}: particle id {int(st.pid[i])} crossed the wall "
-                                      f"({'xyz'[nax]} = {y[i]:.6g} < {d.wall_pos:g}) at t = {self.t:.6g}")
+                raise SimulationError(
+                    f"step {self.step + 1}: particle id {int(st.pid[i])} crossed the wall "
+                    f"({'xyz'[nax]} = {y[i]:.6g} < {d.wall_pos:g}) at t = {self.t:.6g}"
+                )
         for ax in range(d.dim):
             if d.periodic[ax]:
                 continue
@@ -442,8 +498,10 @@ class Simulation:
             out = (x < lo) | (x > hi) | ~np.isfinite(x)
             if out.any():
                 i = int(np.flatnonzero(out)[0])
-                raise SimulationError(f"step {self.step + 1}: particle id {int(st.pid[i])} left the domain "
-                                      f"({'xyz'[ax]} = {x[i]:.6g} outside [{lo:g}, {hi:g}]) at t = {self.t:.6g}")
+                raise SimulationError(
+                    f"step {self.step + 1}: particle id {int(st.pid[i])} left the domain "
+                    f"({'xyz'[ax]} = {x[i]:.6g} outside [{lo:g}, {hi:g}]) at t = {self.t:.6g}"
+                )
 
     def _open_top(self) -> None:
         """The open top's exchange (boundaries.open_top_exchange) on the backend's state, on the
@@ -472,7 +530,7 @@ class Simulation:
             self._open_top()
         dt = self.dt
         bodies = self.bodies
-        g = self.par[P.P_GX: P.P_GX + 3]
+        g = self.par[P.P_GX : P.P_GX + 3]
         self._book_rates(0.5 * dt)
         be.kick(st, 0.5 * dt)
         if bodies is not None:

@@ -19,8 +19,23 @@ from .physics.params import KIND_BUFFER, KIND_FLUID, KIND_RIGID  # noqa: E402,F4
 #: before anything reads them.  T is (the builder's T sets the initial thermal energy).
 PERSISTENT = ("pos", "vel", "e", "T", "h", "m", "kind", "pid", "acc", "dedt", "body", "ref")
 #: arrays of the last evaluation (compacted with the particles when some leave the box)
-WORK = ("rho", "u", "dudt", "rho_lr", "drho_dh", "zeta", "chi", "S", "C", "grad_rho", "lap_rho", "q_wall", "p_wall",
-        "p_top", "p_solid")
+WORK = (
+    "rho",
+    "u",
+    "dudt",
+    "rho_lr",
+    "drho_dh",
+    "zeta",
+    "chi",
+    "S",
+    "C",
+    "grad_rho",
+    "lap_rho",
+    "q_wall",
+    "p_wall",
+    "p_top",
+    "p_solid",
+)
 
 
 @dataclass

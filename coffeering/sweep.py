@@ -91,9 +91,13 @@ def load_sweep(path) -> tuple[SweepSpec, list[tuple[str, object]]]:
     if spec.grid:
         keys = list(spec.grid)
         for combo in itertools.product(*(spec.grid[k] for k in keys)):
-            name = "-".join(f"{k.split('.')[-1]}_{v}" for k, v in zip(keys, combo))
-            runs.append((check_slug(_slug(name), f"{path}: the grid's case name"),
-                         [_assignment(k, v) for k, v in zip(keys, combo)]))
+            name = "-".join(f"{k.split('.')[-1]}_{v}" for k, v in zip(keys, combo, strict=True))
+            runs.append(
+                (
+                    check_slug(_slug(name), f"{path}: the grid's case name"),
+                    [_assignment(k, v) for k, v in zip(keys, combo, strict=True)],
+                )
+            )
     for i, c in enumerate(spec.cases):
         runs.append((check_slug(c.name, f"{path}: cases[{i}].name"), [_assignment(k, v) for k, v in c.set.items()]))
     if not runs:
@@ -162,13 +166,26 @@ def run_one(case_yaml: str, directory: str, threads: int | None) -> dict:
     resume = status == "resumable"
     t0 = time.perf_counter()
     try:
-        s = run_case(case, d / "run.h5", threads=threads, progress=False, resume=resume,
-                     progress_file=d / "progress.json",
-                     command_line=f"coffeering sweep (case {case.name})")
+        s = run_case(
+            case,
+            d / "run.h5",
+            threads=threads,
+            progress=False,
+            resume=resume,
+            progress_file=d / "progress.json",
+            command_line=f"coffeering sweep (case {case.name})",
+        )
     except CoffeeringError as exc:
         return {"name": case.name, "status": "failed", "error": str(exc), "wall_seconds": time.perf_counter() - t0}
-    return {"name": case.name, "status": "finished", "steps": s["steps"], "time": s["time"],
-            "wall_seconds": s["wall_seconds"], "n_particles": s["n_particles"], "points": s.get("points")}
+    return {
+        "name": case.name,
+        "status": "finished",
+        "steps": s["steps"],
+        "time": s["time"],
+        "wall_seconds": s["wall_seconds"],
+        "n_particles": s["n_particles"],
+        "points": s.get("points"),
+    }
 
 
 def _client(scheduler: str | None, workers: int):
@@ -183,8 +200,9 @@ def _client(scheduler: str | None, workers: int):
     return Client(cluster), cluster
 
 
-def sweep(path, out: Path | None = None, scheduler: str | None = None, workers: int = 2,
-          console=None, analysis: bool = True) -> dict:
+def sweep(
+    path, out: Path | None = None, scheduler: str | None = None, workers: int = 2, console=None, analysis: bool = True
+) -> dict:
     """Run every case of a sweep file (see the module doc); returns the summary."""
     spec, cases = load_sweep(path)
     try:  # before anything is written
@@ -203,23 +221,30 @@ def sweep(path, out: Path | None = None, scheduler: str | None = None, workers: 
         old = d / "case.yaml"
         status = run_status(d / "run.h5")
         if status != "new" and old.exists() and old.read_text() != text:
-            raise ConfigError(f"{d}: holds a run of a different case (its case.yaml differs); remove it or "
-                              f"use another --out")
+            raise ConfigError(
+                f"{d}: holds a run of a different case (its case.yaml differs); remove it or use another --out"
+            )
         old.write_text(text)
         if status == "finished":
             rows[name] = {"name": name, "status": "skipped", **_stored_summary(d / "run.h5")}
         else:
             todo.append((name, text, d))
     say = console.print if console is not None else (lambda *a, **k: None)
-    say(f"sweep {spec.name or Path(path).stem}: {len(cases)} cases, {len(todo)} to run, "
-        f"{len(cases) - len(todo)} finished before -> {out}")
+    say(
+        f"sweep {spec.name or Path(path).stem}: {len(cases)} cases, {len(todo)} to run, "
+        f"{len(cases) - len(todo)} finished before -> {out}"
+    )
     if todo:
         client, cluster = _client(scheduler, workers)
         try:
             nw = max(1, len(client.scheduler_info()["workers"]))
             threads = max(1, (os.cpu_count() or 1) // nw) if cluster is not None else None
-            futures = {client.submit(run_one, text, str(d), threads, key=f"coffeering-{name}-{time.time_ns()}",
-                                     pure=False): name for name, text, d in todo}
+            futures = {
+                client.submit(
+                    run_one, text, str(d), threads, key=f"coffeering-{name}-{time.time_ns()}", pure=False
+                ): name
+                for name, text, d in todo
+            }
             _follow(client, futures, {name: d for name, _, d in todo}, rows, console)
         finally:
             client.close()
@@ -228,8 +253,11 @@ def sweep(path, out: Path | None = None, scheduler: str | None = None, workers: 
     for name, _ in cases:  # a case is finished when its file says so, whatever its task returned
         st = run_status(out / name / "run.h5")
         if rows[name]["status"] in ("finished", "skipped") and st != "finished":
-            rows[name] = {**rows[name], "status": "failed",
-                          "error": f"its run file is not complete ({st}); a rerun of the sweep resumes it"}
+            rows[name] = {
+                **rows[name],
+                "status": "failed",
+                "error": f"its run file is not complete ({st}); a rerun of the sweep resumes it",
+            }
     table = [rows[name] for name, _ in cases]
     summary = {"sweep": str(path), "out": str(out), "cases": table}
     finished = [out / name / "run.h5" for name, _ in cases if run_status(out / name / "run.h5") == "finished"]
@@ -262,8 +290,13 @@ def _follow(client, futures: dict, dirs: dict, rows: dict, console) -> None:
     if console is not None:
         from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-        bar = Progress(TextColumn("{task.description:<40}"), BarColumn(), TextColumn("{task.fields[info]}"),
-                       TimeElapsedColumn(), console=console)
+        bar = Progress(
+            TextColumn("{task.description:<40}"),
+            BarColumn(),
+            TextColumn("{task.fields[info]}"),
+            TimeElapsedColumn(),
+            console=console,
+        )
         for name in futures.values():
             tasks[name] = bar.add_task(name, total=1.0, info="queued")
         bar.start()
@@ -283,8 +316,11 @@ def _follow(client, futures: dict, dirs: dict, rows: dict, console) -> None:
                 fut.release()  # the result is here: Dask need not keep it (nor recompute it if its worker dies)
                 if bar is not None:
                     r = rows[name]
-                    info = (f"done: {r['steps']} steps, t = {r['time']:.4g}, {r['wall_seconds']:.0f} s"
-                            if r["status"] == "finished" else f"FAILED: {r.get('error', '')}")
+                    info = (
+                        f"done: {r['steps']} steps, t = {r['time']:.4g}, {r['wall_seconds']:.0f} s"
+                        if r["status"] == "finished"
+                        else f"FAILED: {r.get('error', '')}"
+                    )
                     bar.update(tasks[name], completed=1.0, info=info)
             if bar is not None:
                 for fut in pending:
@@ -294,8 +330,11 @@ def _follow(client, futures: dict, dirs: dict, rows: dict, console) -> None:
                         prog = json.loads(p.read_text())
                     except (OSError, ValueError):
                         continue
-                    bar.update(tasks[name], completed=prog.get("fraction", 0.0),
-                               info=f"step {prog['step']}, t = {prog['time']:.4g}")
+                    bar.update(
+                        tasks[name],
+                        completed=prog.get("fraction", 0.0),
+                        info=f"step {prog['step']}, t = {prog['time']:.4g}",
+                    )
     finally:
         if bar is not None:
             bar.stop()

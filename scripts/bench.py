@@ -72,8 +72,9 @@ STUDY_3D = ROOT / "configs" / "superheat_0.1.yaml"
 STUDY_N, STUDY_DX = 130_000, 0.25  # its particle count at its resolution (configs/superheat_0.1.yaml)
 
 
-def one_study(size: float, steps: int, backend: str, precision: str, threads: int | None = None,
-              strategies: tuple = ("gather",)) -> list[dict]:
+def one_study(
+    size: float, steps: int, backend: str, precision: str, threads: int | None = None, strategies: tuple = ("gather",)
+) -> list[dict]:
     """The study's 3D case at about ``size`` particles: seconds per step and pairs per second, one
     record per strategy (one build: the strategy is switched on the built run, which goes on)."""
     import time
@@ -82,9 +83,18 @@ def one_study(size: float, steps: int, backend: str, precision: str, threads: in
     from coffeering.sim import Simulation, timed_run
 
     dx = STUDY_DX * (STUDY_N / float(size)) ** (1.0 / 3.0)
-    case = load_case(STUDY_3D, ["initial.relax_steps=0", "particles.rigid=[]", "particles.points.count=2000",
-                                f"case.dx={dx:.5f}", f"numerics.backend={backend}", f"numerics.precision={precision}",
-                                f"numerics.gpu_strategy={strategies[0]}"])
+    case = load_case(
+        STUDY_3D,
+        [
+            "initial.relax_steps=0",
+            "particles.rigid=[]",
+            "particles.points.count=2000",
+            f"case.dx={dx:.5f}",
+            f"numerics.backend={backend}",
+            f"numerics.precision={precision}",
+            f"numerics.gpu_strategy={strategies[0]}",
+        ],
+    )
     t0 = time.perf_counter()
     sim = Simulation(case, threads=threads)
     build = time.perf_counter() - t0
@@ -96,20 +106,36 @@ def one_study(size: float, steps: int, backend: str, precision: str, threads: in
         sim.run(steps=2)  # compiles the strategy's kernels and warms up
         warm = time.perf_counter() - t0
         rec = timed_run(sim, steps)
-        rows.append({"backend": sim.backend.name, "precision": precision,
-                     "strategy": getattr(sim.backend, "strategy", None), "dx": dx, "n_particles": sim.state.n,
-                     "steps": steps, "build_s": build, "warm_up_s": warm,
-                     "seconds_per_step": rec["wall_seconds"] / steps,
-                     "pair_interactions_per_s": rec["pair_interactions_per_s"], "pairs_per_step": rec["pairs_per_step"],
-                     "stage_seconds": rec["stage_seconds"], "host_copies": getattr(sim.backend, "host_copies", 0),
-                     "refill_checks": sim.refill_checks})
+        rows.append(
+            {
+                "backend": sim.backend.name,
+                "precision": precision,
+                "strategy": getattr(sim.backend, "strategy", None),
+                "dx": dx,
+                "n_particles": sim.state.n,
+                "steps": steps,
+                "build_s": build,
+                "warm_up_s": warm,
+                "seconds_per_step": rec["wall_seconds"] / steps,
+                "pair_interactions_per_s": rec["pair_interactions_per_s"],
+                "pairs_per_step": rec["pairs_per_step"],
+                "stage_seconds": rec["stage_seconds"],
+                "host_copies": getattr(sim.backend, "host_copies", 0),
+                "refill_checks": sim.refill_checks,
+            }
+        )
     return rows
 
 
 def _write(out: Path, cpu: dict, strategies: list, rows: list) -> None:
-    rec = {"cpu_reference": {**cpu, "how": "measured on one thread at cpu_size particles; extrapolated per pair "
-                                           "interaction to each size"},
-           "strategies": strategies, "cases": rows}
+    rec = {
+        "cpu_reference": {
+            **cpu,
+            "how": "measured on one thread at cpu_size particles; extrapolated per pair interaction to each size",
+        },
+        "strategies": strategies,
+        "cases": rows,
+    }
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(rec, indent=2))
 
@@ -124,8 +150,10 @@ def bench_cuda(a) -> None:
         sys.exit(f"CPU reference failed:\n{out.stderr[-3000:]}")
     cpu = json.loads(out.stdout.strip().splitlines()[-1])[0]
     cpu_pairs_per_s = cpu["pair_interactions_per_s"]
-    print(f"cpu 1 thread N={cpu['n_particles']}: {cpu['seconds_per_step']:.3f} s/step, {cpu_pairs_per_s:.3g} pairs/s",
-          flush=True)
+    print(
+        f"cpu 1 thread N={cpu['n_particles']}: {cpu['seconds_per_step']:.3f} s/step, {cpu_pairs_per_s:.3g} pairs/s",
+        flush=True,
+    )
     strategies = a.strategies.split(",")
     for prec in a.precisions.split(","):
         for size in sorted(sizes, reverse=True):  # the largest first: a time limit cuts the cheap ones
@@ -135,9 +163,12 @@ def bench_cuda(a) -> None:
                 r["speedup_vs_one_core"] = cpu_s / r["seconds_per_step"]
                 rows.append(r)
                 _write(a.out, cpu, strategies, rows)  # kept so far, should a time limit stop the run
-                print(f"cuda {prec} {r['strategy']} N={r['n_particles']:7d}: {r['seconds_per_step'] * 1e3:.2f} ms/step, "
-                      f"{r['pair_interactions_per_s']:.3g} pairs/s, speed-up {r['speedup_vs_one_core']:.0f}x "
-                      f"(host copies {r['host_copies']}, refill checks {r['refill_checks']})", flush=True)
+                print(
+                    f"cuda {prec} {r['strategy']} N={r['n_particles']:7d}: {r['seconds_per_step'] * 1e3:.2f} ms/step, "
+                    f"{r['pair_interactions_per_s']:.3g} pairs/s, speed-up {r['speedup_vs_one_core']:.0f}x "
+                    f"(host copies {r['host_copies']}, refill checks {r['refill_checks']})",
+                    flush=True,
+                )
     _write(a.out, cpu, strategies, rows)
     try:
         import matplotlib
@@ -148,8 +179,10 @@ def bench_cuda(a) -> None:
         fig, ax = plt.subplots(1, 2, figsize=(10, 4))
         for prec in a.precisions.split(","):
             for strat in strategies:
-                rs = sorted((r for r in rows if r["precision"] == prec and r["strategy"] == strat),
-                            key=lambda r: r["n_particles"])
+                rs = sorted(
+                    (r for r in rows if r["precision"] == prec and r["strategy"] == strat),
+                    key=lambda r: r["n_particles"],
+                )
                 ns = [r["n_particles"] for r in rs]
                 ax[0].loglog(ns, [r["speedup_vs_one_core"] for r in rs], "o-", label=f"{strat}, {prec}")
                 ax[1].loglog(ns, [r["pair_interactions_per_s"] for r in rs], "o-", label=f"{strat}, {prec}")
@@ -183,8 +216,17 @@ def main() -> None:
     ap.add_argument("--one", nargs=3, metavar=("CASE", "THREADS", "STEPS"), help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.one_study:
-        print(json.dumps(one_study(float(a.one_study[0]), int(a.one_study[1]), a.one_study[2], a.one_study[3],
-                                   threads=1 if a.one_study[2] == "cpu" else None)))  # a list of records
+        print(
+            json.dumps(
+                one_study(
+                    float(a.one_study[0]),
+                    int(a.one_study[1]),
+                    a.one_study[2],
+                    a.one_study[3],
+                    threads=1 if a.one_study[2] == "cpu" else None,
+                )
+            )
+        )  # a list of records
         return
     if a.backend == "cuda":
         if a.out == ROOT / "bench_out" / "bench.json":
@@ -206,16 +248,20 @@ def main() -> None:
             r = json.loads(out.stdout.strip().splitlines()[-1])
             results.append(r)
             st = ", ".join(f"{k} {v:.2f}s" for k, v in r["stage_seconds"].items())
-            print(f"{name:8s} N={r['n_particles']:6d} threads={t}: {r['seconds_per_step']:.3f} s/step, "
-                  f"{r['particle_steps_per_s']:.3g} particle-steps/s, {r['pair_interactions_per_s']:.3g} pairs/s "
-                  f"({r['pairs_per_particle_per_step']:.0f} pairs/particle/step), peak {r['peak_rss_mb']:.0f} MB [{st}]",
-                  flush=True)
+            print(
+                f"{name:8s} N={r['n_particles']:6d} threads={t}: {r['seconds_per_step']:.3f} s/step, "
+                f"{r['particle_steps_per_s']:.3g} particle-steps/s, {r['pair_interactions_per_s']:.3g} pairs/s "
+                f"({r['pairs_per_particle_per_step']:.0f} pairs/particle/step), peak {r['peak_rss_mb']:.0f} MB [{st}]",
+                flush=True,
+            )
     for name in a.cases.split(","):
         rs = {r["threads"]: r for r in results if r["name"] == name}
         if 1 in rs and len(rs) > 1:
             tmax = max(rs)
-            print(f"{name}: speed-up 1 -> {tmax} threads: "
-                  f"{rs[tmax]['pair_interactions_per_s'] / rs[1]['pair_interactions_per_s']:.2f}x")
+            print(
+                f"{name}: speed-up 1 -> {tmax} threads: "
+                f"{rs[tmax]['pair_interactions_per_s'] / rs[1]['pair_interactions_per_s']:.2f}x"
+            )
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps({"cases": results}, indent=2))
     print(f"wrote {a.out}")

@@ -41,13 +41,20 @@ def main() -> None:
         sim.run(steps=a.steps)
         wall = time.perf_counter() - t0
         csize = be._grid[0]
-        rec = {"seconds_per_step": wall / a.steps, "pairs_per_step": sum(be.pair_counts.values()) / a.steps,
-               "cell_size": float(csize[0]), "n_cells": int(be._grid[1].prod())}
+        rec = {
+            "seconds_per_step": wall / a.steps,
+            "pairs_per_step": sum(be.pair_counts.values()) / a.steps,
+            "cell_size": float(csize[0]),
+            "n_cells": int(be._grid[1].prod()),
+        }
         out["policies"][policy] = rec  # the second 'smallest' run replaces the first (noise check)
-        print(f"cells sized by the {policy:8s} support: {rec['seconds_per_step']:.3f} s/step, "
-              f"{rec['pairs_per_step']:.4g} pairs/step, cell {rec['cell_size']:.3g}, {rec['n_cells']} cells", flush=True)
-    s, l = out["policies"]["smallest"], out["policies"]["largest"]
-    out["speedup"] = l["seconds_per_step"] / s["seconds_per_step"]
+        print(
+            f"cells sized by the {policy:8s} support: {rec['seconds_per_step']:.3f} s/step, "
+            f"{rec['pairs_per_step']:.4g} pairs/step, cell {rec['cell_size']:.3g}, {rec['n_cells']} cells",
+            flush=True,
+        )
+    small, large = out["policies"]["smallest"], out["policies"]["largest"]
+    out["speedup"] = large["seconds_per_step"] / small["seconds_per_step"]
     print(f"adaptive cells are {out['speedup']:.2f}x faster than cells sized by the largest reach")
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(out, indent=2))

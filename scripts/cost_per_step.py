@@ -47,12 +47,21 @@ def main() -> None:
         sim.run(steps=1)
         steps.append(time.perf_counter() - a)
     med = sorted(steps)[len(steps) // 2]
-    out = {"case": args.case, "overrides": args.set, "n_particles": int(sim.state.n),
-           "points": int(sim.points.n) if sim.points is not None else 0,
-           "bodies": int(sim.bodies.n) if sim.bodies is not None else 0, "build_s": t1 - t0,
-           "first_step_s": t2 - t1, "step_s": steps, "step_s_median": med, "threads": numba.get_num_threads(),
-           "dt": sim.dt, "pairs_per_step": sum(sim.backend.pair_counts.values()) / max(args.steps, 1),
-           "stage_seconds": sim.backend.stage_seconds}
+    out = {
+        "case": args.case,
+        "overrides": args.set,
+        "n_particles": int(sim.state.n),
+        "points": int(sim.points.n) if sim.points is not None else 0,
+        "bodies": int(sim.bodies.n) if sim.bodies is not None else 0,
+        "build_s": t1 - t0,
+        "first_step_s": t2 - t1,
+        "step_s": steps,
+        "step_s_median": med,
+        "threads": numba.get_num_threads(),
+        "dt": sim.dt,
+        "pairs_per_step": sum(sim.backend.pair_counts.values()) / max(args.steps, 1),
+        "stage_seconds": sim.backend.stage_seconds,
+    }
     print(json.dumps(out, indent=1))
     p = Path(args.json)
     p.parent.mkdir(parents=True, exist_ok=True)

@@ -31,15 +31,27 @@ def main() -> None:
         s = array_drag(dim, L, a, N, 0.0)
         o = array_drag(dim, L, a, N, rho_u)
         rows.append({"grid": N, "spacing": L / N, "stokes": s, "oseen": o, "ratio": o / s})
-        print(f"N = {N:4d}  h = {L / N:.4f}  F/(mu U): Stokes {s:.4f}  Oseen(Re = {args.re:g}) {o:.4f}  ratio {o / s:.4f}",
-              flush=True)
+        print(
+            f"N = {N:4d}  h = {L / N:.4f}  F/(mu U): Stokes {s:.4f}  Oseen(Re = {args.re:g}) {o:.4f}  "
+            f"ratio {o / s:.4f}",
+            flush=True,
+        )
     (h1, r1), (h2, r2) = [(r["spacing"], r) for r in rows]
     ext = {k: r2[k] + (r2[k] - r1[k]) * h2 / (h1 - h2) for k in ("stokes", "oseen", "ratio")}
     ref = hasimoto(dim, L, a)
-    print(f"extrapolated: Stokes {ext['stokes']:.4f} (Hasimoto {ref:.4f}, {ext['stokes'] / ref - 1:+.2%}), "
-          f"Oseen/Stokes {ext['ratio']:.4f}")
-    out = {"dim": dim, "box": L, "diameter": args.diameter, "re": args.re, "rows": rows, "extrapolated": ext,
-           "hasimoto": ref}
+    print(
+        f"extrapolated: Stokes {ext['stokes']:.4f} (Hasimoto {ref:.4f}, {ext['stokes'] / ref - 1:+.2%}), "
+        f"Oseen/Stokes {ext['ratio']:.4f}"
+    )
+    out = {
+        "dim": dim,
+        "box": L,
+        "diameter": args.diameter,
+        "re": args.re,
+        "rows": rows,
+        "extrapolated": ext,
+        "hasimoto": ref,
+    }
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(out, fh, indent=2)

@@ -25,8 +25,11 @@ from coffeering.config import Case
 from coffeering.runner import run_case
 from coffeering.validation.wall import pinned_case
 
-RUNS = {"hysteresis_stick": ("hysteresis", "stick"), "hysteresis_reflect": ("hysteresis", "reflect"),
-        "free_reflect": ("free", "reflect")}
+RUNS = {
+    "hysteresis_stick": ("hysteresis", "stick"),
+    "hysteresis_reflect": ("hysteresis", "reflect"),
+    "free_reflect": ("free", "reflect"),
+}
 
 
 def deposit_profile(path: Path, bins: int = 6, span: float = 1.2) -> dict:
@@ -41,10 +44,16 @@ def deposit_profile(path: Path, bins: int = 6, span: float = 1.2) -> dict:
         when = d["time"][()]
     R0 = float(R[np.argmax(pinned > 0)] if pinned.any() else R[0])
     hist, edges = np.histogram(r / R0, bins=bins, range=(0.0, span))
-    return {"R_reference": R0, "bin_edges_over_R": edges.tolist(), "deposits_per_bin": hist.tolist(),
-            "beyond": int(np.sum(r / R0 >= span)), "deposited": int(r.size),
-            "deposited_before_end": int(np.sum(when < t[-1] - 1e-9)), "t_end": float(t[-1]),
-            "R_end": float(R[-1])}
+    return {
+        "R_reference": R0,
+        "bin_edges_over_R": edges.tolist(),
+        "deposits_per_bin": hist.tolist(),
+        "beyond": int(np.sum(r / R0 >= span)),
+        "deposited": int(r.size),
+        "deposited_before_end": int(np.sum(when < t[-1] - 1e-9)),
+        "t_end": float(t[-1]),
+        "R_end": float(R[-1]),
+    }
 
 
 def main() -> None:
@@ -58,8 +67,11 @@ def main() -> None:
     results = {}
     for name in args.runs:
         line, contact = RUNS[name]
-        cl = ({"model": "free"} if line == "free" else
-              {"model": "hysteresis", "receding_angle": 45.0, "advancing_angle": 100.0})
+        cl = (
+            {"model": "free"}
+            if line == "free"
+            else {"model": "hysteresis", "receding_angle": 45.0, "advancing_angle": 100.0}
+        )
         data = pinned_case(args.dx, args.diameter, 0.2, cl, 8.0, name=name, points=60).model_dump()
         data["particles"]["points"]["wall_contact"] = contact
         path = args.out / f"{name}_D{args.diameter:g}_dx{args.dx:g}.h5"
@@ -68,9 +80,12 @@ def main() -> None:
         summary = run_case(Case.model_validate(data), path, progress=False)
         results[name] = {**deposit_profile(path), "wall_seconds": summary["wall_seconds"], "dx": args.dx}
         r = results[name]
-        print(f"{name}: deposits per {r['bin_edges_over_R'][1]:.1f} R_pin bin {r['deposits_per_bin']} "
-              f"(+{r['beyond']} beyond), {r['deposited_before_end']} of {r['deposited']} before the end "
-              f"(t = {r['t_end']:.3g}), {summary['wall_seconds']:.0f} s", flush=True)
+        print(
+            f"{name}: deposits per {r['bin_edges_over_R'][1]:.1f} R_pin bin {r['deposits_per_bin']} "
+            f"(+{r['beyond']} beyond), {r['deposited_before_end']} of {r['deposited']} before the end "
+            f"(t = {r['t_end']:.3g}), {summary['wall_seconds']:.0f} s",
+            flush=True,
+        )
     js = args.out / f"wall_contact_study_D{args.diameter:g}_dx{args.dx:g}.json"
     js.write_text(json.dumps(results, indent=2))
     print(f"wrote {js}")

@@ -10,8 +10,11 @@ if os.environ.get("PYTEST_XDIST_WORKER") and "NUMBA_NUM_THREADS" not in os.envir
 
 
 def pytest_configure(config):
-    config.addinivalue_line("markers", "heavy(seconds): a test that runs for minutes (about `seconds` on 2 cores); "
-                                       "the heavy tests are handed out first, longest first")
+    config.addinivalue_line(
+        "markers",
+        "heavy(seconds): a test that runs for minutes (about `seconds` on 2 cores); "
+        "the heavy tests are handed out first, longest first",
+    )
 
 
 def pytest_collection_modifyitems(config, items):

@@ -27,8 +27,9 @@ def random_state(dim=2, n_side=14, seed=0, spacing=0.5, two_phase=True, box_scal
         pts.append(p + rng.uniform(-0.2, 0.2, dim) * spacing)
     pos = np.array(pts) % L
     n = len(pos)
-    st = State.from_arrays(pos, m=spacing**dim, rho=1.0, T=rng.uniform(0.5, 0.7, n), h=np.array(hs),
-                           vel=rng.normal(0, 5.0, (n, dim)))
+    st = State.from_arrays(
+        pos, m=spacing**dim, rho=1.0, T=rng.uniform(0.5, 0.7, n), h=np.array(hs), vel=rng.normal(0, 5.0, (n, dim))
+    )
     dom = Domain.periodic_box(np.full(dim, L), dim)
     return st, dom
 
@@ -57,13 +58,18 @@ def tiny_case_file(path, every=10, ckpt=5):
 
     from coffeering.validation.wall import sessile_case
 
-    case = sessile_case(0.5, 8.0, 0.3, "neutral", vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=20,
-                        name="tiny")
+    case = sessile_case(
+        0.5, 8.0, 0.3, "neutral", vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=20, name="tiny"
+    )
     d = case.model_dump(mode="json")
     d["particles"]["points"] = {"count": 20, "seed": 3}
     d["particles"]["rigid"] = [{"count": 1, "diameter": 1.5}]
-    d["wall"]["contact_line"] = {"model": "hysteresis", "receding_angle": 5.0, "advancing_angle": 175.0,
-                                 "check_every": 7}
+    d["wall"]["contact_line"] = {
+        "model": "hysteresis",
+        "receding_angle": 5.0,
+        "advancing_angle": 175.0,
+        "check_every": 7,
+    }
     d["run"] = {"steps": STEPS, "t_end": None}
     d["output"]["every_steps"] = every
     d["output"]["checkpoint_every_steps"] = ckpt
@@ -134,7 +140,9 @@ def run_under_cudasim(script: str, timeout: int = 900, args=()):
     env = dict(os.environ) if real else dict(os.environ, NUMBA_ENABLE_CUDASIM="1")
     if not real:
         script = SIM_FAST_BLOCKS + script
-    return subprocess.run([sys.executable, "-c", script, *args], env=env, capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-c", script, *args], env=env, capture_output=True, text=True, timeout=timeout
+    )
 
 
 def assert_same_groups(a, b, same_keys: bool = False) -> None:

@@ -38,8 +38,7 @@ def digest(path: Path) -> str:
 
 
 def small_run(out: Path, *extra: str):
-    return runner.invoke(app, ["run", SMALL, "--out", str(out), "--steps", "3", "--threads", "1", "--quiet",
-                               *extra])
+    return runner.invoke(app, ["run", SMALL, "--out", str(out), "--steps", "3", "--threads", "1", "--quiet", *extra])
 
 
 # ---- data loss -------------------------------------------------------------------------
@@ -88,30 +87,43 @@ def test_a_sweep_case_cannot_leave_its_directory(tmp_path, case_name):
 
 
 # ---- values that must not slip through -------------------------------------------------
-@pytest.mark.parametrize("assignment,field", [
-    ("case.dx=.inf", "case.dx"), ("case.diameter=.inf", "case.diameter"), ("fluid.alpha=.inf", "fluid.alpha"),
-    ("wall.superheat=.nan", "wall.superheat"), ("wall.wettability=.inf", "wall.wettability"),
-    ("body.gravity=.nan", "body.gravity"), ("initial.rho_liquid=.nan", "initial.rho_liquid"),
-    ("case.dx=true", "case.dx"), ("run.steps='10'", "run.steps"), ("name=3", "name"),
-    ("numerics.cfl=-.inf", "numerics.cfl"),
-])
+@pytest.mark.parametrize(
+    "assignment,field",
+    [
+        ("case.dx=.inf", "case.dx"),
+        ("case.diameter=.inf", "case.diameter"),
+        ("fluid.alpha=.inf", "fluid.alpha"),
+        ("wall.superheat=.nan", "wall.superheat"),
+        ("wall.wettability=.inf", "wall.wettability"),
+        ("body.gravity=.nan", "body.gravity"),
+        ("initial.rho_liquid=.nan", "initial.rho_liquid"),
+        ("case.dx=true", "case.dx"),
+        ("run.steps='10'", "run.steps"),
+        ("name=3", "name"),
+        ("numerics.cfl=-.inf", "numerics.cfl"),
+    ],
+)
 def test_non_finite_and_coerced_values_are_refused_by_name(assignment, field):
     r = runner.invoke(app, ["run", SMALL, "--set", assignment, "--steps", "1", "--quiet"])
     one_line_error(r, field)
 
 
 def test_a_wall_below_absolute_zero_is_refused():
-    r = runner.invoke(app, ["run", str(CONFIGS / "superheat_0.1_2d.yaml"), "--set", "wall.superheat=-0.7",
-                            "--steps", "1", "--quiet"])
+    r = runner.invoke(
+        app, ["run", str(CONFIGS / "superheat_0.1_2d.yaml"), "--set", "wall.superheat=-0.7", "--steps", "1", "--quiet"]
+    )
     one_line_error(r, "wall.superheat")
 
 
-@pytest.mark.parametrize("config,assignment,field", [
-    ("superheat_0.1_2d.yaml", "initial.velocity=[1, 0]", "initial.velocity"),
-    ("drop_2d_small.yaml", "wall.superheat=0.3", "wall.superheat"),
-    ("slab_2d_small.yaml", "top.pressure=fixed", "top.pressure"),
-    ("drop_2d_small.yaml", "particles.points.count=3", "particles.points"),
-])
+@pytest.mark.parametrize(
+    "config,assignment,field",
+    [
+        ("superheat_0.1_2d.yaml", "initial.velocity=[1, 0]", "initial.velocity"),
+        ("drop_2d_small.yaml", "wall.superheat=0.3", "wall.superheat"),
+        ("slab_2d_small.yaml", "top.pressure=fixed", "top.pressure"),
+        ("drop_2d_small.yaml", "particles.points.count=3", "particles.points"),
+    ],
+)
 def test_a_field_the_case_kind_does_not_use_is_refused(config, assignment, field):
     r = runner.invoke(app, ["run", str(CONFIGS / config), "--set", assignment, "--steps", "1", "--quiet"])
     one_line_error(r, field)
@@ -183,10 +195,15 @@ def test_resume_of_a_finished_run_does_nothing_and_says_so(tmp_path, finished):
     assert "finished" in r.output and digest(run) == before
 
 
-@pytest.mark.parametrize("damage,needle", [
-    ("checkpoint_json", "checkpoint"), ("checkpoint_group", "checkpoint"), ("empty_run", "run file"),
-    ("garbage_checkpoint", "checkpoint"),
-])
+@pytest.mark.parametrize(
+    "damage,needle",
+    [
+        ("checkpoint_json", "checkpoint"),
+        ("checkpoint_group", "checkpoint"),
+        ("empty_run", "run file"),
+        ("garbage_checkpoint", "checkpoint"),
+    ],
+)
 def test_resume_from_broken_files_names_the_file(tmp_path, finished, damage, needle):
     run = copy_run(finished, tmp_path / "r.h5")
     ck = tmp_path / "r.ckpt.h5"
@@ -234,8 +251,9 @@ def test_a_case_too_large_for_memory_is_refused_at_once():
     import time
 
     t0 = time.perf_counter()
-    r = runner.invoke(app, ["run", str(CONFIGS / "superheat_0.1.yaml"), "--set", "case.dx=0.01", "--steps", "1",
-                            "--quiet"])
+    r = runner.invoke(
+        app, ["run", str(CONFIGS / "superheat_0.1.yaml"), "--set", "case.dx=0.01", "--steps", "1", "--quiet"]
+    )
     line = one_line_error(r, "available")
     assert time.perf_counter() - t0 < 2.0 and "case.dx" in line and "particles" in line
 
@@ -244,13 +262,25 @@ def test_an_impossible_point_count_is_refused_at_once():
     import time
 
     t0 = time.perf_counter()
-    r = runner.invoke(app, ["run", str(CONFIGS / "superheat_0.1_2d.yaml"), "--set", "particles.points.count=200000",
-                            "--steps", "1", "--quiet"])
+    r = runner.invoke(
+        app,
+        [
+            "run",
+            str(CONFIGS / "superheat_0.1_2d.yaml"),
+            "--set",
+            "particles.points.count=200000",
+            "--steps",
+            "1",
+            "--quiet",
+        ],
+    )
     one_line_error(r, "particles.points.count")
     assert time.perf_counter() - t0 < 1.0  # refused before anything is built
 
 
-@pytest.mark.parametrize("config", ["drop_2d_small.yaml", "superheat_0.1_2d.yaml", "slab_2d_small.yaml", "droplet_3d.yaml"])
+@pytest.mark.parametrize(
+    "config", ["drop_2d_small.yaml", "superheat_0.1_2d.yaml", "slab_2d_small.yaml", "droplet_3d.yaml"]
+)
 def test_the_size_estimate_is_the_built_case_s_to_a_few_percent(config):
     """The estimate from the geometry against the particles the builder makes (the droplet's is an
     upper bound: its cap's whole ball), and the State's bytes per particle against its arrays."""
@@ -343,6 +373,7 @@ def test_every_field_with_every_hostile_value_validates_or_fails_in_a_line(base)
 def test_json_outputs_hold_no_nan(tmp_path, finished):
     """analysis.json of a run without deposits (its ring measures are undefined) and eos --json
     parse as strict JSON: undefined numbers are null, never NaN."""
+
     def strict(text):
         return json.loads(text, parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))
 

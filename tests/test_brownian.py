@@ -8,8 +8,15 @@ import numba
 import pytest
 
 from coffeering.physics.compile import compile_physics
-from coffeering.physics.particles import (K_BOLTZMANN, counter_normal_pair, counter_uniform, drag_response_time,
-                                          ou_noise, stokes_einstein, thermal_velocity_variance)
+from coffeering.physics.particles import (
+    K_BOLTZMANN,
+    counter_normal_pair,
+    counter_uniform,
+    drag_response_time,
+    ou_noise,
+    stokes_einstein,
+    thermal_velocity_variance,
+)
 
 
 def test_boltzmann_constant_in_model_units():

@@ -36,16 +36,19 @@ def test_schema():
     assert "properties" in json.loads(r.output)
 
 
-@pytest.mark.parametrize("args,needle", [
-    (["run", "missing.yaml"], "no such file"),
-    (["run", "BAD", "--set", "case.nothing=1"], "no field"),
-    (["eos", "--T", "-1"], "positive"),
-    (["run", "BAD", "--threads", "999", "--steps", "1"], "threads"),
-    (["validate", "conservation", "--threads", "999"], "threads"),
-    (["run", "BAD", "--out", "/proc/no/such/dir/x.h5", "--steps", "1"], "--out"),
-    (["run", "BAD", "--backend", "cuda", "--steps", "1"], "backend cuda"),  # no GPU here, or backend incomplete
-    (["run", "BAD", "--backend", "gpu", "--steps", "1"], "--backend gpu"),
-])
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["run", "missing.yaml"], "no such file"),
+        (["run", "BAD", "--set", "case.nothing=1"], "no field"),
+        (["eos", "--T", "-1"], "positive"),
+        (["run", "BAD", "--threads", "999", "--steps", "1"], "threads"),
+        (["validate", "conservation", "--threads", "999"], "threads"),
+        (["run", "BAD", "--out", "/proc/no/such/dir/x.h5", "--steps", "1"], "--out"),
+        (["run", "BAD", "--backend", "cuda", "--steps", "1"], "backend cuda"),  # no GPU here, or backend incomplete
+        (["run", "BAD", "--backend", "gpu", "--steps", "1"], "--backend gpu"),
+    ],
+)
 def test_bad_input_exits_2_with_one_line(tmp_path, args, needle):
     args = [str(CONFIGS / "drop_2d_small.yaml") if a == "BAD" else a for a in args]
     r = runner.invoke(app, args)
@@ -56,8 +59,22 @@ def test_bad_input_exits_2_with_one_line(tmp_path, args, needle):
 
 def test_run_writes_hdf5_and_xdmf(tmp_path):
     out = tmp_path / "drop.h5"
-    r = runner.invoke(app, ["run", str(CONFIGS / "drop_2d_small.yaml"), "--out", str(out), "--steps", "12",
-                            "--set", "output.every_steps=5", "--threads", "1", "--quiet"])
+    r = runner.invoke(
+        app,
+        [
+            "run",
+            str(CONFIGS / "drop_2d_small.yaml"),
+            "--out",
+            str(out),
+            "--steps",
+            "12",
+            "--set",
+            "output.every_steps=5",
+            "--threads",
+            "1",
+            "--quiet",
+        ],
+    )
     assert r.exit_code == 0, r.output
     with h5py.File(out) as f:
         for k in ("coffeering_version", "backend", "precision", "numba_version", "command_line", "case"):
@@ -67,8 +84,17 @@ def test_run_writes_hdf5_and_xdmf(tmp_path):
         assert len(snaps) == 4  # steps 0, 5, 10 and the final 12
         g = f["snapshots"][snaps[-1]]
         assert g.attrs["step"] == 12 and g.attrs["time"] > 0
-        for k in ("position", "velocity", "density", "temperature", "internal_energy", "smoothing_length",
-                  "mass", "kind", "id"):
+        for k in (
+            "position",
+            "velocity",
+            "density",
+            "temperature",
+            "internal_energy",
+            "smoothing_length",
+            "mass",
+            "kind",
+            "id",
+        ):
             assert k in g
         assert np.array_equal(g["id"][()], np.arange(g["id"].shape[0]))
         assert g["position"].shape[1] == 2
@@ -76,7 +102,7 @@ def test_run_writes_hdf5_and_xdmf(tmp_path):
         assert tot["time"].shape[0] >= 2 and tot["momentum"].shape[1] == 2
         assert np.all(tot["mass"][()] == tot["mass"][0])
     x = out.with_suffix(".xdmf").read_text()
-    assert x.count("<Grid Name=\"step_") == 4 and "drop.h5:/snapshots/000003/position" in x
+    assert x.count('<Grid Name="step_') == 4 and "drop.h5:/snapshots/000003/position" in x
 
 
 def test_validate_unknown_case_exits_2():
@@ -91,8 +117,20 @@ def test_validate_all_with_names_exits_2():
 
 def test_run_droplet_on_wall_writes_budget_and_droplet_series(tmp_path):
     out = tmp_path / "d.h5"
-    r = runner.invoke(app, ["run", str(CONFIGS / "droplet_2d.yaml"), "--steps", "40", "--out", str(out), "--quiet",
-                            "--set", "initial.relax_steps=50"])
+    r = runner.invoke(
+        app,
+        [
+            "run",
+            str(CONFIGS / "droplet_2d.yaml"),
+            "--steps",
+            "40",
+            "--out",
+            str(out),
+            "--quiet",
+            "--set",
+            "initial.relax_steps=50",
+        ],
+    )
     assert r.exit_code == 0, r.output
     assert "mass closure" in r.output and "heat through the wall" in r.output
     with h5py.File(out, "r") as f:
@@ -109,11 +147,14 @@ def test_run_droplet_on_wall_writes_budget_and_droplet_series(tmp_path):
         assert 2 in snap["kind"][()]  # the buffer particles are written, labelled by kind
 
 
-@pytest.mark.parametrize("setting,needle", [
-    ("wall.wettability=-1", "wettability"),
-    ("wall.wettability=sticky", "wettability"),
-    ("case.height_factor=0.4", "height_factor"),
-])
+@pytest.mark.parametrize(
+    "setting,needle",
+    [
+        ("wall.wettability=-1", "wettability"),
+        ("wall.wettability=sticky", "wettability"),
+        ("case.height_factor=0.4", "height_factor"),
+    ],
+)
 def test_wall_case_bad_input(setting, needle):
     r = runner.invoke(app, ["run", str(CONFIGS / "droplet_2d.yaml"), "--set", setting])
     assert r.exit_code == 2

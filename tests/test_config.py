@@ -37,20 +37,23 @@ def test_every_field_has_a_description_and_unit():
         walk(d, name)
 
 
-@pytest.mark.parametrize("text,field", [
-    ("dim: 2\nbogus: 1\n", "bogus: unknown key"),
-    ("case:\n  kind: drop\n  dx: -0.1\n", "case.dx"),
-    ("dim: two\n", "dim"),
-    ("case:\n  kind: drop\n  diameter: big\n", "case.diameter"),
-    ("case:\n  dx: -0.1\n", "case.dx"),
-    ("initial:\n  rho_liquid: 1.8\n", "close-packing"),
-    ("fluid:\n  eta_liquid: 0\n", "fluid.eta_liquid"),
-    ("fluid:\n  transport_rho_liquid: 0.5\n  transport_rho_vapour: 0.6\n", "transport_rho_vapour"),
-    ("initial:\n  temperature: 1.3\n", "critical temperature"),
-    ("fluid:\n  alpha: [1, 2]\n", "fluid.alpha"),
-    ("case:\n  kind: teapot\n", "case"),
-    ("numerics:\n  long_range:\n    mode: sideways\n", "numerics.long_range.mode"),
-])
+@pytest.mark.parametrize(
+    "text,field",
+    [
+        ("dim: 2\nbogus: 1\n", "bogus: unknown key"),
+        ("case:\n  kind: drop\n  dx: -0.1\n", "case.dx"),
+        ("dim: two\n", "dim"),
+        ("case:\n  kind: drop\n  diameter: big\n", "case.diameter"),
+        ("case:\n  dx: -0.1\n", "case.dx"),
+        ("initial:\n  rho_liquid: 1.8\n", "close-packing"),
+        ("fluid:\n  eta_liquid: 0\n", "fluid.eta_liquid"),
+        ("fluid:\n  transport_rho_liquid: 0.5\n  transport_rho_vapour: 0.6\n", "transport_rho_vapour"),
+        ("initial:\n  temperature: 1.3\n", "critical temperature"),
+        ("fluid:\n  alpha: [1, 2]\n", "fluid.alpha"),
+        ("case:\n  kind: teapot\n", "case"),
+        ("numerics:\n  long_range:\n    mode: sideways\n", "numerics.long_range.mode"),
+    ],
+)
 def test_bad_fields_are_named(tmp_path, text, field):
     p = write(tmp_path, text)
     with pytest.raises(ConfigError) as e:

@@ -19,7 +19,9 @@ def test_patch_factor_is_a_smooth_step_and_its_derivative(xi):
     w, dw = wall_factor_patch(xi, R, w_in, w_out, d)
     assert w == pytest.approx(w_out + (w_in - w_out) * 0.5 * (1 + math.tanh((R - xi) / d)), rel=1e-14)
     eps = 1e-6
-    fd = (wall_factor_patch(xi + eps, R, w_in, w_out, d)[0] - wall_factor_patch(xi - eps, R, w_in, w_out, d)[0]) / (2 * eps)
+    fd = (wall_factor_patch(xi + eps, R, w_in, w_out, d)[0] - wall_factor_patch(xi - eps, R, w_in, w_out, d)[0]) / (
+        2 * eps
+    )
     assert dw == pytest.approx(fd, rel=1e-6, abs=1e-9)  # the difference quotient rounds to ~1e-10
     assert min(w_in, w_out) <= w <= max(w_in, w_out)
 
@@ -37,13 +39,24 @@ def _patched(dx=0.5, seed=1, width=0.3):
     rng = np.random.default_rng(seed)
     pts = lattice_points(np.array([3.0, 0.0]), np.array([9.0, 3.0]), [12, 6]) + rng.uniform(-0.15, 0.15, (72, 2)) * dx
     pts[:, 1] = np.abs(pts[:, 1]) + 0.26 * dx  # above the wall repulsion's range
-    case = Case.model_validate({"dim": 2, "case": {"kind": "droplet_on_wall"}, "body": {"gravity": 0.0},
-                                "wall": {"pattern": {"radius": 1.5, "inside": 1.5, "outside": 0.6, "width": width},
-                                         "repulsion": 0.0}})
+    case = Case.model_validate(
+        {
+            "dim": 2,
+            "case": {"kind": "droplet_on_wall"},
+            "body": {"gravity": 0.0},
+            "wall": {"pattern": {"radius": 1.5, "inside": 1.5, "outside": 0.6, "width": width}, "repulsion": 0.0},
+        }
+    )
     dom = Domain.wall_box([12.0, 20.0], 2, 0.0)
     dom.top = False
-    info = {"rho_l_binodal": 1.39, "rho_v_binodal": 0.016, "dx": dx, "rho_l": 1.39, "rho_v": 0.016,
-            "centre": np.array([6.0, 0.0])}
+    info = {
+        "rho_l_binodal": 1.39,
+        "rho_v_binodal": 0.016,
+        "dx": dx,
+        "rho_l": 1.39,
+        "rho_v": 0.016,
+        "centre": np.array([6.0, 0.0]),
+    }
     par = build_params(case, info, dom)
     be = CPUBackend(dom, par, 2, 1.8)
     st = State.from_arrays(pts, m=1.39 * dx * dx, rho=1.39, T=0.0, h=1.8 * dx)
@@ -63,26 +76,26 @@ def test_patch_edge_force_is_the_gradient_of_the_image_cohesion():
     def energy():
         be.sort(st)
         be.density(st, update_h=False)
-        return -alpha * float(np.sum(st.m[:st.n] * st.rho_lr[:st.n]))
+        return -alpha * float(np.sum(st.m[: st.n] * st.rho_lr[: st.n]))
 
     energy()
     be.rates(st)
-    acc = st.acc[:, :st.n].copy()
-    pid = st.pid[:st.n].copy()
+    acc = st.acc[:, : st.n].copy()
+    pid = st.pid[: st.n].copy()
     x_edge = 6.0 + 1.5
-    near = np.argsort(np.abs(st.pos[0, :st.n] - x_edge) + 2 * st.pos[1, :st.n])[:4]  # low, at the edge
+    near = np.argsort(np.abs(st.pos[0, : st.n] - x_edge) + 2 * st.pos[1, : st.n])[:4]  # low, at the edge
     checked = 0
     for k in near:
         ident = pid[k]
         for axis in (0, 1):
             eps = 1e-5
-            i = int(np.flatnonzero(st.pid[:st.n] == ident)[0])
+            i = int(np.flatnonzero(st.pid[: st.n] == ident)[0])
             st.pos[axis, i] += eps
             up = energy()
-            i = int(np.flatnonzero(st.pid[:st.n] == ident)[0])
+            i = int(np.flatnonzero(st.pid[: st.n] == ident)[0])
             st.pos[axis, i] -= 2 * eps
             dn = energy()
-            i = int(np.flatnonzero(st.pid[:st.n] == ident)[0])
+            i = int(np.flatnonzero(st.pid[: st.n] == ident)[0])
             st.pos[axis, i] += eps
             force = -(up - dn) / (2 * eps)
             a_fd = force / st.m[i]
@@ -114,25 +127,58 @@ def test_hold_stops_the_lines_liquid_and_returns_its_kinetic_energy():
     assert be.pin(st, (6.0, 0.0, 0.0, r_in, layer, 0.7, 0.0, 1)) == 0.0
 
 
-@pytest.mark.parametrize("sets, words", [
-    (["wall.contact_line.model=hysteresis"], "needs receding_angle and advancing_angle"),
-    (["wall.contact_line.model=hysteresis", "wall.contact_line.receding_angle=60",
-      "wall.contact_line.advancing_angle=40"], "is above advancing_angle"),
-    (["wall.contact_line.model=hysteresis", "wall.contact_line.receding_angle=-5",
-      "wall.contact_line.advancing_angle=40"], "receding_angle"),
-    (["wall.contact_line.model=hysteresis", "wall.contact_line.receding_angle=20",
-      "wall.contact_line.advancing_angle=180"], "advancing_angle"),
-    (["wall.contact_line.model=hysteresis", "wall.contact_line.receding_angle=0",
-      "wall.contact_line.advancing_angle=90"], "receding_angle"),
-    (["wall.contact_line.model=hysteresis", "wall.contact_line.receding_angle=.nan",
-      "wall.contact_line.advancing_angle=90"], "receding_angle"),
-    (["wall.pattern={radius: 0, inside: 1.5, outside: 0.6}"], "radius"),
-    (["wall.pattern={radius: -2, inside: 1.5, outside: 0.6}"], "radius"),
-    (["wall.pattern={radius: .inf, inside: 1.5, outside: 0.6}"], "radius"),
-    (["wall.pattern={radius: 3, inside: -1, outside: 0.6}"], "inside"),
-    (["wall.pattern={radius: 3, inside: 1.5}"], "outside"),
-    (["wall.pattern={radius: 3, inside: 1.5, outside: 0.6, width: 0}"], "width"),
-])
+@pytest.mark.parametrize(
+    "sets, words",
+    [
+        (["wall.contact_line.model=hysteresis"], "needs receding_angle and advancing_angle"),
+        (
+            [
+                "wall.contact_line.model=hysteresis",
+                "wall.contact_line.receding_angle=60",
+                "wall.contact_line.advancing_angle=40",
+            ],
+            "is above advancing_angle",
+        ),
+        (
+            [
+                "wall.contact_line.model=hysteresis",
+                "wall.contact_line.receding_angle=-5",
+                "wall.contact_line.advancing_angle=40",
+            ],
+            "receding_angle",
+        ),
+        (
+            [
+                "wall.contact_line.model=hysteresis",
+                "wall.contact_line.receding_angle=20",
+                "wall.contact_line.advancing_angle=180",
+            ],
+            "advancing_angle",
+        ),
+        (
+            [
+                "wall.contact_line.model=hysteresis",
+                "wall.contact_line.receding_angle=0",
+                "wall.contact_line.advancing_angle=90",
+            ],
+            "receding_angle",
+        ),
+        (
+            [
+                "wall.contact_line.model=hysteresis",
+                "wall.contact_line.receding_angle=.nan",
+                "wall.contact_line.advancing_angle=90",
+            ],
+            "receding_angle",
+        ),
+        (["wall.pattern={radius: 0, inside: 1.5, outside: 0.6}"], "radius"),
+        (["wall.pattern={radius: -2, inside: 1.5, outside: 0.6}"], "radius"),
+        (["wall.pattern={radius: .inf, inside: 1.5, outside: 0.6}"], "radius"),
+        (["wall.pattern={radius: 3, inside: -1, outside: 0.6}"], "inside"),
+        (["wall.pattern={radius: 3, inside: 1.5}"], "outside"),
+        (["wall.pattern={radius: 3, inside: 1.5, outside: 0.6, width: 0}"], "width"),
+    ],
+)
 def test_bad_contact_line_and_pattern_values_are_one_line_errors(sets, words, tmp_path):
     from pathlib import Path
 
@@ -141,5 +187,7 @@ def test_bad_contact_line_and_pattern_values_are_one_line_errors(sets, words, tm
         load_case(cfg, sets)
     msg = str(err.value)
     assert "\n" not in msg and words in msg, msg
-    r = CliRunner().invoke(app, ["run", str(cfg), "--out", str(tmp_path / "x.h5"), *sum((["--set", s] for s in sets), [])])
+    r = CliRunner().invoke(
+        app, ["run", str(cfg), "--out", str(tmp_path / "x.h5"), *sum((["--set", s] for s in sets), [])]
+    )
     assert r.exit_code == 2 and "Traceback" not in r.output

@@ -5,10 +5,11 @@ The same script runs unchanged on a real GPU (without the variable; scripts/gpu_
 Two Simulations of the same case, one per backend, start from the same state; then every stage
 is run on both from that state and every array it writes is compared (float64: 1e-12 relative,
 the issue's bound), and last a short run of whole steps is compared field by field (the
-particles matched by id).  The three cases run in one process, so the CPU path compiles once.  Cases: a 2D drop on the heated wall with an open top, point particles
-(Brownian, with the wedge probe) and a rigid body, on a wettability patch with a hysteresis
-contact line pinned from the first check (every stage there is, the line's hold too); the same drop with Korteweg stress and the adaptive
-long range with its grad-h term (the gradient pass's other branch); a 3D periodic box with a
+particles matched by id).  The three cases run in one process, so the CPU path compiles once.
+Cases: a 2D drop on the heated wall with an open top, point particles (Brownian, with the wedge
+probe) and a rigid body, on a wettability patch with a hysteresis contact line pinned from the
+first check (every stage there is, the line's hold too); the same drop with Korteweg stress and
+the adaptive long range with its grad-h term (the gradient pass's other branch); a 3D periodic box with a
 fixed sphere (periodic wrap, 3D children); and the Korteweg drop again with the pair passes as
 cell tiles through shared memory (numerics.gpu_strategy: tiles), stage by stage.  Last, on the
 cases with an open top, its exchange with work of every kind (particles leaving, entering,
@@ -131,7 +132,8 @@ def check(which, steps):
             gpu.backend.sort(gpu._state)
             gpu._host_stale = True
             compare("sort (again)")
-    for label, f in [("probe", lambda s: s.backend.probe(s._state)), ("extent", lambda s: np.r_[s.backend.extent(s._state)]),
+    for label, f in [("probe", lambda s: s.backend.probe(s._state)),
+                     ("extent", lambda s: np.r_[s.backend.extent(s._state)]),
                      ("step_limits", lambda s: s.backend.step_limits(s._state, s.case.numerics))]:
         worst[label] = rel(f(cpu), f(gpu))
     # the particle that sets the step: mirror twins of the symmetric drop tie to rounding, and a GPU
@@ -141,8 +143,8 @@ def check(which, steps):
     if cpu.domain.top:  # the CPU runs the exchange every step: the device's flag against the host's truth
         st, dom = cpu.state, cpu.domain
         y, buf = st.pos[dom.normal_axis, :st.n], st.kind[:st.n] == 2
-        truth = bool(np.any(~buf & (y >= dom.top_pos)) or np.any(buf & ((y < dom.top_pos) | (y >= dom.top_pos + dom.buffer)
-                                                                         | (st.vel[dom.normal_axis, :st.n] < 0.0))))
+        outside = (y < dom.top_pos) | (y >= dom.top_pos + dom.buffer) | (st.vel[dom.normal_axis, :st.n] < 0.0)
+        truth = bool(np.any(~buf & (y >= dom.top_pos)) or np.any(buf & outside))
         worst["top_pending"] = float(truth != bool(gpu.backend.top_pending(gpu._state, gpu.domain, True)))
     if cpu.points is not None:
         for sim in (cpu, gpu):
@@ -197,7 +199,8 @@ def check(which, steps):
         books = ("energy_out", "energy_in", "mass_out", "mass_in", "n_out", "n_in")
         added = cpu.next_pid - pid0
         print(f"open top: {n} -> {cpu.state.n} particles, {cpu.budget.n_out} out, {cpu.budget.n_in} in, {added} added")
-        assert cpu.budget.n_out >= 3 and cpu.budget.n_in >= 2 and added > 0, "the exchange case has no work of some kind"
+        assert cpu.budget.n_out >= 3 and cpu.budget.n_in >= 2 and added > 0, \
+            "the exchange case has no work of some kind"
         assert (gpu.state.n, gpu.next_pid) == (cpu.state.n, cpu.next_pid)
         compare("open top", names=("pos", "vel", "rho", "rho_lr", "T", "e", "u", "h", "acc", "dedt", "dudt", "S", "C",
                                    "chi", "grad_rho", "lap_rho", "q_wall", "p_wall", "p_top", "p_solid", "pid", "kind",
@@ -234,6 +237,6 @@ def test_cuda_backend_matches_the_cpu_stage_by_stage_and_over_steps():
     runs = [["wall", "3", "korteweg", "1", "flow3d", "0"], ["korteweg:tiles", "0"]]
     with ThreadPoolExecutor(len(runs)) as pool:
         results = list(pool.map(lambda args: run_under_cudasim(SCRIPT, timeout=900, args=args), runs))
-    for args, r in zip(runs, results):
+    for args, r in zip(runs, results, strict=True):
         assert r.returncode == 0, r.stdout + r.stderr[-4000:]
         assert r.stdout.count("WORST") == len(args) // 2, r.stdout

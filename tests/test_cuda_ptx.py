@@ -38,8 +38,12 @@ print("OK")
 def test_every_kernel_compiles_to_ptx():
     # NVVM compiles on one core: a process per core shares out the kernels
     m = max(1, min(4, os.cpu_count() or 1))
-    procs = [subprocess.Popen([sys.executable, "-c", SCRIPT, str(k), str(m)], stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True) for k in range(m)]
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", SCRIPT, str(k), str(m)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+        for k in range(m)
+    ]
     for p in procs:
         out, err = p.communicate(timeout=900)
         assert p.returncode == 0 and "OK" in out, out + err[-3000:]

@@ -36,8 +36,7 @@ def rates_of(dim, korteweg=0.0, mode="adaptive", seed=1, isothermal=False, grad_
 
 @pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("korteweg", [0.0, 50.0])
-@pytest.mark.parametrize("mode,grad_h", [("adaptive", False), ("adaptive", True), ("fixed", False),
-                                         ("hybrid", False)])
+@pytest.mark.parametrize("mode,grad_h", [("adaptive", False), ("adaptive", True), ("fixed", False), ("hybrid", False)])
 def test_rates_conserve_momentum_and_energy(dim, korteweg, mode, grad_h):
     st = rates_of(dim, korteweg, mode, grad_h=grad_h)
     n = st.n
@@ -120,7 +119,8 @@ def test_pressure_pair_is_repulsive_and_cohesion_attractive():
     # cohesion with C = alpha I through the general tensor form is the same term
     C = (2.0, 2.0, 2.0, 0.0, 0.0, 0.0)
     assert pairs.pair_stress_rate(C, C, 1.0, 0.1, 0.2, 0.0, gx, 0.1, 0.0) == pytest.approx(
-        pairs.pair_cohesion_rate(2.0, 1.0, 0.1, 0.2, 0.0, gx, 0.1, 0.0), rel=1e-14)
+        pairs.pair_cohesion_rate(2.0, 1.0, 0.1, 0.2, 0.0, gx, 0.1, 0.0), rel=1e-14
+    )
 
 
 @pytest.mark.parametrize("dim", [2, 3])

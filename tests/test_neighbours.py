@@ -1,6 +1,5 @@
 """The cell-list search with adaptive h against brute force over every pair."""
 
-
 import numpy as np
 import pytest
 

@@ -46,8 +46,9 @@ def uniform_fluid(u, dx=0.5):
     dom.top = True
     pts = lattice_points(np.zeros(2), np.array([10.0, 10.0]), [20, 20])
     st = State.from_arrays(pts, m=1.39 * dx * dx, rho=1.39, T=0.6, h=1.8 * dx, vel=np.tile(u, (len(pts), 1)))
-    par = build_params(case, {"rho_l_binodal": 1.39, "rho_v_binodal": 0.016, "dx": dx, "rho_l": 1.39,
-                              "rho_v": 0.016}, dom)
+    par = build_params(
+        case, {"rho_l_binodal": 1.39, "rho_v_binodal": 0.016, "dx": dx, "rho_l": 1.39, "rho_v": 0.016}, dom
+    )
     be = CPUBackend(dom, par, 2, 1.8)
     be.sort(st)
     be.density(st, update_h=False)
@@ -57,8 +58,14 @@ def uniform_fluid(u, dx=0.5):
 def one_particle(x, y, d, rho_p):
     pos = np.zeros((3, 1))
     pos[:2, 0] = (x, y)
-    return PointParticles(pos=pos, vel=np.zeros((3, 1)), diameter=np.array([d]), density=np.array([rho_p]),
-                          pid=np.array([0]), h=np.array([0.9]))
+    return PointParticles(
+        pos=pos,
+        vel=np.zeros((3, 1)),
+        diameter=np.array([d]),
+        density=np.array([rho_p]),
+        pid=np.array([0]),
+        h=np.array([0.9]),
+    )
 
 
 @pytest.mark.parametrize("ratio", [1e-3, 1e-2, 1.0, 1e2, 1e3])
@@ -175,8 +182,9 @@ def test_analyze_writes_every_output(tmp_path):
 
     paths = []
     for dT in (0.3, 0.25):
-        case = sessile_case(0.5, 8.0, dT, "neutral", vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=50,
-                            name=f"dT{dT}")
+        case = sessile_case(
+            0.5, 8.0, dT, "neutral", vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=50, name=f"dT{dT}"
+        )
         data = case.model_dump()
         data["particles"]["points"] = {"count": 40, "seed": 2}
         data["run"] = {"steps": 600, "t_end": None}
@@ -212,7 +220,7 @@ def test_surface_return_lands_on_the_level_set_of_a_linear_density():
     for _ in range(10):
         G = rng.normal(size=3)
         x0 = rng.normal(size=3)
-        rho = lambda x: 0.5 + G @ x  # noqa: E731
+        rho = lambda x, G=G: 0.5 + G @ x  # noqa: E731
         mid = rho(x0) + 0.3 * np.linalg.norm(G)
         ok, *s = surface_return(rho(x0), mid, *G, 1.0)
         assert ok

@@ -8,9 +8,13 @@ from coffeering.sim import Simulation
 
 
 def drop_with_bodies(bodies, **over):
-    data = {"dim": 2, "case": {"kind": "drop", "dx": 0.25, "diameter": 8.0, "box_factor": 7.5},
-            "initial": {"rho_liquid": "binodal", "relax_steps": 100}, "body": {"gravity": 0.0},
-            "particles": {"rigid": bodies}}
+    data = {
+        "dim": 2,
+        "case": {"kind": "drop", "dx": 0.25, "diameter": 8.0, "box_factor": 7.5},
+        "initial": {"rho_liquid": "binodal", "relax_steps": 100},
+        "body": {"gravity": 0.0},
+        "particles": {"rigid": bodies},
+    }
     data.update(over)
     return Case.model_validate(data)
 
@@ -100,7 +104,7 @@ def test_fixed_body_feels_the_flow(tmp_path):
         g = f["snapshots"][names[-1]]["bodies"]
         assert np.allclose(g["centre"][()], 5.0)  # did not move
         assert g["orientation"].shape == (1, 1)
-        fx = [f["snapshots"][k]["bodies"]["force"][0, 0] for k in names[len(names) // 2:]]
+        fx = [f["snapshots"][k]["bodies"]["force"][0, 0] for k in names[len(names) // 2 :]]
         assert np.mean(fx) > 0  # dragged downstream (on average: the impulsive start rings)
 
 
@@ -141,7 +145,9 @@ def _taylor_green_rate(norm: bool) -> float:
     def amplitude():
         s = sim.state
         x, y = s.pos[0, : s.n], s.pos[1, : s.n]
-        return 2 * np.mean(s.vel[0, : s.n] * np.sin(k * x) * np.cos(k * y) - s.vel[1, : s.n] * np.cos(k * x) * np.sin(k * y))
+        return 2 * np.mean(
+            s.vel[0, : s.n] * np.sin(k * x) * np.cos(k * y) - s.vel[1, : s.n] * np.cos(k * x) * np.sin(k * y)
+        )
 
     t, a = [0.0], [amplitude()]
     while sim.t < 3.0:

@@ -29,8 +29,13 @@ CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
 
 def cli(*args, **kw):
-    return subprocess.Popen([sys.executable, "-m", "coffeering.cli", *args, "--quiet"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, **kw)
+    return subprocess.Popen(
+        [sys.executable, "-m", "coffeering.cli", *args, "--quiet"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **kw,
+    )
 
 
 def start_and_wait(yml, run, step: int):

@@ -8,8 +8,12 @@ from coffeering.sim import Simulation
 
 
 def small_drop(**over):
-    data = {"dim": 2, "case": {"kind": "drop", "dx": 0.25, "diameter": 8.0, "box_factor": 7.5},
-            "initial": {"rho_liquid": "binodal", "relax_steps": 300}, "body": {"gravity": 0.0}}
+    data = {
+        "dim": 2,
+        "case": {"kind": "drop", "dx": 0.25, "diameter": 8.0, "box_factor": 7.5},
+        "initial": {"rho_liquid": "binodal", "relax_steps": 300},
+        "body": {"gravity": 0.0},
+    }
     data.update(over)
     return Case.model_validate(data)
 
@@ -49,8 +53,12 @@ def test_energy_error_is_second_order_in_dt():
     through dH/dt, which no force carries, adds a modelling error that does not shrink with dt)."""
     errs = []
     for dtm in (4e-5, 2e-5):
-        sim = Simulation(small_drop(numerics={"dt_max": dtm, "long_range": {"mode": "fixed"}},
-                                    initial={"rho_liquid": "binodal", "relax_steps": 0}))
+        sim = Simulation(
+            small_drop(
+                numerics={"dt_max": dtm, "long_range": {"mode": "fixed"}},
+                initial={"rho_liquid": "binodal", "relax_steps": 0},
+            )
+        )
         e0 = sim.state.totals()["total_energy"]
         sim.run(t_end=2e-3)
         errs.append(abs(sim.state.totals()["total_energy"] - e0))
@@ -82,8 +90,7 @@ def test_float32_precision_stores_float32_and_follows_the_float64_run():
     round-off of the pair sums (they run in float64 registers)."""
     runs = {}
     for prec in ("float64", "float32"):
-        case = small_drop(initial={"rho_liquid": "binodal", "relax_steps": 0},
-                          numerics={"precision": prec})
+        case = small_drop(initial={"rho_liquid": "binodal", "relax_steps": 0}, numerics={"precision": prec})
         sim = Simulation(case)
         e0 = sim.totals()
         o = np.argsort(sim.state.pid[: sim.state.n])
@@ -95,8 +102,14 @@ def test_float32_precision_stores_float32_and_follows_the_float64_run():
     p64, t64, e64, s64, start = runs["float64"]
     p32, t32, e32, s32, _ = runs["float32"]
     moved = np.abs(p64 - start).max()
-    print("moved", moved, "float32 - float64", np.abs(p32 - p64).max(), "energy",
-          abs(t32["total_energy"] - t64["total_energy"]) / abs(t64["total_energy"]))
+    print(
+        "moved",
+        moved,
+        "float32 - float64",
+        np.abs(p32 - p64).max(),
+        "energy",
+        abs(t32["total_energy"] - t64["total_energy"]) / abs(t64["total_energy"]),
+    )
     assert s32.pos.dtype == np.float32 and s32.rho.dtype == np.float32 and s64.pos.dtype == np.float64
     assert abs(t32["total_energy"] - t64["total_energy"]) < 1e-5 * abs(t64["total_energy"])
     assert np.abs(p32 - p64).max() < 1e-3 * 0.25 < 0.1 * moved  # the particles do move

@@ -52,8 +52,9 @@ def test_sweep_of_two_cases_matches_sequential_runs_and_skips_on_rerun(tmp_path)
                     for key in ("position", "velocity", "density", "temperature", "id"):
                         assert np.array_equal(fa["snapshots"][k][key][()], fb["snapshots"][k][key][()]), (name, k)
                     for key in ("position", "state"):
-                        assert np.array_equal(fa["snapshots"][k]["points"][key][()],
-                                              fb["snapshots"][k]["points"][key][()])
+                        assert np.array_equal(
+                            fa["snapshots"][k]["points"][key][()], fb["snapshots"][k]["points"][key][()]
+                        )
                 for key in fa["totals"]:
                     assert np.array_equal(fa["totals"][key][()], fb["totals"][key][()]), key
     finally:
@@ -88,8 +89,12 @@ def test_the_study_sweep_file_holds_the_four_2d_cases():
 
     spec, cases = load_sweep(Path(__file__).resolve().parents[1] / "configs" / "sweep_study_2d.yaml")
     got = {name: (c.wall.superheat, c.wall.wettability) for name, c in cases}
-    assert got == {"superheat_0.1": (0.1, "hydrophilic"), "superheat_0.2": (0.2, "hydrophilic"),
-                   "superheat_0.3": (0.3, "hydrophilic"), "hydrophobic_0.1": (0.1, "hydrophobic")}
+    assert got == {
+        "superheat_0.1": (0.1, "hydrophilic"),
+        "superheat_0.2": (0.2, "hydrophilic"),
+        "superheat_0.3": (0.3, "hydrophilic"),
+        "hydrophobic_0.1": (0.1, "hydrophobic"),
+    }
 
 
 def test_sweep_without_dask_says_how_to_install_it(tmp_path, monkeypatch):
@@ -162,12 +167,27 @@ def test_a_sweep_survives_a_killed_worker_with_bit_identical_files(tmp_path, vic
 
     base = tiny_case_file(tmp_path / "base.yaml", every=40, ckpt=20)
     steps = {"short": 80, "long": 480}
-    (tmp_path / "sw.yaml").write_text(yaml.safe_dump(
-        {"base": "base.yaml", "cases": [{"name": n, "set": {"run.steps": k}} for n, k in steps.items()]}))
+    (tmp_path / "sw.yaml").write_text(
+        yaml.safe_dump({"base": "base.yaml", "cases": [{"name": n, "set": {"run.steps": k}} for n, k in steps.items()]})
+    )
     out = tmp_path / "out"
-    p = subprocess.Popen([sys.executable, "-m", "coffeering.cli", "sweep", str(tmp_path / "sw.yaml"), "--workers",
-                          "2", "--out", str(out), "--no-analysis"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True)
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "coffeering.cli",
+            "sweep",
+            str(tmp_path / "sw.yaml"),
+            "--workers",
+            "2",
+            "--out",
+            str(out),
+            "--no-analysis",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     # the long case this far through its steps: for the idle worker late, so that a recompute of
     # the short case (a restarted worker, then its whole run) could not end before the sweep does
     at = random.uniform(0.75, 0.9) if victim == "idle" else random.uniform(0.3, 0.7)
@@ -181,8 +201,7 @@ def test_a_sweep_survives_a_killed_worker_with_bit_identical_files(tmp_path, vic
     deadline = time.time() + 300
     while time.time() < deadline and not (fraction("short") >= 0.99 and fraction("long") >= at):
         time.sleep(0.02)
-    workers = [c for c in psutil.Process(p.pid).children(recursive=True)
-               if "spawn_main" in " ".join(c.cmdline())]
+    workers = [c for c in psutil.Process(p.pid).children(recursive=True) if "spawn_main" in " ".join(c.cmdline())]
     assert len(workers) == 2, workers
     for w in workers:
         w.cpu_percent(None)

@@ -45,7 +45,7 @@ def _check(name: str, data: dict) -> None:
             assert run["one_state"]
     elif name == "contact_angle":
         # w = 1 is a symmetry plane (90 degrees); above 1 the drop spreads, below it beads up
-        angles = dict(zip(data["metrics"]["factors"], data["metrics"]["angles"]))
+        angles = dict(zip(data["metrics"]["factors"], data["metrics"]["angles"], strict=True))
         assert angles[0.75] > 100.0 and angles[1.5] < 80.0 and abs(angles[1.0] - 90.0) < 5.0
     elif name == "coexistence":
         # at T = 0.6, the study's temperature, the default (fixed-range) film reaches the Maxwell
@@ -88,9 +88,15 @@ def _stand_in(passed: bool):
         ax.plot([0, 1], [0, 1 if passed else 2])
         fig.savefig(out / f"{'good' if passed else 'bad'}.png")
         plt.close(fig)
-        return {"passed": passed, "metrics": {"x": 1.0 if passed else 2.0}, "reference": "x = 1",
-                "tolerance": "1 %", "figure": f"{'good' if passed else 'bad'}.png",
-                "table": {"x": {"value": 1.0 if passed else 2.0, "reference": 1.0, "tolerance": "1 %"}}}
+        return {
+            "passed": passed,
+            "metrics": {"x": 1.0 if passed else 2.0},
+            "reference": "x = 1",
+            "tolerance": "1 %",
+            "figure": f"{'good' if passed else 'bad'}.png",
+            "table": {"x": {"value": 1.0 if passed else 2.0, "reference": 1.0, "tolerance": "1 %"}},
+        }
+
     return case
 
 
@@ -108,8 +114,10 @@ def test_validate_all_runs_every_case_and_writes_the_report(tmp_path, monkeypatc
     for name, passed in cases.items():
         data = json.loads((tmp_path / f"{name}.json").read_text())
         assert data["passed"] is passed and data["wall_seconds"] >= 0.0
-        assert f"| {name} ({'pass' if passed else '**FAIL**'}) | x | {1 if passed else 2} | 1 | 1 % | " \
-               f"{'pass' if passed else '**FAIL**'} |" in report
+        assert (
+            f"| {name} ({'pass' if passed else '**FAIL**'}) | x | {1 if passed else 2} | 1 | 1 % | "
+            f"{'pass' if passed else '**FAIL**'} |" in report
+        )
         assert f"## {name}: {'pass' if passed else 'FAIL'}" in report and f"![{name}]" in report
         assert "A stand-in case" in report
     assert f"**{sum(cases.values())} of {len(cases)} cases pass**" in report

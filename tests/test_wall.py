@@ -32,13 +32,17 @@ def test_images_continue_the_lattice_through_the_wall():
         dom = Domain.wall_box([12.0, 20.0], 2, 0.0)
         dom.top = False
         st = State.from_arrays(pts, m=0.25, rho=1.0, T=0.6, h=1.8 * dx)
-        par = build_params(case, {"rho_l_binodal": 1.39, "rho_v_binodal": 0.016, "dx": dx, "rho_l": 1.39, "rho_v": 0.016}, dom)
+        par = build_params(
+            case, {"rho_l_binodal": 1.39, "rho_v_binodal": 0.016, "dx": dx, "rho_l": 1.39, "rho_v": 0.016}, dom
+        )
         be = CPUBackend(dom, par, 2, 1.8)
         be.sort(st)
         be.density(st, update_h=False)
         y = st.pos[1, : st.n]
-        out[w] = {k: (st.rho[: st.n][np.abs(y - yy) < 1e-9], st.rho_lr[: st.n][np.abs(y - yy) < 1e-9])
-                  for k, yy in (("wall", 0.25), ("bulk", 1.75))}
+        out[w] = {
+            k: (st.rho[: st.n][np.abs(y - yy) < 1e-9], st.rho_lr[: st.n][np.abs(y - yy) < 1e-9])
+            for k, yy in (("wall", 0.25), ("bulk", 1.75))
+        }
     for k in (0, 1):
         np.testing.assert_allclose(out[1.0]["wall"][k], out[1.0]["bulk"][k].mean(), rtol=1e-12)
     np.testing.assert_allclose(out[0.5]["wall"][0], out[1.0]["wall"][0], rtol=1e-14)  # density: kinematic
@@ -77,8 +81,7 @@ def test_evaporation_run_keeps_its_books(evaporating):
 def test_fluid_at_the_wall_reaches_the_wall_temperature():
     """0.1 above the drop (which does not evaporate at T_w = 0.7 in this model): the wall layer
     reaches T_w and the drop follows; the heat that came in is what warmed it."""
-    sim = Simulation(sessile_case(0.5, 8.0, 0.1, 1.0, vapour={"ratio": 0.008}, height_factor=3.0,
-                                  relax_steps=300))
+    sim = Simulation(sessile_case(0.5, 8.0, 0.1, 1.0, vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=300))
     sim.run(steps=800)
     me = sim.droplet()
     Tw = sim.info["wall_temperature"]
@@ -184,7 +187,7 @@ def test_inflow_through_the_open_top_is_booked_and_refills_the_buffer():
     # buffer particles entered (the count fell) and the edge was refilled (it rose again): the
     # refill comes in rows, once the layer's outer edge has moved a refill gap inwards
     assert min(counts) < nbuf0
-    assert any(b > a for a, b in zip(counts, counts[1:]))
+    assert any(b > a for a, b in zip(counts, counts[1:], strict=False))
     assert abs(c["mass_closure_relative"]) <= 1e-12
     ids = st.pid[: st.n]
     assert len(np.unique(ids)) == st.n  # new particles got new ids

@@ -17,8 +17,9 @@ def check_threads(threads: int | None, label: str = "threads") -> None:
     import numba
 
     if not 1 <= int(threads) <= numba.config.NUMBA_NUM_THREADS:
-        raise ConfigError(f"{label}: {threads} is not between 1 and the {numba.config.NUMBA_NUM_THREADS} "
-                          f"cores numba can use here")
+        raise ConfigError(
+            f"{label}: {threads} is not between 1 and the {numba.config.NUMBA_NUM_THREADS} cores numba can use here"
+        )
 
 
 def cuda_status(allow_simulator: bool = False) -> tuple[bool, str]:
@@ -59,8 +60,17 @@ def check_backend(name: str, precision: str = "float64") -> None:
     resolve_backend(name)
 
 
-def select_backend(name: str, domain, par, dim: int, eps_k: float, threads: int | None = None,
-                   precision: str = "float64", strategy: str = "gather", allow_simulator: bool = False):
+def select_backend(
+    name: str,
+    domain,
+    par,
+    dim: int,
+    eps_k: float,
+    threads: int | None = None,
+    precision: str = "float64",
+    strategy: str = "gather",
+    allow_simulator: bool = False,
+):
     """The backend object a Simulation runs on (``auto``: cuda when a GPU is usable)."""
     chosen, why = resolve_backend(name, allow_simulator)
     check_threads(threads)

@@ -151,8 +151,15 @@ class Backend:
 
 def point_capture(pts) -> tuple:
     """The point particles' capture settings as the update takes them (passes.points_update_particle)."""
-    return (bool(pts.confine), float(pts.h_surface), float(pts.rho_mid), float(pts.release_height),
-            float(pts.adhesion), bool(pts.wedge and pts.confine), bool(pts.reflect))
+    return (
+        bool(pts.confine),
+        float(pts.h_surface),
+        float(pts.rho_mid),
+        float(pts.release_height),
+        float(pts.adhesion),
+        bool(pts.wedge and pts.confine),
+        bool(pts.reflect),
+    )
 
 
 def point_noise(pts, step: int) -> tuple:

@@ -43,8 +43,10 @@ from .base import Backend, point_capture, point_noise
 # it every array handed to an inlined pair function, or taken from a tuple, cost an atomic
 # incref/decref per pair on counters both threads share (the rates pass ran 2.7x slower than
 # with the pair written inline; without the NRT it is faster than that was: the commit's numbers)
-phys = compile_physics(njit(cache=False, _nrt=False), "cpu", extra=(passes,),
-                      inline_jit=njit(cache=False, inline="always", _nrt=False))
+phys = compile_physics(
+    njit(cache=False, _nrt=False), "cpu", extra=(passes,), inline_jit=njit(cache=False, inline="always", _nrt=False)
+)
+
 
 # --------------------------------------------------------------------------------------
 # cells
@@ -95,8 +97,30 @@ def _chunks(n: int) -> int:
 # passes
 # --------------------------------------------------------------------------------------
 @njit(parallel=True, cache=False)
-def _density_pass(n, nchunk, pos, h, m, kind, rho, rho_lr, drho_dh, zeta, par, pairs, dim, lo, length, periodic, csize,
-                  ncell, cell_start, hmax, hmax_all, lb):
+def _density_pass(
+    n,
+    nchunk,
+    pos,
+    h,
+    m,
+    kind,
+    rho,
+    rho_lr,
+    drho_dh,
+    zeta,
+    par,
+    pairs,
+    dim,
+    lo,
+    length,
+    periodic,
+    csize,
+    ncell,
+    cell_start,
+    hmax,
+    hmax_all,
+    lb,
+):
     """The density pass: passes.density_particle for every particle."""
     per = n // nchunk + 1
     ncells = cell_start.shape[0] - 1
@@ -105,8 +129,28 @@ def _density_pass(n, nchunk, pos, h, m, kind, rho, rho_lr, drho_dh, zeta, par, p
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
-            s, sl, sh, sz, cnt = phys.density_particle(a, pos, h, m, kind, par, dim, lo, length, periodic, csize, ncell,
-                                                       cell_start, hmax, hmax_all, lb[0], lb[1], lb[2], axt, axg)
+            s, sl, sh, sz, cnt = phys.density_particle(
+                a,
+                pos,
+                h,
+                m,
+                kind,
+                par,
+                dim,
+                lo,
+                length,
+                periodic,
+                csize,
+                ncell,
+                cell_start,
+                hmax,
+                hmax_all,
+                lb[0],
+                lb[1],
+                lb[2],
+                axt,
+                axg,
+            )
             rho[a] = s
             rho_lr[a] = sl
             drho_dh[a] = sh
@@ -136,10 +180,46 @@ def _gradient_pass(n, nchunk, fields, out, grid, par, dim, hmax_all, korteweg, l
 
 
 @njit(parallel=True, cache=False)
-def _rates_pass(n, nchunk, pos, vel, h, m, kind, rho, T, chi, par, S, C, acc, dedt, dudt, q_wall, p_wall, p_top, p_solid,
-                pairs,
-                dim, lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, lb, conduction, grad_h,
-                body, bX, bR, ref):
+def _rates_pass(
+    n,
+    nchunk,
+    pos,
+    vel,
+    h,
+    m,
+    kind,
+    rho,
+    T,
+    chi,
+    par,
+    S,
+    C,
+    acc,
+    dedt,
+    dudt,
+    q_wall,
+    p_wall,
+    p_top,
+    p_solid,
+    pairs,
+    dim,
+    lo,
+    length,
+    periodic,
+    csize,
+    ncell,
+    cell_start,
+    hmax,
+    hmax_all,
+    korteweg,
+    lb,
+    conduction,
+    grad_h,
+    body,
+    bX,
+    bR,
+    ref,
+):
     """The rates pass: passes.rates_particle for every particle."""
     per = n // nchunk + 1
     fields = (pos, vel, h, m, kind, rho, T, chi, S, C)
@@ -152,8 +232,24 @@ def _rates_pass(n, nchunk, pos, vel, h, m, kind, rho, T, chi, par, S, C, acc, de
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
-            phys.rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb[0], lb[1], lb[2], korteweg,
-                                conduction, grad_h, axt, axg)
+            phys.rates_particle(
+                a,
+                fields,
+                out,
+                grid,
+                bodies,
+                par,
+                dim,
+                hmax_all,
+                lb[0],
+                lb[1],
+                lb[2],
+                korteweg,
+                conduction,
+                grad_h,
+                axt,
+                axg,
+            )
 
 
 @njit(parallel=True, cache=False)
@@ -166,8 +262,9 @@ def _virial_pass(n, nchunk, fields, out, grid, bodies, par, dim, hmax_all, lb, k
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
-            phys.virial_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb[0], lb[1], lb[2], korteweg,
-                                 grad_h, axt, axg)
+            phys.virial_particle(
+                a, fields, out, grid, bodies, par, dim, hmax_all, lb[0], lb[1], lb[2], korteweg, grad_h, axt, axg
+            )
 
 
 @njit(parallel=True, cache=False)
@@ -293,6 +390,7 @@ def _step_limit(n, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, therm, for
 # every shell above is cached on disk, in a folder named by the package's source (jitcache)
 CACHE_FOLDER = jitcache.enable(globals())
 
+
 # --------------------------------------------------------------------------------------
 # backend object
 # --------------------------------------------------------------------------------------
@@ -301,8 +399,9 @@ class CPUBackend(Backend):
 
     name = "cpu"
 
-    def __init__(self, domain, par: np.ndarray, dim: int, eps_k: float, threads: int | None = None,
-                 precision: str = "float64"):
+    def __init__(
+        self, domain, par: np.ndarray, dim: int, eps_k: float, threads: int | None = None, precision: str = "float64"
+    ):
         if threads is not None:
             numba.set_num_threads(int(threads))
         super().__init__(domain, par, dim, eps_k, precision)
@@ -319,8 +418,9 @@ class CPUBackend(Backend):
         """Rebuild the cell list and reorder the particle arrays by cell."""
         t0 = time.perf_counter()
         n = state.n
-        csize, ncell = self.grid_shape(n, float(state.h[:n].min()),
-                                       float(state.h[:n].max()) if self.cell_policy != "smallest" else 0.0)
+        csize, ncell = self.grid_shape(
+            n, float(state.h[:n].min()), float(state.h[:n].max()) if self.cell_policy != "smallest" else 0.0
+        )
         ncells = int(ncell.prod())
         cell_id = np.empty(n, np.int64)
         _cell_ids(n, state.pos, self.lo, csize, ncell, cell_id)
@@ -347,15 +447,48 @@ class CPUBackend(Backend):
         csize, ncell, cell_start, hmax = self._grid
         for _ in range(max(1, iterations)):
             hmax_all = self._refresh_hmax(state)
-            _density_pass(n, _chunks(n), state.pos, state.h, state.m, state.kind, state.rho, state.rho_lr, state.drho_dh,
-                          state.zeta, self.par,
-                          state.pairs, self.dim, self.lo, self.length, self.periodic, csize, ncell, cell_start, hmax,
-                          hmax_all, self.lb)
+            _density_pass(
+                n,
+                _chunks(n),
+                state.pos,
+                state.h,
+                state.m,
+                state.kind,
+                state.rho,
+                state.rho_lr,
+                state.drho_dh,
+                state.zeta,
+                self.par,
+                state.pairs,
+                self.dim,
+                self.lo,
+                self.length,
+                self.periodic,
+                csize,
+                ncell,
+                cell_start,
+                hmax,
+                hmax_all,
+                self.lb,
+            )
             self._count("density", state.pairs, n)
             if self.reach_check:
                 self.check_reach(state, hmax_all)  # every pass: the largest h is at hand
-            _state_update(n, state.rho, state.rho_lr, state.drho_dh, state.e, state.u, state.T, state.h, state.m,
-                          self.par, self.dim, self.eps_k, update_h)
+            _state_update(
+                n,
+                state.rho,
+                state.rho_lr,
+                state.drho_dh,
+                state.e,
+                state.u,
+                state.T,
+                state.h,
+                state.m,
+                self.par,
+                self.dim,
+                self.eps_k,
+                update_h,
+            )
         self._tick("density", t0)
 
     def _pred(self, state):
@@ -369,8 +502,21 @@ class CPUBackend(Backend):
         (``e`` = "predicted", from :meth:`predict`) or a given array."""
         n = state.n
         e = state.e if e is None else (self._pred(state)[1] if isinstance(e, str) else e)
-        _state_update(n, state.rho, state.rho_lr, state.drho_dh, e, state.u, state.T, state.h, state.m, self.par,
-                      self.dim, self.eps_k, False)
+        _state_update(
+            n,
+            state.rho,
+            state.rho_lr,
+            state.drho_dh,
+            e,
+            state.u,
+            state.T,
+            state.h,
+            state.m,
+            self.par,
+            self.dim,
+            self.eps_k,
+            False,
+        )
 
     def _bodies_arrays(self):
         b = self.bodies
@@ -386,20 +532,64 @@ class CPUBackend(Backend):
         hmax_all = self._refresh_hmax(state)
         grid = self._grid_tuple()
         t0 = time.perf_counter()
-        _gradient_pass(n, _chunks(n), (state.pos, state.kind, state.h, state.m, state.rho, state.T, state.drho_dh,
-                                       state.zeta),
-                       (state.chi, state.S, state.C, state.grad_rho, state.lap_rho, state.pairs), grid, self.par,
-                       self.dim, hmax_all, self.korteweg, self.lb, self.grad_h)
+        _gradient_pass(
+            n,
+            _chunks(n),
+            (state.pos, state.kind, state.h, state.m, state.rho, state.T, state.drho_dh, state.zeta),
+            (state.chi, state.S, state.C, state.grad_rho, state.lap_rho, state.pairs),
+            grid,
+            self.par,
+            self.dim,
+            hmax_all,
+            self.korteweg,
+            self.lb,
+            self.grad_h,
+        )
         self._count("gradients", state.pairs, n)
         self._tick("gradients", t0)
         t0 = time.perf_counter()
         bX, bR = self._bodies_arrays()
         csize, ncell, cell_start, hmax = self._grid
-        _rates_pass(n, _chunks(n), state.pos, vel, state.h, state.m, state.kind, state.rho, state.T, state.chi, self.par,
-                    state.S, state.C, state.acc, state.dedt, state.dudt, state.q_wall, state.p_wall, state.p_top,
-                    state.p_solid, state.pairs, self.dim, self.lo, self.length, self.periodic, csize, ncell,
-                    cell_start, hmax, hmax_all, self.korteweg, self.lb, self.conduction, self.grad_h, state.body,
-                    bX, bR, state.ref)
+        _rates_pass(
+            n,
+            _chunks(n),
+            state.pos,
+            vel,
+            state.h,
+            state.m,
+            state.kind,
+            state.rho,
+            state.T,
+            state.chi,
+            self.par,
+            state.S,
+            state.C,
+            state.acc,
+            state.dedt,
+            state.dudt,
+            state.q_wall,
+            state.p_wall,
+            state.p_top,
+            state.p_solid,
+            state.pairs,
+            self.dim,
+            self.lo,
+            self.length,
+            self.periodic,
+            csize,
+            ncell,
+            cell_start,
+            hmax,
+            hmax_all,
+            self.korteweg,
+            self.lb,
+            self.conduction,
+            self.grad_h,
+            state.body,
+            bX,
+            bR,
+            state.ref,
+        )
         self._count("rates", state.pairs, n)
         if self.open_top:
             _freeze_buffer(n, state.kind, state.acc, state.dedt, state.q_wall, state.p_wall, state.p_top)
@@ -411,9 +601,20 @@ class CPUBackend(Backend):
         n = state.n
         out = np.zeros((6, n))
         bX, bR = self._bodies_arrays()
-        _virial_pass(n, _chunks(n), (state.pos, state.vel, state.h, state.m, state.kind, state.rho, state.T, state.chi,
-                                     state.S, state.C), out, self._grid_tuple(), (state.body, bX, bR, state.ref),
-                     self.par, self.dim, self._refresh_hmax(state), self.lb, self.korteweg, self.grad_h)
+        _virial_pass(
+            n,
+            _chunks(n),
+            (state.pos, state.vel, state.h, state.m, state.kind, state.rho, state.T, state.chi, state.S, state.C),
+            out,
+            self._grid_tuple(),
+            (state.body, bX, bR, state.ref),
+            self.par,
+            self.dim,
+            self._refresh_hmax(state),
+            self.lb,
+            self.korteweg,
+            self.grad_h,
+        )
         return out
 
     def buffer(self, state) -> None:
@@ -424,9 +625,16 @@ class CPUBackend(Backend):
         t0 = time.perf_counter()
         n = state.n
         hmax_all = self._refresh_hmax(state)
-        _buffer_state(n, _chunks(n), (state.pos, state.vel, state.h, state.m, state.kind, state.rho, state.T, state.e,
-                                      state.acc, state.dedt), self._grid_tuple(), self.par, self.dim, hmax_all,
-                      self.eps_k)
+        _buffer_state(
+            n,
+            _chunks(n),
+            (state.pos, state.vel, state.h, state.m, state.kind, state.rho, state.T, state.e, state.acc, state.dedt),
+            self._grid_tuple(),
+            self.par,
+            self.dim,
+            hmax_all,
+            self.eps_k,
+        )
         self._tick("boundaries", t0)
 
     def points_sample(self, state, pts) -> None:
@@ -435,26 +643,74 @@ class CPUBackend(Backend):
         t0 = time.perf_counter()
         hmax_all = self._refresh_hmax(state)
         grid = self._grid_tuple()
-        _points_sample(pts.n, _chunks(pts.n), (pts.pos, pts.state, pts.h, pts.u, pts.rho_f, pts.mu_f, pts.T_f),
-                       (state.pos, state.vel, state.h, state.m, state.kind, state.rho, state.T), grid, self.par,
-                       self.dim, hmax_all, self.eps_k)
+        _points_sample(
+            pts.n,
+            _chunks(pts.n),
+            (pts.pos, pts.state, pts.h, pts.u, pts.rho_f, pts.mu_f, pts.T_f),
+            (state.pos, state.vel, state.h, state.m, state.kind, state.rho, state.T),
+            grid,
+            self.par,
+            self.dim,
+            hmax_all,
+            self.eps_k,
+        )
         if pts.confine:
-            _points_surface(pts.n, _chunks(pts.n), (pts.pos, pts.state, pts.diameter, pts.rho_s, pts.grad_rho,
-                                                    pts.rho_w),
-                            (state.pos, state.m, state.kind), grid, self.par, self.dim, float(pts.h_surface), hmax_all,
-                            bool(pts.wedge))
+            _points_surface(
+                pts.n,
+                _chunks(pts.n),
+                (pts.pos, pts.state, pts.diameter, pts.rho_s, pts.grad_rho, pts.rho_w),
+                (state.pos, state.m, state.kind),
+                grid,
+                self.par,
+                self.dim,
+                float(pts.h_surface),
+                hmax_all,
+                bool(pts.wedge),
+            )
         self._tick("particles", t0)
 
     def points_update(self, pts, dt: float, t0: float, domain, step: int = 0) -> None:
         """Advance the point particles over dt (drag, gravity, Brownian motion, deposition, escape);
         ``step`` is the run's step, a counter of the Brownian random numbers."""
         tt = time.perf_counter()
-        g = np.ascontiguousarray(self.par[P.P_GX: P.P_GX + 3])
-        geom = (self.dim - 1, bool(domain.wall), float(domain.wall_pos), bool(domain.top), float(domain.top_pos),
-                self.lo, self.length, self.periodic)
-        _points_update(pts.n, (pts.pos, pts.vel, pts.state, pts.event_time, pts.u, pts.rho_f, pts.mu_f, pts.T_f,
-                               pts.diameter, pts.density, pts.pid, pts.liquid, pts.rho_s, pts.grad_rho, pts.rho_w), g, dt,
-                       t0, self.dim, geom, point_capture(pts), point_noise(pts, step))
+        g = np.ascontiguousarray(self.par[P.P_GX : P.P_GX + 3])
+        geom = (
+            self.dim - 1,
+            bool(domain.wall),
+            float(domain.wall_pos),
+            bool(domain.top),
+            float(domain.top_pos),
+            self.lo,
+            self.length,
+            self.periodic,
+        )
+        _points_update(
+            pts.n,
+            (
+                pts.pos,
+                pts.vel,
+                pts.state,
+                pts.event_time,
+                pts.u,
+                pts.rho_f,
+                pts.mu_f,
+                pts.T_f,
+                pts.diameter,
+                pts.density,
+                pts.pid,
+                pts.liquid,
+                pts.rho_s,
+                pts.grad_rho,
+                pts.rho_w,
+            ),
+            g,
+            dt,
+            t0,
+            self.dim,
+            geom,
+            point_capture(pts),
+            point_noise(pts, step),
+        )
         self._tick("particles", tt)
 
     def kick(self, state, dt: float) -> None:
@@ -478,8 +734,24 @@ class CPUBackend(Backend):
         out = np.empty(n)
         therm = numerics.thermal_safety if self.conduction else 0.0
         cool = numerics.cooling_safety if self.conduction else 0.0
-        _step_limit(n, state.h, state.rho, state.T, state.vel, state.acc, state.pos, state.e, state.dedt, self.par,
-                    numerics.cfl, numerics.viscous_safety, therm, numerics.force_safety, cool, out)
+        _step_limit(
+            n,
+            state.h,
+            state.rho,
+            state.T,
+            state.vel,
+            state.acc,
+            state.pos,
+            state.e,
+            state.dedt,
+            self.par,
+            numerics.cfl,
+            numerics.viscous_safety,
+            therm,
+            numerics.force_safety,
+            cool,
+            out,
+        )
         if n == 0:
             return float("inf")
         self.limits = out  # every particle's limit (the parity test reads it)
@@ -490,20 +762,49 @@ class CPUBackend(Backend):
     # ---- rigid bodies' children -------------------------------------------------------
     def bodies_place(self, state, bodies) -> None:
         """Children's positions and velocities from their bodies' (rigid) motion."""
-        _child_place(state.n, state.pos, state.vel, state.body, state.ref, bodies.Q, bodies.X, bodies.V,
-                     bodies.omega, self.dim, self.lo, self.length, self.periodic)
+        _child_place(
+            state.n,
+            state.pos,
+            state.vel,
+            state.body,
+            state.ref,
+            bodies.Q,
+            bodies.X,
+            bodies.V,
+            bodies.omega,
+            self.dim,
+            self.lo,
+            self.length,
+            self.periodic,
+        )
 
     def bodies_velocity(self, state, bodies, target=None, V=None, omega=None) -> None:
         """Children's velocities (of the state, or the predicted ones: ``target`` "predicted") from
         body velocities V, omega (the bodies' own by default)."""
         out = state.vel if target is None else self._pred(state)[0]
-        _child_velocity(state.n, out, state.body, state.ref, bodies.Q, bodies.V if V is None else V,
-                        bodies.omega if omega is None else omega)
+        _child_velocity(
+            state.n,
+            out,
+            state.body,
+            state.ref,
+            bodies.Q,
+            bodies.V if V is None else V,
+            bodies.omega if omega is None else omega,
+        )
 
     def bodies_reduce(self, state, bodies, g) -> None:
         """Force and torque of the fluid on each body, from its children's accelerations."""
-        _child_reduce(state.n, state.body, state.ref, bodies.Q, state.m, state.acc, np.ascontiguousarray(g),
-                      bodies.force, bodies.torque)
+        _child_reduce(
+            state.n,
+            state.body,
+            state.ref,
+            bodies.Q,
+            state.m,
+            state.acc,
+            np.ascontiguousarray(g),
+            bodies.force,
+            bodies.torque,
+        )
 
     # ---- the run's reductions -----------------------------------------------------------
     def book_sums(self, state, g) -> tuple:
@@ -513,14 +814,26 @@ class CPUBackend(Backend):
         box = state.kind[:n] != P.KIND_BUFFER
         fluid = state.kind[:n] == P.KIND_FLUID
         gv = float(np.sum((state.m[:n] * (g @ state.vel[:, :n]))[fluid])) if np.any(g) else 0.0
-        return (float(state.q_wall[:n][box].sum()), float(state.p_wall[:n][box].sum()),
-                float(state.p_top[:n][box].sum()), gv, float(state.p_solid[:n][fluid].sum()))
+        return (
+            float(state.q_wall[:n][box].sum()),
+            float(state.p_wall[:n][box].sum()),
+            float(state.p_top[:n][box].sum()),
+            gv,
+            float(state.p_solid[:n][fluid].sum()),
+        )
 
     def probe(self, state) -> tuple[float, float]:
         """(a sum that is finite only if every rate and state value is, the smallest T)."""
         n = state.n
-        s = float(np.sum(state.acc[:, :n]) + np.sum(state.dudt[:n]) + np.sum(state.rho[:n]) + np.sum(state.pos[:, :n])
-                  + np.sum(state.vel[:, :n]) + np.sum(state.e[:n]) + np.sum(state.T[:n]))
+        s = float(
+            np.sum(state.acc[:, :n])
+            + np.sum(state.dudt[:n])
+            + np.sum(state.rho[:n])
+            + np.sum(state.pos[:, :n])
+            + np.sum(state.vel[:, :n])
+            + np.sum(state.e[:n])
+            + np.sum(state.T[:n])
+        )
         return s, float(state.T[:n].min()) if n else np.inf
 
     def extent(self, state) -> tuple[np.ndarray, np.ndarray]:

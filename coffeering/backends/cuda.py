@@ -76,15 +76,59 @@ def usable() -> tuple[bool, str]:
 # --------------------------------------------------------------------------------------
 # kernels: loop shells, one thread per particle (or cell, or point particle)
 # --------------------------------------------------------------------------------------
-def density_kernel(a0, a1, pos, h, m, kind, rho, rho_lr, drho_dh, zeta, par, pairs, dim, lo, length, periodic, csize,
-                   ncell, cell_start, hmax, hmax_all, lb0, lb1, lb2):
+def density_kernel(
+    a0,
+    a1,
+    pos,
+    h,
+    m,
+    kind,
+    rho,
+    rho_lr,
+    drho_dh,
+    zeta,
+    par,
+    pairs,
+    dim,
+    lo,
+    length,
+    periodic,
+    csize,
+    ncell,
+    cell_start,
+    hmax,
+    hmax_all,
+    lb0,
+    lb1,
+    lb2,
+):
     """The density pass (passes.density_particle)."""
     a = a0 + cuda.grid(1)
     if a < a1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
         axg = cuda.local.array((3, AXIS_CELLS), np.float64)
-        s, sl, sh, sz, cnt = dev.density_particle(a, pos, h, m, kind, par, dim, lo, length, periodic, csize, ncell,
-                                                  cell_start, hmax, hmax_all, lb0, lb1, lb2, axt, axg)
+        s, sl, sh, sz, cnt = dev.density_particle(
+            a,
+            pos,
+            h,
+            m,
+            kind,
+            par,
+            dim,
+            lo,
+            length,
+            periodic,
+            csize,
+            ncell,
+            cell_start,
+            hmax,
+            hmax_all,
+            lb0,
+            lb1,
+            lb2,
+            axt,
+            axg,
+        )
         rho[a] = s
         rho_lr[a] = sl
         drho_dh[a] = sh
@@ -122,30 +166,127 @@ def step_limit_kernel(a0, a1, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc,
         dt_out[a] = dev.step_limit_particle(a, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, therm, force, cool)
 
 
-def rates_kernel(a0, a1, pos, vel, h, m, kind, rho, T, chi, par, S, C, acc, dedt, dudt, q_wall, p_wall, p_top, p_solid,
-                 pairs, dim, lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg, l1, l2, e0,
-                 conduction, grad_h, body, bX, bR, ref):
+def rates_kernel(
+    a0,
+    a1,
+    pos,
+    vel,
+    h,
+    m,
+    kind,
+    rho,
+    T,
+    chi,
+    par,
+    S,
+    C,
+    acc,
+    dedt,
+    dudt,
+    q_wall,
+    p_wall,
+    p_top,
+    p_solid,
+    pairs,
+    dim,
+    lo,
+    length,
+    periodic,
+    csize,
+    ncell,
+    cell_start,
+    hmax,
+    hmax_all,
+    korteweg,
+    l1,
+    l2,
+    e0,
+    conduction,
+    grad_h,
+    body,
+    bX,
+    bR,
+    ref,
+):
     """The rates pass (passes.rates_particle)."""
     a = a0 + cuda.grid(1)
     if a < a1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
         axg = cuda.local.array((3, AXIS_CELLS), np.float64)
-        dev.rates_particle(a, (pos, vel, h, m, kind, rho, T, chi, S, C),
-                           (acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs),
-                           (lo, length, periodic, csize, ncell, cell_start, hmax), (body, bX, bR, ref), par, dim,
-                           hmax_all, l1, l2, e0, korteweg, conduction, grad_h, axt, axg)
+        dev.rates_particle(
+            a,
+            (pos, vel, h, m, kind, rho, T, chi, S, C),
+            (acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs),
+            (lo, length, periodic, csize, ncell, cell_start, hmax),
+            (body, bX, bR, ref),
+            par,
+            dim,
+            hmax_all,
+            l1,
+            l2,
+            e0,
+            korteweg,
+            conduction,
+            grad_h,
+            axt,
+            axg,
+        )
 
 
-def gradient_kernel(a0, a1, pos, kind, h, m, rho, T, drho_dh, zeta, chi, S, C, grad_rho, lap_rho, pairs, par, dim, lo,
-                    length, periodic, csize, ncell, cell_start, hmax, hmax_all, l1, l2, e0, korteweg, grad_h):
+def gradient_kernel(
+    a0,
+    a1,
+    pos,
+    kind,
+    h,
+    m,
+    rho,
+    T,
+    drho_dh,
+    zeta,
+    chi,
+    S,
+    C,
+    grad_rho,
+    lap_rho,
+    pairs,
+    par,
+    dim,
+    lo,
+    length,
+    periodic,
+    csize,
+    ncell,
+    cell_start,
+    hmax,
+    hmax_all,
+    l1,
+    l2,
+    e0,
+    korteweg,
+    grad_h,
+):
     """The gradient pass (passes.gradient_particle)."""
     a = a0 + cuda.grid(1)
     if a < a1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
         axg = cuda.local.array((3, AXIS_CELLS), np.float64)
-        dev.gradient_particle(a, (pos, kind, h, m, rho, T, drho_dh, zeta), (chi, S, C, grad_rho, lap_rho, pairs),
-                              (lo, length, periodic, csize, ncell, cell_start, hmax), par, dim, hmax_all, l1, l2, e0,
-                              korteweg, grad_h, axt, axg)
+        dev.gradient_particle(
+            a,
+            (pos, kind, h, m, rho, T, drho_dh, zeta),
+            (chi, S, C, grad_rho, lap_rho, pairs),
+            (lo, length, periodic, csize, ncell, cell_start, hmax),
+            par,
+            dim,
+            hmax_all,
+            l1,
+            l2,
+            e0,
+            korteweg,
+            grad_h,
+            axt,
+            axg,
+        )
 
 
 # ---- the pair passes as cell tiles through shared memory (numerics.gpu_strategy: tiles) --------
@@ -156,6 +297,7 @@ def gradient_kernel(a0, a1, pos, kind, h, m, rho, T, drho_dh, zeta, chi, S, C, g
 # reading slot s of the staged arrays).  Every thread of a block takes the same walk (it is the
 # cell's, not the particle's), so the barriers are met by all; a thread past the cell's end
 # stages and waits but adds nothing.
+
 
 @cuda.jit(device=True, inline=True)
 def _put1(src, dst, b, s):
@@ -170,8 +312,32 @@ def _put2(src, dst, b, s):
         dst[r, s] = src[r, b]
 
 
-def density_tiles_kernel(c0, c1, pos, h, m, kind, rho, rho_lr, drho_dh, zeta, par, pairs, dim, lo, length, periodic,
-                         csize, ncell, cell_start, hmax, hmax_all, lb0, lb1, lb2):
+def density_tiles_kernel(
+    c0,
+    c1,
+    pos,
+    h,
+    m,
+    kind,
+    rho,
+    rho_lr,
+    drho_dh,
+    zeta,
+    par,
+    pairs,
+    dim,
+    lo,
+    length,
+    periodic,
+    csize,
+    ncell,
+    cell_start,
+    hmax,
+    hmax_all,
+    lb0,
+    lb1,
+    lb2,
+):
     """The density pass, tiles (passes.density_pair over staged neighbours)."""
     c = c0 + cuda.blockIdx.x
     if c >= c1 or cell_start[c] == cell_start[c + 1]:
@@ -196,8 +362,9 @@ def density_tiles_kernel(c0, c1, pos, h, m, kind, rho, rho_lr, drho_dh, zeta, pa
         sums = (0.0, 0.0, 0.0, 0.0, 0)
         cur = (-1, 0, 0, 0, 0, 0)
         while True:
-            b0, b1, cur = dev.tile_next(cur, c, hmax[c], hmax_all, lb0, lb1, lb2, par, lo, csize, ncell, periodic,
-                                        cell_start, hmax, axt, axg)
+            b0, b1, cur = dev.tile_next(
+                cur, c, hmax[c], hmax_all, lb0, lb1, lb2, par, lo, csize, ncell, periodic, cell_start, hmax, axt, axg
+            )
             if b0 < 0:
                 break
             ok, xq, yq, zq, cf = q1 if cur[0] == 1 else q0
@@ -212,8 +379,9 @@ def density_tiles_kernel(c0, c1, pos, h, m, kind, rho, rho_lr, drho_dh, zeta, pa
                 cuda.syncthreads()
                 if live and ok:
                     for s in range(k):
-                        p = dev.density_pair(ai, nb + s, s, src, xq, yq, zq, ha, cf, pat, length, periodic, mode,
-                                             lfac, llen, dim)
+                        p = dev.density_pair(
+                            ai, nb + s, s, src, xq, yq, zq, ha, cf, pat, length, periodic, mode, lfac, llen, dim
+                        )
                         if p[4] or p[5]:
                             sums = dev.density_add(sums, p)
                 cuda.syncthreads()
@@ -237,9 +405,39 @@ def _queries(a, pos, ha, hmax_all, l1, l2, e0, par):
     return (ok0, x0, y0, z0, dev.image_weight(0, par)), (ok1, x1, y1, z1, dev.image_weight(1, par))
 
 
-def gradient_tiles_kernel(c0, c1, pos, kind, h, m, rho, T, drho_dh, zeta, chi, S, C, grad_rho, lap_rho, pairs, par,
-                          dim, lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all, l1, l2, e0, korteweg,
-                          grad_h):
+def gradient_tiles_kernel(
+    c0,
+    c1,
+    pos,
+    kind,
+    h,
+    m,
+    rho,
+    T,
+    drho_dh,
+    zeta,
+    chi,
+    S,
+    C,
+    grad_rho,
+    lap_rho,
+    pairs,
+    par,
+    dim,
+    lo,
+    length,
+    periodic,
+    csize,
+    ncell,
+    cell_start,
+    hmax,
+    hmax_all,
+    l1,
+    l2,
+    e0,
+    korteweg,
+    grad_h,
+):
     """The gradient pass, tiles (passes.gradient_own, gradient_pair over staged neighbours, gradient_finish)."""
     c = c0 + cuda.blockIdx.x
     if c >= c1 or cell_start[c] == cell_start[c + 1]:
@@ -276,8 +474,9 @@ def gradient_tiles_kernel(c0, c1, pos, kind, h, m, rho, T, drho_dh, zeta, chi, S
         sums = (0.0, 0.0, 0.0, 0.0, 0)
         cur = (-1, 0, 0, 0, 0, 0)
         while True:
-            b0, b1, cur = dev.tile_next(cur, c, hmax[c], hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic,
-                                        cell_start, hmax, axt, axg)
+            b0, b1, cur = dev.tile_next(
+                cur, c, hmax[c], hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic, cell_start, hmax, axt, axg
+            )
             if b0 < 0:
                 break
             img = cur[0]
@@ -292,16 +491,74 @@ def gradient_tiles_kernel(c0, c1, pos, kind, h, m, rho, T, drho_dh, zeta, chi, S
                 cuda.syncthreads()
                 if live and ok:
                     for s in range(k):
-                        sums = dev.gradient_pair(ai, nb + s, s, src, xq, yq, zq, img, ha, rhoa, nax, length, periodic,
-                                                 mode, lfac, llen, eps, dim, sums)
+                        sums = dev.gradient_pair(
+                            ai,
+                            nb + s,
+                            s,
+                            src,
+                            xq,
+                            yq,
+                            zq,
+                            img,
+                            ha,
+                            rhoa,
+                            nax,
+                            length,
+                            periodic,
+                            mode,
+                            lfac,
+                            llen,
+                            eps,
+                            dim,
+                            sums,
+                        )
                 cuda.syncthreads()
         if live:
             dev.gradient_finish(a, sums, rhoa, out, par)
 
 
-def rates_tiles_kernel(c0, c1, pos, vel, h, m, kind, rho, T, chi, par, S, C, acc, dedt, dudt, q_wall, p_wall, p_top,
-                       p_solid, pairs, dim, lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all, korteweg,
-                       l1, l2, e0, conduction, grad_h, body, bX, bR, ref):
+def rates_tiles_kernel(
+    c0,
+    c1,
+    pos,
+    vel,
+    h,
+    m,
+    kind,
+    rho,
+    T,
+    chi,
+    par,
+    S,
+    C,
+    acc,
+    dedt,
+    dudt,
+    q_wall,
+    p_wall,
+    p_top,
+    p_solid,
+    pairs,
+    dim,
+    lo,
+    length,
+    periodic,
+    csize,
+    ncell,
+    cell_start,
+    hmax,
+    hmax_all,
+    korteweg,
+    l1,
+    l2,
+    e0,
+    conduction,
+    grad_h,
+    body,
+    bX,
+    bR,
+    ref,
+):
     """The rates pass, tiles (passes.rates_own, rates_pair over staged neighbours, rates_finish)."""
     c = c0 + cuda.blockIdx.x
     if c >= c1 or cell_start[c] == cell_start[c + 1]:
@@ -330,8 +587,9 @@ def rates_tiles_kernel(c0, c1, pos, vel, h, m, kind, rho, T, chi, par, S, C, acc
         sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0)
         cur = (-1, 0, 0, 0, 0, 0)
         while True:
-            b0, b1, cur = dev.tile_next(cur, c, hmax[c], hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic,
-                                        cell_start, hmax, axt, axg)
+            b0, b1, cur = dev.tile_next(
+                cur, c, hmax[c], hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic, cell_start, hmax, axt, axg
+            )
             if b0 < 0:
                 break
             ok, xq, yq, zq, cf = q1 if cur[0] == 1 else q0
@@ -357,24 +615,84 @@ def rates_tiles_kernel(c0, c1, pos, vel, h, m, kind, rho, T, chi, par, S, C, acc
                     for s in range(k):
                         geo = dev.rates_range(ai, nb + s, s, sp, sh, q, ad[3], cst, length, periodic)
                         if geo[0]:
-                            sums = dev.rates_add(sums, dev.rates_pair(ai, nb + s, s, geo, sv, sm, sk, sr, sT, sc, sS,
-                                                                      sC, pos, body, bX, bR, ref, q, ad, cst, length,
-                                                                      periodic, dim, korteweg, conduction, grad_h),
-                                                     geo)
+                            sums = dev.rates_add(
+                                sums,
+                                dev.rates_pair(
+                                    ai,
+                                    nb + s,
+                                    s,
+                                    geo,
+                                    sv,
+                                    sm,
+                                    sk,
+                                    sr,
+                                    sT,
+                                    sc,
+                                    sS,
+                                    sC,
+                                    pos,
+                                    body,
+                                    bX,
+                                    bR,
+                                    ref,
+                                    q,
+                                    ad,
+                                    cst,
+                                    length,
+                                    periodic,
+                                    dim,
+                                    korteweg,
+                                    conduction,
+                                    grad_h,
+                                ),
+                                geo,
+                            )
                 cuda.syncthreads()
         if live:
             dev.rates_finish(a, sums, (pos, vel, h, m), (acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs), par)
 
 
-def buffer_kernel(a0, a1, pos, vel, h, m, kind, rho, T, e, acc, dedt, par, dim, lo, length, periodic, csize, ncell,
-                  cell_start, hmax, hmax_all, eps_k):
+def buffer_kernel(
+    a0,
+    a1,
+    pos,
+    vel,
+    h,
+    m,
+    kind,
+    rho,
+    T,
+    e,
+    acc,
+    dedt,
+    par,
+    dim,
+    lo,
+    length,
+    periodic,
+    csize,
+    ncell,
+    cell_start,
+    hmax,
+    hmax_all,
+    eps_k,
+):
     """The open top's buffer (passes.buffer_particle)."""
     a = a0 + cuda.grid(1)
     if a < a1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
         axg = cuda.local.array((3, AXIS_CELLS), np.float64)
-        dev.buffer_particle(a, (pos, vel, h, m, kind, rho, T, e, acc, dedt),
-                            (lo, length, periodic, csize, ncell, cell_start, hmax), par, dim, hmax_all, eps_k, axt, axg)
+        dev.buffer_particle(
+            a,
+            (pos, vel, h, m, kind, rho, T, e, acc, dedt),
+            (lo, length, periodic, csize, ncell, cell_start, hmax),
+            par,
+            dim,
+            hmax_all,
+            eps_k,
+            axt,
+            axg,
+        )
 
 
 def freeze_kernel(a0, a1, kind, acc, dedt, q_wall, p_wall, p_top):
@@ -383,37 +701,151 @@ def freeze_kernel(a0, a1, kind, acc, dedt, q_wall, p_wall, p_top):
         dev.freeze_buffer_particle(a, kind, acc, dedt, q_wall, p_wall, p_top)
 
 
-def points_sample_kernel(p0, p1, ppos, pstate, ph, out_u, out_rho, out_mu, out_T, pos, vel, h, m, kind, rho, T, par,
-                         dim, lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all, eps_k):
+def points_sample_kernel(
+    p0,
+    p1,
+    ppos,
+    pstate,
+    ph,
+    out_u,
+    out_rho,
+    out_mu,
+    out_T,
+    pos,
+    vel,
+    h,
+    m,
+    kind,
+    rho,
+    T,
+    par,
+    dim,
+    lo,
+    length,
+    periodic,
+    csize,
+    ncell,
+    cell_start,
+    hmax,
+    hmax_all,
+    eps_k,
+):
     p = p0 + cuda.grid(1)
     if p < p1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
         axg = cuda.local.array((3, AXIS_CELLS), np.float64)
-        dev.points_sample_particle(p, (ppos, pstate, ph, out_u, out_rho, out_mu, out_T),
-                                   (pos, vel, h, m, kind, rho, T), (lo, length, periodic, csize, ncell, cell_start, hmax),
-                                   par, dim, hmax_all, eps_k, axt, axg)
+        dev.points_sample_particle(
+            p,
+            (ppos, pstate, ph, out_u, out_rho, out_mu, out_T),
+            (pos, vel, h, m, kind, rho, T),
+            (lo, length, periodic, csize, ncell, cell_start, hmax),
+            par,
+            dim,
+            hmax_all,
+            eps_k,
+            axt,
+            axg,
+        )
 
 
-def points_surface_kernel(p0, p1, ppos, pstate, d_p, out_rs, out_grad, out_rw, pos, m, kind, par, dim, lo, length,
-                          periodic, csize, ncell, cell_start, hmax, hs, hmax_all, wedge):
+def points_surface_kernel(
+    p0,
+    p1,
+    ppos,
+    pstate,
+    d_p,
+    out_rs,
+    out_grad,
+    out_rw,
+    pos,
+    m,
+    kind,
+    par,
+    dim,
+    lo,
+    length,
+    periodic,
+    csize,
+    ncell,
+    cell_start,
+    hmax,
+    hs,
+    hmax_all,
+    wedge,
+):
     p = p0 + cuda.grid(1)
     if p < p1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
         axg = cuda.local.array((3, AXIS_CELLS), np.float64)
-        dev.points_surface_particle(p, (ppos, pstate, d_p, out_rs, out_grad, out_rw), (pos, m, kind),
-                                    (lo, length, periodic, csize, ncell, cell_start, hmax), par, dim, hs, hmax_all,
-                                    wedge, axt, axg)
+        dev.points_surface_particle(
+            p,
+            (ppos, pstate, d_p, out_rs, out_grad, out_rw),
+            (pos, m, kind),
+            (lo, length, periodic, csize, ncell, cell_start, hmax),
+            par,
+            dim,
+            hs,
+            hmax_all,
+            wedge,
+            axt,
+            axg,
+        )
 
 
-def points_update_kernel(p0, p1, ppos, pvel, pstate, pevent_t, u, rho_f, mu_f, T_f, d_p, rho_p, pid, liquid, rho_s,
-                         grad, rho_w, g, dt, t0, dim, nax, wall, wall_pos, top, top_pos, lo, length, periodic, confine,
-                         h_s, rho_mid, release, adhesion, wedge, reflect, brownian, seed, step):
+def points_update_kernel(
+    p0,
+    p1,
+    ppos,
+    pvel,
+    pstate,
+    pevent_t,
+    u,
+    rho_f,
+    mu_f,
+    T_f,
+    d_p,
+    rho_p,
+    pid,
+    liquid,
+    rho_s,
+    grad,
+    rho_w,
+    g,
+    dt,
+    t0,
+    dim,
+    nax,
+    wall,
+    wall_pos,
+    top,
+    top_pos,
+    lo,
+    length,
+    periodic,
+    confine,
+    h_s,
+    rho_mid,
+    release,
+    adhesion,
+    wedge,
+    reflect,
+    brownian,
+    seed,
+    step,
+):
     p = p0 + cuda.grid(1)
     if p < p1:
-        dev.points_update_particle(p, (ppos, pvel, pstate, pevent_t, u, rho_f, mu_f, T_f, d_p, rho_p, pid, liquid,
-                                       rho_s, grad, rho_w),
-                                   g, dt, t0, dim, (nax, wall, wall_pos, top, top_pos, lo, length, periodic),
-                                   (confine, h_s, rho_mid, release, adhesion, wedge, reflect), (brownian, seed, step))
+        dev.points_update_particle(
+            p,
+            (ppos, pvel, pstate, pevent_t, u, rho_f, mu_f, T_f, d_p, rho_p, pid, liquid, rho_s, grad, rho_w),
+            g,
+            dt,
+            t0,
+            dim,
+            (nax, wall, wall_pos, top, top_pos, lo, length, periodic),
+            (confine, h_s, rho_mid, release, adhesion, wedge, reflect),
+            (brownian, seed, step),
+        )
 
 
 def child_place_kernel(a0, a1, pos, vel, body, ref, Q, X, V, omega, dim, lo, length, periodic):
@@ -534,8 +966,21 @@ def probe_kernel(a0, a1, acc, dudt, rho, pos, vel, e, T, out):
     """A value finite only if every rate and state value of the particle is."""
     a = a0 + cuda.grid(1)
     if a < a1:
-        out[a] = (acc[0, a] + acc[1, a] + acc[2, a] + dudt[a] + rho[a] + pos[0, a] + pos[1, a] + pos[2, a]
-                  + vel[0, a] + vel[1, a] + vel[2, a] + e[a] + T[a])
+        out[a] = (
+            acc[0, a]
+            + acc[1, a]
+            + acc[2, a]
+            + dudt[a]
+            + rho[a]
+            + pos[0, a]
+            + pos[1, a]
+            + pos[2, a]
+            + vel[0, a]
+            + vel[1, a]
+            + vel[2, a]
+            + e[a]
+            + T[a]
+        )
 
 
 def books_kernel(a0, a1, kind, m, vel, q_wall, p_wall, p_top, p_solid, gx, gy, gz, out):
@@ -634,36 +1079,42 @@ _G = f"{_V}, {_V}, boolean[::1], {_V}, {_I}, {_I}, {_V}"  # lo, length, periodic
 #: numba signatures of the kernels in float64 (the PTX compile check compiles each with these)
 SIGNATURES = {
     "density": f"void(int64, int64, {_M}, {_V}, {_V}, int32[::1], {_V}, {_V}, {_V}, {_V}, {_V}, {_I}, int64, "
-               f"{_G}, float64, float64, float64, float64)",
-    "state_update": f"void(int64, int64, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, int64, float64, boolean)",
+    f"{_G}, float64, float64, float64, float64)",
+    "state_update": f"void(int64, int64, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, int64, float64, "
+    f"boolean)",
     "kick": f"void(int64, int64, {_M}, {_M}, {_V}, {_V}, float64, int64, boolean)",
     "predict": f"void(int64, int64, {_M}, {_M}, {_V}, {_V}, float64, int64, {_M}, {_V})",
     "drift": f"void(int64, int64, {_M}, {_M}, float64, int64, {_V}, {_V}, boolean[::1])",
-    "step_limit": f"void(int64, int64, {_V}, {_V}, {_V}, {_M}, {_M}, {_M}, {_V}, {_V}, {_V}, float64, float64, float64, "
-                  f"float64, float64, {_V})",
-    "rates": f"void(int64, int64, {_M}, {_M}, {_V}, {_V}, int32[::1], {_V}, {_V}, {_V}, {_V}, {_M}, {_M}, {_M}, {_V}, {_V}, "
-             f"{_V}, {_V}, {_V}, {_V}, {_I}, int64, {_G}, float64, boolean, float64, float64, float64, boolean, "
-             f"boolean, {_I}, {_M}, {_V}, {_M})",
-    "gradient": f"void(int64, int64, {_M}, int32[::1], {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_M}, {_M}, {_M}, {_V}, "
-                f"{_I}, {_V}, int64, {_G}, float64, float64, float64, float64, boolean, boolean)",
-    "buffer": f"void(int64, int64, {_M}, {_M}, {_V}, {_V}, int32[::1], {_V}, {_V}, {_V}, {_M}, {_V}, {_V}, int64, {_G}, "
-              f"float64, float64)",
+    "step_limit": f"void(int64, int64, {_V}, {_V}, {_V}, {_M}, {_M}, {_M}, {_V}, {_V}, {_V}, float64, float64, "
+    f"float64, float64, float64, {_V})",
+    "rates": f"void(int64, int64, {_M}, {_M}, {_V}, {_V}, int32[::1], {_V}, {_V}, {_V}, {_V}, {_M}, {_M}, {_M}, "
+    f"{_V}, {_V}, "
+    f"{_V}, {_V}, {_V}, {_V}, {_I}, int64, {_G}, float64, boolean, float64, float64, float64, boolean, "
+    f"boolean, {_I}, {_M}, {_V}, {_M})",
+    "gradient": f"void(int64, int64, {_M}, int32[::1], {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_M}, {_M}, "
+    f"{_M}, {_V}, "
+    f"{_I}, {_V}, int64, {_G}, float64, float64, float64, float64, boolean, boolean)",
+    "buffer": f"void(int64, int64, {_M}, {_M}, {_V}, {_V}, int32[::1], {_V}, {_V}, {_V}, {_M}, {_V}, {_V}, "
+    f"int64, {_G}, "
+    f"float64, float64)",
     "freeze": f"void(int64, int64, int32[::1], {_M}, {_V}, {_V}, {_V}, {_V})",
     "points_sample": f"void(int64, int64, {_M}, int8[::1], {_V}, {_M}, {_V}, {_V}, {_V}, {_M}, {_M}, {_V}, {_V}, "
-                     f"int32[::1], {_V}, {_V}, {_V}, int64, {_G}, float64, float64)",
-    "points_surface": f"void(int64, int64, {_M}, int8[::1], {_V}, {_V}, {_M}, {_V}, {_M}, {_V}, int32[::1], {_V}, int64, "
-                      f"{_G}, float64, float64, boolean)",
+    f"int32[::1], {_V}, {_V}, {_V}, int64, {_G}, float64, float64)",
+    "points_surface": f"void(int64, int64, {_M}, int8[::1], {_V}, {_V}, {_M}, {_V}, {_M}, {_V}, int32[::1], "
+    f"{_V}, int64, "
+    f"{_G}, float64, float64, boolean)",
     "points_update": f"void(int64, int64, {_M}, {_M}, int8[::1], {_V}, {_M}, {_V}, {_V}, {_V}, {_V}, {_V}, {_I}, "
-                     f"boolean[::1], {_V}, {_M}, {_V}, {_V}, float64, float64, int64, int64, boolean, float64, boolean, "
-                     f"float64, {_V}, {_V}, boolean[::1], boolean, float64, float64, float64, float64, boolean, boolean, "
-                     f"boolean, int64, int64)",
+    f"boolean[::1], {_V}, {_M}, {_V}, {_V}, float64, float64, int64, int64, boolean, float64, boolean, "
+    f"float64, {_V}, {_V}, boolean[::1], boolean, float64, float64, float64, float64, boolean, boolean, "
+    f"boolean, int64, int64)",
     "pin": f"void(int64, int64, {_M}, {_M}, {_M}, {_V}, int32[::1], {_V}, {_V}, float64, float64, float64, float64, "
-           f"float64, float64, float64, int64, int64)",
-    "child_place": f"void(int64, int64, {_M}, {_M}, {_I}, {_M}, float64[:, :, ::1], {_M}, {_M}, {_M}, int64, {_V}, {_V}, "
-                   f"boolean[::1])",
+    f"float64, float64, float64, int64, int64)",
+    "child_place": f"void(int64, int64, {_M}, {_M}, {_I}, {_M}, float64[:, :, ::1], {_M}, {_M}, {_M}, int64, "
+    f"{_V}, {_V}, "
+    f"boolean[::1])",
     "child_velocity": f"void(int64, int64, {_M}, {_I}, {_M}, float64[:, :, ::1], {_M}, {_M})",
     "child_reduce": f"void(int64, int64, {_I}, {_M}, float64[:, :, ::1], {_V}, {_M}, float64, float64, float64, {_M}, "
-                    f"{_M})",
+    f"{_M})",
     "cell_ids": f"void(int64, int64, {_M}, {_V}, {_V}, {_I}, {_I})",
     "cell_count": f"void(int64, int64, {_I}, {_I})",
     "scan_chunks": f"void(int64, int64, int64, {_I}, {_I})",
@@ -697,8 +1148,10 @@ def check_scratch(ncell, csize, periodic, reach: float) -> None:
     for d in range(3):
         need = min(int(ncell[d]), 2 * (int(reach / csize[d]) + 1) + 1)
         if need > AXIS_CELLS:
-            raise SimulationError(f"cuda backend: a reach of {reach:.3g} spans {need} cells along axis {'xyz'[d]}, "
-                                  f"more than the kernels' scratch holds ({AXIS_CELLS})")
+            raise SimulationError(
+                f"cuda backend: a reach of {reach:.3g} spans {need} cells along axis {'xyz'[d]}, "
+                f"more than the kernels' scratch holds ({AXIS_CELLS})"
+            )
 
 
 def kernel(name: str):
@@ -720,8 +1173,24 @@ _min = cuda.reduce(lambda a, b: a if a < b else b)
 _max = cuda.reduce(lambda a, b: a if a > b else b)
 
 #: the point particles' arrays the device holds
-POINT_ARRAYS = ("pos", "vel", "state", "event_time", "u", "rho_f", "mu_f", "T_f", "diameter", "density", "pid",
-                "liquid", "rho_s", "grad_rho", "rho_w", "h")
+POINT_ARRAYS = (
+    "pos",
+    "vel",
+    "state",
+    "event_time",
+    "u",
+    "rho_f",
+    "mu_f",
+    "T_f",
+    "diameter",
+    "density",
+    "pid",
+    "liquid",
+    "rho_s",
+    "grad_rho",
+    "rho_w",
+    "h",
+)
 
 
 # --------------------------------------------------------------------------------------
@@ -732,8 +1201,9 @@ class CUDABackend(Backend):
 
     name = "cuda"
 
-    def __init__(self, domain, par: np.ndarray, dim: int, eps_k: float, precision: str = "float64",
-                 strategy: str = "gather"):
+    def __init__(
+        self, domain, par: np.ndarray, dim: int, eps_k: float, precision: str = "float64", strategy: str = "gather"
+    ):
         from ..errors import ConfigError
 
         if strategy not in ("gather", "tiles"):
@@ -902,20 +1372,66 @@ class CUDABackend(Backend):
         par = self._par()
         for _ in range(max(1, iterations)):
             hmax_all = self._refresh_hmax(state)
-            self._pairs("density", n, d["pos"], d["h"], d["m"], d["kind"], d["rho"], d["rho_lr"], d["drho_dh"], d["zeta"],
-                par, d["pairs"], self.dim, *self._grid_args(), hmax_all, *self.lb)
+            self._pairs(
+                "density",
+                n,
+                d["pos"],
+                d["h"],
+                d["m"],
+                d["kind"],
+                d["rho"],
+                d["rho_lr"],
+                d["drho_dh"],
+                d["zeta"],
+                par,
+                d["pairs"],
+                self.dim,
+                *self._grid_args(),
+                hmax_all,
+                *self.lb,
+            )
             self._count("density", n)
             if self.reach_check:
                 self.check_reach(state, hmax_all)
-            _go("state_update", 0, n, d["rho"], d["rho_lr"], d["drho_dh"], d["e"], d["u"], d["T"], d["h"], d["m"], par,
-                self.dim, self.eps_k, update_h)
+            _go(
+                "state_update",
+                0,
+                n,
+                d["rho"],
+                d["rho_lr"],
+                d["drho_dh"],
+                d["e"],
+                d["u"],
+                d["T"],
+                d["h"],
+                d["m"],
+                par,
+                self.dim,
+                self.eps_k,
+                update_h,
+            )
         self._tick("density", t0)
 
     def temperature(self, state, e=None) -> None:
         d = self.d
         e = d["e"] if e is None else self.e_pred  # "predicted"
-        _go("state_update", 0, state.n, d["rho"], d["rho_lr"], d["drho_dh"], e, d["u"], d["T"], d["h"], d["m"],
-            self._par(), self.dim, self.eps_k, False)
+        _go(
+            "state_update",
+            0,
+            state.n,
+            d["rho"],
+            d["rho_lr"],
+            d["drho_dh"],
+            e,
+            d["u"],
+            d["T"],
+            d["h"],
+            d["m"],
+            self._par(),
+            self.dim,
+            self.eps_k,
+            False,
+        )
 
     def _bodies_arrays(self):
         b = self.bodies
@@ -934,16 +1450,71 @@ class CUDABackend(Backend):
         grid = self._grid_args()
         t0 = time.perf_counter()
         l1, l2, e0 = self.lb if self.korteweg else (0.0, 0.0, 0.0)
-        self._pairs("gradient", n, d["pos"], d["kind"], d["h"], d["m"], d["rho"], d["T"], d["drho_dh"], d["zeta"], d["chi"],
-            d["S"], d["C"], d["grad_rho"], d["lap_rho"], d["pairs"], par, self.dim, *grid, hmax_all, l1, l2, e0,
-            self.korteweg, self.grad_h)
+        self._pairs(
+            "gradient",
+            n,
+            d["pos"],
+            d["kind"],
+            d["h"],
+            d["m"],
+            d["rho"],
+            d["T"],
+            d["drho_dh"],
+            d["zeta"],
+            d["chi"],
+            d["S"],
+            d["C"],
+            d["grad_rho"],
+            d["lap_rho"],
+            d["pairs"],
+            par,
+            self.dim,
+            *grid,
+            hmax_all,
+            l1,
+            l2,
+            e0,
+            self.korteweg,
+            self.grad_h,
+        )
         self._count("gradients", n)
         self._tick("gradients", t0)
         t0 = time.perf_counter()
         bX, bR = self._bodies_arrays()
-        self._pairs("rates", n, d["pos"], vel, d["h"], d["m"], d["kind"], d["rho"], d["T"], d["chi"], par, d["S"], d["C"],
-            d["acc"], d["dedt"], d["dudt"], d["q_wall"], d["p_wall"], d["p_top"], d["p_solid"], d["pairs"], self.dim,
-            *grid, hmax_all, self.korteweg, *self.lb, self.conduction, self.grad_h, d["body"], bX, bR, d["ref"])
+        self._pairs(
+            "rates",
+            n,
+            d["pos"],
+            vel,
+            d["h"],
+            d["m"],
+            d["kind"],
+            d["rho"],
+            d["T"],
+            d["chi"],
+            par,
+            d["S"],
+            d["C"],
+            d["acc"],
+            d["dedt"],
+            d["dudt"],
+            d["q_wall"],
+            d["p_wall"],
+            d["p_top"],
+            d["p_solid"],
+            d["pairs"],
+            self.dim,
+            *grid,
+            hmax_all,
+            self.korteweg,
+            *self.lb,
+            self.conduction,
+            self.grad_h,
+            d["body"],
+            bX,
+            bR,
+            d["ref"],
+        )
         self._count("rates", n)
         if self.open_top:
             _go("freeze", 0, n, d["kind"], d["acc"], d["dedt"], d["q_wall"], d["p_wall"], d["p_top"])
@@ -955,8 +1526,26 @@ class CUDABackend(Backend):
         t0 = time.perf_counter()
         d = self.d
         hmax_all = self._refresh_hmax(state)
-        _go("buffer", 0, state.n, d["pos"], d["vel"], d["h"], d["m"], d["kind"], d["rho"], d["T"], d["e"], d["acc"],
-            d["dedt"], self._par(), self.dim, *self._grid_args(), hmax_all, self.eps_k)
+        _go(
+            "buffer",
+            0,
+            state.n,
+            d["pos"],
+            d["vel"],
+            d["h"],
+            d["m"],
+            d["kind"],
+            d["rho"],
+            d["T"],
+            d["e"],
+            d["acc"],
+            d["dedt"],
+            self._par(),
+            self.dim,
+            *self._grid_args(),
+            hmax_all,
+            self.eps_k,
+        )
         self._tick("boundaries", t0)
 
     def points_sample(self, state, pts) -> None:
@@ -965,11 +1554,51 @@ class CUDABackend(Backend):
         par = self._par()
         hmax_all = self._refresh_hmax(state)
         grid = self._grid_args()
-        _go("points_sample", 0, pts.n, q["pos"], q["state"], q["h"], q["u"], q["rho_f"], q["mu_f"], q["T_f"], d["pos"],
-            d["vel"], d["h"], d["m"], d["kind"], d["rho"], d["T"], par, self.dim, *grid, hmax_all, self.eps_k)
+        _go(
+            "points_sample",
+            0,
+            pts.n,
+            q["pos"],
+            q["state"],
+            q["h"],
+            q["u"],
+            q["rho_f"],
+            q["mu_f"],
+            q["T_f"],
+            d["pos"],
+            d["vel"],
+            d["h"],
+            d["m"],
+            d["kind"],
+            d["rho"],
+            d["T"],
+            par,
+            self.dim,
+            *grid,
+            hmax_all,
+            self.eps_k,
+        )
         if pts.confine:
-            _go("points_surface", 0, pts.n, q["pos"], q["state"], q["diameter"], q["rho_s"], q["grad_rho"], q["rho_w"],
-                d["pos"], d["m"], d["kind"], par, self.dim, *grid, float(pts.h_surface), hmax_all, bool(pts.wedge))
+            _go(
+                "points_surface",
+                0,
+                pts.n,
+                q["pos"],
+                q["state"],
+                q["diameter"],
+                q["rho_s"],
+                q["grad_rho"],
+                q["rho_w"],
+                d["pos"],
+                d["m"],
+                d["kind"],
+                par,
+                self.dim,
+                *grid,
+                float(pts.h_surface),
+                hmax_all,
+                bool(pts.wedge),
+            )
         self._tick("particles", t0)
 
     def points_update(self, pts, dt: float, t0: float, domain, step: int = 0) -> None:
@@ -977,11 +1606,41 @@ class CUDABackend(Backend):
         and every point array when one of them changed (the run records the event)."""
         tt = time.perf_counter()
         q = self.pd
-        g = cuda.to_device(np.ascontiguousarray(self.par[P.P_GX: P.P_GX + 3]))
-        _go("points_update", 0, pts.n, q["pos"], q["vel"], q["state"], q["event_time"], q["u"], q["rho_f"], q["mu_f"],
-            q["T_f"], q["diameter"], q["density"], q["pid"], q["liquid"], q["rho_s"], q["grad_rho"], q["rho_w"], g, dt,
-            t0, self.dim, self.dim - 1, bool(domain.wall), float(domain.wall_pos), bool(domain.top),
-            float(domain.top_pos), self._dlo, self._dlength, self._dperiodic, *point_capture(pts), *point_noise(pts, step))
+        g = cuda.to_device(np.ascontiguousarray(self.par[P.P_GX : P.P_GX + 3]))
+        _go(
+            "points_update",
+            0,
+            pts.n,
+            q["pos"],
+            q["vel"],
+            q["state"],
+            q["event_time"],
+            q["u"],
+            q["rho_f"],
+            q["mu_f"],
+            q["T_f"],
+            q["diameter"],
+            q["density"],
+            q["pid"],
+            q["liquid"],
+            q["rho_s"],
+            q["grad_rho"],
+            q["rho_w"],
+            g,
+            dt,
+            t0,
+            self.dim,
+            self.dim - 1,
+            bool(domain.wall),
+            float(domain.wall_pos),
+            bool(domain.top),
+            float(domain.top_pos),
+            self._dlo,
+            self._dlength,
+            self._dperiodic,
+            *point_capture(pts),
+            *point_noise(pts, step),
+        )
         new = q["state"].copy_to_host()
         if not np.array_equal(new, pts.state):
             self.points_download(pts)
@@ -1010,8 +1669,26 @@ class CUDABackend(Backend):
         d = self.d
         therm = numerics.thermal_safety if self.conduction else 0.0
         cool = numerics.cooling_safety if self.conduction else 0.0
-        _go("step_limit", 0, n, d["h"], d["rho"], d["T"], d["vel"], d["acc"], d["pos"], d["e"], d["dedt"], self._par(),
-            numerics.cfl, numerics.viscous_safety, therm, numerics.force_safety, cool, self._dt_out)
+        _go(
+            "step_limit",
+            0,
+            n,
+            d["h"],
+            d["rho"],
+            d["T"],
+            d["vel"],
+            d["acc"],
+            d["pos"],
+            d["e"],
+            d["dedt"],
+            self._par(),
+            numerics.cfl,
+            numerics.viscous_safety,
+            therm,
+            numerics.force_safety,
+            cool,
+            self._dt_out,
+        )
         self._limit_n = n
         return float(_min(self._dt_out[:n], init=np.inf))
 
@@ -1027,15 +1704,32 @@ class CUDABackend(Backend):
 
     # ---- rigid bodies' children -------------------------------------------------------
     def _body_motion(self, bodies, V=None, omega=None):
-        return (cuda.to_device(np.ascontiguousarray(bodies.Q)),
-                cuda.to_device(np.ascontiguousarray(bodies.V if V is None else V)),
-                cuda.to_device(np.ascontiguousarray(bodies.omega if omega is None else omega)))
+        return (
+            cuda.to_device(np.ascontiguousarray(bodies.Q)),
+            cuda.to_device(np.ascontiguousarray(bodies.V if V is None else V)),
+            cuda.to_device(np.ascontiguousarray(bodies.omega if omega is None else omega)),
+        )
 
     def bodies_place(self, state, bodies) -> None:
         d = self.d
         Q, V, W = self._body_motion(bodies)
-        _go("child_place", 0, state.n, d["pos"], d["vel"], d["body"], d["ref"], Q,
-            cuda.to_device(np.ascontiguousarray(bodies.X)), V, W, self.dim, self._dlo, self._dlength, self._dperiodic)
+        _go(
+            "child_place",
+            0,
+            state.n,
+            d["pos"],
+            d["vel"],
+            d["body"],
+            d["ref"],
+            Q,
+            cuda.to_device(np.ascontiguousarray(bodies.X)),
+            V,
+            W,
+            self.dim,
+            self._dlo,
+            self._dlength,
+            self._dperiodic,
+        )
 
     def bodies_velocity(self, state, bodies, target=None, V=None, omega=None) -> None:
         d = self.d
@@ -1046,8 +1740,21 @@ class CUDABackend(Backend):
         d = self.d
         force = cuda.to_device(np.zeros((3, bodies.n)))
         torque = cuda.to_device(np.zeros((3, bodies.n)))
-        _go("child_reduce", 0, state.n, d["body"], d["ref"], cuda.to_device(np.ascontiguousarray(bodies.Q)), d["m"],
-            d["acc"], float(g[0]), float(g[1]), float(g[2]), force, torque)
+        _go(
+            "child_reduce",
+            0,
+            state.n,
+            d["body"],
+            d["ref"],
+            cuda.to_device(np.ascontiguousarray(bodies.Q)),
+            d["m"],
+            d["acc"],
+            float(g[0]),
+            float(g[1]),
+            float(g[2]),
+            force,
+            torque,
+        )
         bodies.force[...] = force.copy_to_host()
         bodies.torque[...] = torque.copy_to_host()
 
@@ -1055,8 +1762,22 @@ class CUDABackend(Backend):
     def book_sums(self, state, g) -> tuple:
         n = state.n
         d = self.d
-        _go("books", 0, n, d["kind"], d["m"], d["vel"], d["q_wall"], d["p_wall"], d["p_top"], d["p_solid"],
-            float(g[0]), float(g[1]), float(g[2]), self._books)
+        _go(
+            "books",
+            0,
+            n,
+            d["kind"],
+            d["m"],
+            d["vel"],
+            d["q_wall"],
+            d["p_wall"],
+            d["p_top"],
+            d["p_solid"],
+            float(g[0]),
+            float(g[1]),
+            float(g[2]),
+            self._books,
+        )
         return tuple(float(_sum(self._books[k][:n], init=0.0)) if n else 0.0 for k in range(5))
 
     def probe(self, state) -> tuple[float, float]:
@@ -1091,8 +1812,19 @@ class CUDABackend(Backend):
     def top_pending(self, state, domain, inflow: bool) -> int:
         n = state.n
         d = self.d
-        _go("top_flags", 0, n, d["pos"], d["vel"], d["kind"], self.dim - 1, float(domain.top_pos),
-            float(domain.top_pos + domain.buffer), bool(inflow), self._flags)
+        _go(
+            "top_flags",
+            0,
+            n,
+            d["pos"],
+            d["vel"],
+            d["kind"],
+            self.dim - 1,
+            float(domain.top_pos),
+            float(domain.top_pos + domain.buffer),
+            bool(inflow),
+            self._flags,
+        )
         return int(_max(self._flags[:n], init=0)) if n > 0 else 0
 
     # ---- the open top's exchange on the device (boundaries.open_top_exchange) -------------
@@ -1108,7 +1840,6 @@ class CUDABackend(Backend):
         if k:
             _go("compact", 0, n, flags, self._order)
         return k
-
 
     def top_rows(self, state, which, top, edge, names):
         k = self._top_select(state, which, top, edge)
@@ -1149,9 +1880,16 @@ class CUDABackend(Backend):
                 state.append(int(donors[j]), at[:, j], int(pids[j]))
             self.upload(state)
             return
-        self._order[n:n + k].copy_to_device(np.ascontiguousarray(donors, np.int64))
+        self._order[n : n + k].copy_to_device(np.ascontiguousarray(donors, np.int64))
         for name in PERSISTENT + WORK:
             self._gather(self.d[name], self.d[name], n, n + k)
-        _go("place", n, n + k, cuda.to_device(self._cast(at)), cuda.to_device(np.ascontiguousarray(pids, np.int64)),
-            self.d["pos"], self.d["pid"])
+        _go(
+            "place",
+            n,
+            n + k,
+            cuda.to_device(self._cast(at)),
+            cuda.to_device(np.ascontiguousarray(pids, np.int64)),
+            self.d["pos"],
+            self.d["pid"],
+        )
         state.n = n + k

@@ -51,8 +51,9 @@ def source_tag(package=None, digest: str | None = None) -> str:
     import numba.core.config as config
     import numpy
 
-    h = hashlib.sha256(f"{numba.__version__} {llvmlite.__version__} {numpy.__version__} "
-                       f"{config.OPT} {config.BOUNDSCHECK}".encode())
+    h = hashlib.sha256(
+        f"{numba.__version__} {llvmlite.__version__} {numpy.__version__} {config.OPT} {config.BOUNDSCHECK}".encode()
+    )
     h.update((digest or source_digest(package)).encode())
     return h.hexdigest()[:16]
 

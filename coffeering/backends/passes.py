@@ -25,27 +25,126 @@ from __future__ import annotations
 
 import math
 
-from ..physics.boundary import (image_stress, mirror_coordinate, mirror_tensor, noslip_factor, wall_factor_patch,
-                                wall_image_temperature, wall_repulsion)
+from ..physics.boundary import (
+    image_stress,
+    mirror_coordinate,
+    mirror_tensor,
+    noslip_factor,
+    wall_factor_patch,
+    wall_image_temperature,
+    wall_repulsion,
+)
 from ..physics.eos import vdw_internal_energy, vdw_pressure_repulsive, vdw_sound_speed_bound, vdw_vapour_density
-from ..physics.kernels import (kernel_hyperbolic_dwdh, kernel_hyperbolic_dwdr, kernel_hyperbolic_w,
-                               kernel_hyperbolic_w_dwdr)
-from ..physics.pairs import (cohesion_grad_h, density_gradient_pair, heat_flux_cleary, laplacian_pair, long_range_pair,
-                             pair_cohesion_rate, pair_stress_rate, smoothing_length_from_density,
-                             smoothing_length_newton, step_limit, stress_long, stress_pressure, viscous_pair)
-from ..physics.particles import (counter_normal_pair, drag_response_time, ou_noise, relax_exact, surface_return,
-                                  thermal_velocity_variance)
-from ..physics.params import (IMG_NONE, IMG_WALL, KIND_BUFFER, KIND_FLUID, KIND_RIGID, P_ALPHA, P_BETA, P_COND_EPS,
-                              P_CV, P_ETA_L, P_ETA_V, P_GX, P_GY, P_GZ, P_ISOTHERMAL, P_KAPPA_L, P_KAPPA_V, P_KBAR,
-                              P_KORTEWEG, P_LAP_NORM, P_LR_FACTOR, P_LR_LENGTH, P_LR_MODE, P_NORMAL_AXIS, P_NOSLIP_BETA,
-                              P_PAT_C0, P_PAT_C1, P_PAT_C2, P_PAT_IN, P_PAT_OUT, P_PAT_RADIUS, P_PAT_WIDTH, P_PATTERN,
-                              P_RHO_L_REF, P_RHO_V_REF, P_T_HOLD, P_TOP_POS, P_TOP_PRESSURE, P_WALL, P_WALL_D,
-                              P_WALL_POS, P_WALL_R0, P_WALL_T, P_WALL_W)
+from ..physics.kernels import (
+    kernel_hyperbolic_dwdh,
+    kernel_hyperbolic_dwdr,
+    kernel_hyperbolic_w,
+    kernel_hyperbolic_w_dwdr,
+)
+from ..physics.pairs import (
+    cohesion_grad_h,
+    density_gradient_pair,
+    heat_flux_cleary,
+    laplacian_pair,
+    long_range_pair,
+    pair_cohesion_rate,
+    pair_stress_rate,
+    smoothing_length_from_density,
+    smoothing_length_newton,
+    step_limit,
+    stress_long,
+    stress_pressure,
+    viscous_pair,
+)
+from ..physics.particles import (
+    counter_normal_pair,
+    drag_response_time,
+    ou_noise,
+    relax_exact,
+    surface_return,
+    thermal_velocity_variance,
+)
+from ..physics.params import (
+    IMG_NONE,
+    IMG_WALL,
+    KIND_BUFFER,
+    KIND_FLUID,
+    KIND_RIGID,
+    P_ALPHA,
+    P_BETA,
+    P_COND_EPS,
+    P_CV,
+    P_ETA_L,
+    P_ETA_V,
+    P_GX,
+    P_GY,
+    P_GZ,
+    P_ISOTHERMAL,
+    P_KAPPA_L,
+    P_KAPPA_V,
+    P_KBAR,
+    P_KORTEWEG,
+    P_LAP_NORM,
+    P_LR_FACTOR,
+    P_LR_LENGTH,
+    P_LR_MODE,
+    P_NORMAL_AXIS,
+    P_NOSLIP_BETA,
+    P_PAT_C0,
+    P_PAT_C1,
+    P_PAT_C2,
+    P_PAT_IN,
+    P_PAT_OUT,
+    P_PAT_RADIUS,
+    P_PAT_WIDTH,
+    P_PATTERN,
+    P_RHO_L_REF,
+    P_RHO_V_REF,
+    P_T_HOLD,
+    P_TOP_POS,
+    P_TOP_PRESSURE,
+    P_WALL,
+    P_WALL_D,
+    P_WALL_POS,
+    P_WALL_R0,
+    P_WALL_T,
+    P_WALL_W,
+)
 from ..physics.transport import blend_phase
 
 #: small helpers of the innermost loops, inlined in numba IR on the CPU (physics.compile)
-INLINE = ("density_add", "rates_range", "rates_add", "row_run", "density_pair", "density_result", "image_weight", "tile_stencil", "gradient_own", "gradient_pair", "gradient_finish", "rates_pair", "rates_constants", "rates_own", "axis_gap", "pair_bound", "cell_in_reach", "min_image", "image_query", "separation", "flip",
-          "stencil_lists", "visit_cell", "cell_of", "child_offset", "freeze_buffer_particle", "kick_particle", "predict_particle", "drift_particle", "state_update_particle")
+INLINE = (
+    "density_add",
+    "rates_range",
+    "rates_add",
+    "row_run",
+    "density_pair",
+    "density_result",
+    "image_weight",
+    "tile_stencil",
+    "gradient_own",
+    "gradient_pair",
+    "gradient_finish",
+    "rates_pair",
+    "rates_constants",
+    "rates_own",
+    "axis_gap",
+    "pair_bound",
+    "cell_in_reach",
+    "min_image",
+    "image_query",
+    "separation",
+    "flip",
+    "stencil_lists",
+    "visit_cell",
+    "cell_of",
+    "child_offset",
+    "freeze_buffer_particle",
+    "kick_particle",
+    "predict_particle",
+    "drift_particle",
+    "state_update_particle",
+)
 
 
 def axis_gap(o, f, c):
@@ -169,8 +268,28 @@ def image_query(img, xa, ya, za, nax, par, reach):
     return True, xa, ya, mirror_coordinate(za, yp)
 
 
-def density_particle(a, pos, h, m, kind, par, dim, lo, length, periodic, csize, ncell, cell_start, hmax, hmax_all,
-                     lb0, lb1, lb2, axt, axg):
+def density_particle(
+    a,
+    pos,
+    h,
+    m,
+    kind,
+    par,
+    dim,
+    lo,
+    length,
+    periodic,
+    csize,
+    ncell,
+    cell_start,
+    hmax,
+    hmax_all,
+    lb0,
+    lb1,
+    lb2,
+    axt,
+    axg,
+):
     """rho_a = sum_b m_b W(r_ab, h_ab) (self included), the long-range density
     rho~_a = sum_b m_b W(r_ab, H_ab) of the cohesion, d rho_a / d h_a (h_ab = (h_a + h_b)/2)
     and zeta_a = sum_b m_b dW/dH (r_ab, H_ab); the number of pairs met (self excluded).
@@ -231,8 +350,17 @@ def image_weight(img, par):
 def image_pattern(img, par):
     """The wettability patch as the pair functions take it: (on, radius, w_in, w_out, width, c0,
     c1, c2, normal axis); on only for the wall's images of a patterned wall (wall.pattern)."""
-    return (img == IMG_WALL and par[P_PATTERN] > 0.5, par[P_PAT_RADIUS], par[P_PAT_IN], par[P_PAT_OUT],
-            par[P_PAT_WIDTH], par[P_PAT_C0], par[P_PAT_C1], par[P_PAT_C2], int(par[P_NORMAL_AXIS]))
+    return (
+        img == IMG_WALL and par[P_PATTERN] > 0.5,
+        par[P_PAT_RADIUS],
+        par[P_PAT_IN],
+        par[P_PAT_OUT],
+        par[P_PAT_WIDTH],
+        par[P_PAT_C0],
+        par[P_PAT_C1],
+        par[P_PAT_C2],
+        int(par[P_NORMAL_AXIS]),
+    )
 
 
 def image_pair_factor(pat, xq, yq, zq, dx, dy, dz, length, periodic):
@@ -262,10 +390,10 @@ def image_pair_factor(pat, xq, yq, zq, dx, dy, dz, length, periodic):
 
 def density_pair(a, b, bs, src, xq, yq, zq, ha, cf, pat, length, periodic, mode, lfac, llen, dim):
     """Neighbour b of a: its terms of the density sums of density_particle, (rho, rho~, d rho/dh,
-    zeta, in the short range, in the long range); (xq, yq, zq): a or its wall image, cf the image's cohesive
-    weight (or, on a patterned wall, pat: image_pattern, the pair's own, image_pair_factor).  b's data are read at slot bs of src = (pos, h, m, kind): the particle arrays
-    themselves (bs = b), or a tile of them staged in the GPU's shared memory
-    (numerics.gpu_strategy: tiles)."""
+    zeta, in the short range, in the long range); (xq, yq, zq): a or its wall image, cf the image's
+    cohesive weight (or, on a patterned wall, pat: image_pattern, the pair's own, image_pair_factor).
+    b's data are read at slot bs of src = (pos, h, m, kind): the particle arrays themselves (bs = b),
+    or a tile of them staged in the GPU's shared memory (numerics.gpu_strategy: tiles)."""
     pos, h, m, kind = src
     dx = min_image(xq - pos[0, bs], length[0], periodic[0])
     dy = min_image(yq - pos[1, bs], length[1], periodic[1])
@@ -296,8 +424,9 @@ def density_pair(a, b, bs, src, xq, yq, zq, ha, cf, pat, length, periodic, mode,
     return s, sl, sh, sz, in_short, in_long
 
 
-def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, l1, l2, e0, korteweg, conduction, grad_h, axt,
-                   axg):
+def rates_particle(
+    a, fields, out, grid, bodies, par, dim, hmax_all, l1, l2, e0, korteweg, conduction, grad_h, axt, axg
+):
     """Accelerations and energy rates: short-range stress and conduction (h_ab), long-range
     cohesion (H_ab), body force; the wall's images as in physics.boundary.
 
@@ -331,9 +460,38 @@ def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, l1, l2, e0,
             for b in range(cell_start[cell], cell_start[cell + 1]):
                 geo = rates_range(a, b, b, pos, h, q, ad[3], cst, length, periodic)
                 if geo[0]:
-                    sums = rates_add(sums, rates_pair(a, b, b, geo, vel, m, kind, rho, T, chi, S, C, pos, body, bX, bR,
-                                                      ref, q, ad, cst, length, periodic, dim, korteweg, conduction,
-                                                      grad_h), geo)
+                    sums = rates_add(
+                        sums,
+                        rates_pair(
+                            a,
+                            b,
+                            b,
+                            geo,
+                            vel,
+                            m,
+                            kind,
+                            rho,
+                            T,
+                            chi,
+                            S,
+                            C,
+                            pos,
+                            body,
+                            bX,
+                            bR,
+                            ref,
+                            q,
+                            ad,
+                            cst,
+                            length,
+                            periodic,
+                            dim,
+                            korteweg,
+                            conduction,
+                            grad_h,
+                        ),
+                        geo,
+                    )
     rates_finish(a, sums, fields, out, par)
 
 
@@ -366,8 +524,34 @@ def virial_particle(a, fields, out, grid, bodies, par, dim, hmax_all, l1, l2, e0
             for b in range(cell_start[cell], cell_start[cell + 1]):
                 geo = rates_range(a, b, b, pos, h, q, ad[3], cst, length, periodic)
                 if geo[0]:
-                    t = rates_pair(a, b, b, geo, vel, m, kind, rho, T, chi, S, C, pos, body, bX, bR, ref, q, ad, cst,
-                                   length, periodic, dim, korteweg, False, grad_h)
+                    t = rates_pair(
+                        a,
+                        b,
+                        b,
+                        geo,
+                        vel,
+                        m,
+                        kind,
+                        rho,
+                        T,
+                        chi,
+                        S,
+                        C,
+                        pos,
+                        body,
+                        bX,
+                        bR,
+                        ref,
+                        q,
+                        ad,
+                        cst,
+                        length,
+                        periodic,
+                        dim,
+                        korteweg,
+                        False,
+                        grad_h,
+                    )
                     fx = (t[0] if geo[7] else 0.0) + (t[11] if geo[8] else 0.0)
                     fy = (t[1] if geo[7] else 0.0) + (t[12] if geo[8] else 0.0)
                     fz = (t[2] if geo[7] else 0.0) + (t[13] if geo[8] else 0.0)
@@ -393,18 +577,43 @@ def rates_constants(par):
     """The parameters the rates pairs read, once per particle; the viscosities and conductivities
     times the pair sums' normalisation P_LAP_NORM (cases.lattice.laplacian_norm)."""
     ln = par[P_LAP_NORM]
-    return (par[P_ALPHA], par[P_BETA], par[P_KBAR], par[P_COND_EPS], int(par[P_LR_MODE]), par[P_LR_FACTOR],
-            par[P_LR_LENGTH], ln * par[P_KAPPA_V], ln * par[P_KAPPA_L], par[P_RHO_V_REF], par[P_RHO_L_REF],
-            ln * par[P_ETA_V], ln * par[P_ETA_L], int(par[P_NORMAL_AXIS]), par[P_WALL_T], par[P_NOSLIP_BETA])
+    return (
+        par[P_ALPHA],
+        par[P_BETA],
+        par[P_KBAR],
+        par[P_COND_EPS],
+        int(par[P_LR_MODE]),
+        par[P_LR_FACTOR],
+        par[P_LR_LENGTH],
+        ln * par[P_KAPPA_V],
+        ln * par[P_KAPPA_L],
+        par[P_RHO_V_REF],
+        par[P_RHO_L_REF],
+        ln * par[P_ETA_V],
+        ln * par[P_ETA_L],
+        int(par[P_NORMAL_AXIS]),
+        par[P_WALL_T],
+        par[P_NOSLIP_BETA],
+    )
 
 
 def rates_own(a, fields, par, korteweg, grad_h):
     """Particle a's own data in its rates pairs: (v, h, rho, T, kappa, S, chi, C, kind)."""
     pos, vel, h, m, kind, rho, T, chi, S, C = fields
     kappa_a = par[P_LAP_NORM] * blend_phase(rho[a], par[P_KAPPA_V], par[P_KAPPA_L], par[P_RHO_V_REF], par[P_RHO_L_REF])
-    return (vel[0, a], vel[1, a], vel[2, a], h[a], rho[a], T[a], kappa_a,
-            (S[0, a], S[1, a], S[2, a], S[3, a], S[4, a], S[5, a]), chi[a] if grad_h else 0.0,
-            (C[0, a], C[1, a], C[2, a], C[3, a], C[4, a], C[5, a]) if korteweg else (0.0,) * 6, kind[a])
+    return (
+        vel[0, a],
+        vel[1, a],
+        vel[2, a],
+        h[a],
+        rho[a],
+        T[a],
+        kappa_a,
+        (S[0, a], S[1, a], S[2, a], S[3, a], S[4, a], S[5, a]),
+        chi[a] if grad_h else 0.0,
+        (C[0, a], C[1, a], C[2, a], C[3, a], C[4, a], C[5, a]) if korteweg else (0.0,) * 6,
+        kind[a],
+    )
 
 
 def rates_range(a, b, bs, pos, h, q, ha, cst, length, periodic):
@@ -428,8 +637,34 @@ def rates_range(a, b, bs, pos, h, q, ha, cst, length, periodic):
     return in_short or in_long, dx, dy, dz, r2, sup, Hab, in_short, in_long
 
 
-def rates_pair(a, b, bs, geo, vel, m, kind, rho, T, chi, S, C, gpos, body, bX, bR, ref, q, ad, cst, length, periodic,
-               dim, korteweg, conduction, grad_h):
+def rates_pair(
+    a,
+    b,
+    bs,
+    geo,
+    vel,
+    m,
+    kind,
+    rho,
+    T,
+    chi,
+    S,
+    C,
+    gpos,
+    body,
+    bX,
+    bR,
+    ref,
+    q,
+    ad,
+    cst,
+    length,
+    periodic,
+    dim,
+    korteweg,
+    conduction,
+    grad_h,
+):
     """Neighbour b of a in range (geo: rates_range): its terms of the rates sums of
     rates_particle, one entry per addition (RATES_TERMS; rates_add adds them in the order they
     arise, so a sum is the same to the last bit as if the terms were added where they are made).
@@ -472,9 +707,11 @@ def rates_pair(a, b, bs, geo, vel, m, kind, rho, T, chi, S, C, gpos, body, bX, b
             Sb = image_stress(Sb, s_iso, nax, img)
         f = pair_stress_rate(Sa, Sb, mb, vx, vy, vz, gx, gy, gz)
         if img == IMG_NONE and kindb == KIND_RIGID and kinda != KIND_RIGID:
-            ps = mb * (vx * (Sb[0] * gx + Sb[3] * gy + Sb[4] * gz)
-                        + vy * (Sb[3] * gx + Sb[1] * gy + Sb[5] * gz)
-                        + vz * (Sb[4] * gx + Sb[5] * gy + Sb[2] * gz))
+            ps = mb * (
+                vx * (Sb[0] * gx + Sb[3] * gy + Sb[4] * gz)
+                + vy * (Sb[3] * gx + Sb[1] * gy + Sb[5] * gz)
+                + vz * (Sb[4] * gx + Sb[5] * gy + Sb[2] * gz)
+            )
         if kinda != KIND_RIGID or kindb != KIND_RIGID:
             # viscous friction, pairwise (none inside or between rigid bodies)
             if img == IMG_WALL:  # no-slip image velocity -v_b
@@ -486,8 +723,24 @@ def rates_pair(a, b, bs, geo, vel, m, kind, rho, T, chi, S, C, gpos, body, bX, b
                 wy = vy
                 wz = vz
             rhob = rho[bs]
-            fv = viscous_pair(mb, blend_phase(rhoa, etav, etal, rv, rl), blend_phase(rhob, etav, etal, rv, rl), rhoa,
-                              rhob, fr * r2, r2, hab, eps, dx, dy, dz, wx, wy, wz, dim)
+            fv = viscous_pair(
+                mb,
+                blend_phase(rhoa, etav, etal, rv, rl),
+                blend_phase(rhob, etav, etal, rv, rl),
+                rhoa,
+                rhob,
+                fr * r2,
+                r2,
+                hab,
+                eps,
+                dx,
+                dy,
+                dz,
+                wx,
+                wy,
+                wz,
+                dim,
+            )
             bf = 1.0
             share = 0.5  # each particle of a pair takes half its dissipation
             if img == IMG_NONE and (kinda == KIND_RIGID or kindb == KIND_RIGID):
@@ -568,8 +821,24 @@ def rates_pair(a, b, bs, geo, vel, m, kind, rho, T, chi, S, C, gpos, body, bX, b
 #: rates_pair's entries: the short-range force, work (thermal, cohesive grad-h, wall, top) and the
 #: children's pressure work; the conduction (thermal, wall, top); the long-range force, work and
 #: top work
-RATES_TERMS = ("ax_s", "ay_s", "az_s", "de_work", "dc_gradh", "p_wall", "p_top_work", "p_solid", "de_heat", "q_wall",
-               "p_top_heat", "ax_l", "ay_l", "az_l", "dc_long", "p_top_long")
+RATES_TERMS = (
+    "ax_s",
+    "ay_s",
+    "az_s",
+    "de_work",
+    "dc_gradh",
+    "p_wall",
+    "p_top_work",
+    "p_solid",
+    "de_heat",
+    "q_wall",
+    "p_top_heat",
+    "ax_l",
+    "ay_l",
+    "az_l",
+    "dc_long",
+    "p_top_long",
+)
 
 
 def rates_add(sums, t, geo):
@@ -769,8 +1038,7 @@ def row_run(row, jx, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, k1, k2, c0
     when the row has no kept cell left.  The tiles stage a whole run at a time (fewer, fuller
     tiles and barriers than cell by cell)."""
     j0 = ncx * row
-    while jx < ncx and visit_cell(j0 + jx, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, k1, k2, c0, l1, l2,
-                                  e0) < 0:
+    while jx < ncx and visit_cell(j0 + jx, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, k1, k2, c0, l1, l2, e0) < 0:
         jx += 1
     if jx >= ncx:
         return 0, 0, ncx
@@ -797,8 +1065,9 @@ def tile_next(cur, c, hc, hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic,
             img += 1
             if img >= 2:
                 return -1, -1, (img, row, jx, ncx, ncy, ncz)
-            ok, ncx, ncy, ncz = tile_stencil(img, c, hc, hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic, axt,
-                                             axg)
+            ok, ncx, ncy, ncz = tile_stencil(
+                img, c, hc, hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic, axt, axg
+            )
             row = 0
             jx = 0
             if not ok:
@@ -882,8 +1151,9 @@ def gradient_particle(a, fields, out, grid, par, dim, hmax_all, l1, l2, e0, kort
             if cell < 0:
                 continue
             for b in range(cell_start[cell], cell_start[cell + 1]):
-                sums = gradient_pair(a, b, b, src, xq, yq, zq, img, ha, rhoa, nax, length, periodic, mode, lfac, llen,
-                                     eps, dim, sums)
+                sums = gradient_pair(
+                    a, b, b, src, xq, yq, zq, img, ha, rhoa, nax, length, periodic, mode, lfac, llen, eps, dim, sums
+                )
     gradient_finish(a, sums, rhoa, out, par)
 
 
@@ -1087,7 +1357,7 @@ def points_sample_particle(p, pts, fluid, grid, par, dim, hmax_all, eps_k, axt, 
     s1 = 0.0
     s2 = 0.0
     mm = 0.0
-    for attempt in range(8):
+    for _attempt in range(8):
         reach = 2.0 * hp
         ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
         sw = 0.0
@@ -1353,9 +1623,11 @@ def child_offset(c, body, ref, Q):
     r0 = ref[0, c]
     r1 = ref[1, c]
     r2 = ref[2, c]
-    return (Q[B, 0, 0] * r0 + Q[B, 0, 1] * r1 + Q[B, 0, 2] * r2,
-            Q[B, 1, 0] * r0 + Q[B, 1, 1] * r1 + Q[B, 1, 2] * r2,
-            Q[B, 2, 0] * r0 + Q[B, 2, 1] * r1 + Q[B, 2, 2] * r2)
+    return (
+        Q[B, 0, 0] * r0 + Q[B, 0, 1] * r1 + Q[B, 0, 2] * r2,
+        Q[B, 1, 0] * r0 + Q[B, 1, 1] * r1 + Q[B, 1, 2] * r2,
+        Q[B, 2, 0] * r0 + Q[B, 2, 1] * r1 + Q[B, 2, 2] * r2,
+    )
 
 
 def child_velocity_particle(c, out, body, ref, Q, V, omega):

@@ -46,7 +46,6 @@ class Domain:
         per[:dim] = True
         return cls(lo=np.zeros(3), length=L, periodic=per, dim=dim)
 
-
     @classmethod
     def wall_box(cls, lengths, dim: int, buffer: float) -> "Domain":
         """Periodic along the wall, a wall at 0, an open top at the last length and a buffer

@@ -26,9 +26,11 @@ def resolve_densities(case) -> dict:
     try:
         b = f.binodal(T)
     except (ArithmeticError, ValueError) as exc:  # numbers so extreme the Maxwell construction fails
-        raise ConfigError(f"initial.temperature {T:g}: no liquid-vapour coexistence can be computed with this fluid "
-                          f"(fluid.alpha {case.fluid.alpha:g}, fluid.beta {case.fluid.beta:g}, fluid.kbar "
-                          f"{case.fluid.kbar:g}: {exc})") from None
+        raise ConfigError(
+            f"initial.temperature {T:g}: no liquid-vapour coexistence can be computed with this fluid "
+            f"(fluid.alpha {case.fluid.alpha:g}, fluid.beta {case.fluid.beta:g}, fluid.kbar "
+            f"{case.fluid.kbar:g}: {exc})"
+        ) from None
     rl = b.rho_l if case.initial.rho_liquid == "binodal" else float(case.initial.rho_liquid)
     vd = case.initial.vapour_density
     if vd == "binodal":
@@ -51,8 +53,17 @@ def _vapour_spacing(case, m: float, rho_v: float) -> float:
     return (m * lattice_kernel_sum(case.dim, case.numerics.smoothing_factor) / rho_v) ** (1.0 / case.dim)
 
 
-def _finish(case, liquid: np.ndarray, vapour: np.ndarray, m: float, dens: dict, domain: Domain,
-            s_v: float, v_vapour: float, extra: dict) -> Built:
+def _finish(
+    case,
+    liquid: np.ndarray,
+    vapour: np.ndarray,
+    m: float,
+    dens: dict,
+    domain: Domain,
+    s_v: float,
+    v_vapour: float,
+    extra: dict,
+) -> Built:
     dim = case.dim
     pos = np.concatenate([liquid, vapour], axis=0)
     eps = case.numerics.smoothing_factor
@@ -108,8 +119,17 @@ def build_slab(case) -> Built:
     vapour[:, -1] = np.mod(vapour[:, -1], Ln)  # the gap wraps through the periodic boundary
     s_eff = float(np.prod([(vhi[d] - vlo[d]) / vcounts[d] for d in range(dim)]) ** (1.0 / dim))
     v_vap = float(np.prod(box[:-1]) * gap)
-    return _finish(case, liquid, vapour, m, dens, domain, s_eff, v_vap,
-                   {"film": [float(z0), float(z0 + w)], "normal_axis": dim - 1})
+    return _finish(
+        case,
+        liquid,
+        vapour,
+        m,
+        dens,
+        domain,
+        s_eff,
+        v_vap,
+        {"film": [float(z0), float(z0 + w)], "normal_axis": dim - 1},
+    )
 
 
 @register_case("drop")
@@ -138,8 +158,9 @@ def build_drop(case) -> Built:
     vapour = vap[np.sum((vap - centre) ** 2, axis=1) >= (R + 0.5 * sv) ** 2]
     unit_ball = math.pi if dim == 2 else 4.0 * math.pi / 3.0
     v_vap = Lb**dim - unit_ball * R**dim
-    return _finish(case, liquid, vapour, m, dens, domain, sv, v_vap,
-                   {"centre": centre.tolist(), "diameter": c.diameter})
+    return _finish(
+        case, liquid, vapour, m, dens, domain, sv, v_vap, {"centre": centre.tolist(), "diameter": c.diameter}
+    )
 
 
 @register_case("periodic_box")
@@ -161,8 +182,18 @@ def build_periodic_box(case) -> Built:
     if case.initial.velocity is not None:
         vel = np.tile(np.asarray(case.initial.velocity, float)[:dim], (len(pts), 1))
     state = State.from_arrays(pts, m=m, rho=rho, T=case.initial.temperature, h=eps * c.dx, vel=vel)
-    info = {"n_particles": int(len(pts)), "n_liquid": int(len(pts)), "n_vapour": 0, "mass": m, "dx": c.dx,
-            # one phase: the transport blend sits at its liquid end (set eta/kappa of both phases alike)
-            "rho_l": rho, "rho_v": rho, "T": case.initial.temperature, "rho_l_binodal": rho, "rho_v_binodal": 0.0,
-            "box": [float(x) for x in box]}
+    info = {
+        "n_particles": int(len(pts)),
+        "n_liquid": int(len(pts)),
+        "n_vapour": 0,
+        "mass": m,
+        "dx": c.dx,
+        # one phase: the transport blend sits at its liquid end (set eta/kappa of both phases alike)
+        "rho_l": rho,
+        "rho_v": rho,
+        "T": case.initial.temperature,
+        "rho_l_binodal": rho,
+        "rho_v_binodal": 0.0,
+        "box": [float(x) for x in box],
+    }
     return Built(state=state, domain=domain, info=info)

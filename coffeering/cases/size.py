@@ -28,8 +28,13 @@ def estimate(case) -> dict:
     try:
         return _estimate(case)
     except (OverflowError, ZeroDivisionError):
-        return {"particles": math.inf, "liquid": math.inf, "vapour": math.inf, "bytes": math.inf,
-                "drivers": "case.dx against the case's lengths"}
+        return {
+            "particles": math.inf,
+            "liquid": math.inf,
+            "vapour": math.inf,
+            "bytes": math.inf,
+            "drivers": "case.dx against the case's lengths",
+        }
 
 
 def _estimate(case) -> dict:
@@ -70,9 +75,13 @@ def _estimate(case) -> dict:
     n = liquid + vapour
     if not math.isfinite(n):
         n = liquid = math.inf
-    return {"particles": n if math.isinf(n) else int(n), "liquid": liquid if math.isinf(liquid) else int(liquid),
-            "vapour": vapour if math.isinf(vapour) else int(vapour),
-            "bytes": float(n * STATE_BYTES * OVERHEAD), "drivers": drivers}
+    return {
+        "particles": n if math.isinf(n) else int(n),
+        "liquid": liquid if math.isinf(liquid) else int(liquid),
+        "vapour": vapour if math.isinf(vapour) else int(vapour),
+        "bytes": float(n * STATE_BYTES * OVERHEAD),
+        "drivers": drivers,
+    }
 
 
 def available_memory() -> float | None:
@@ -109,8 +118,10 @@ def check_size(case, available: float | None = None) -> dict:
             raise ConfigError(f"the case's particle count overflows a float: {est['drivers']} are out of range")
         n = est["particles"]
         count = f"{n:,}" if n < 1e12 else f"{n:.3g}"
-        raise ConfigError(f"the case needs about {human(est['bytes'])} ({count} particles) but "
-                          f"{human(avail)} is available: reduce {est['drivers']}")
+        raise ConfigError(
+            f"the case needs about {human(est['bytes'])} ({count} particles) but "
+            f"{human(avail)} is available: reduce {est['drivers']}"
+        )
     return est
 
 
@@ -147,6 +158,8 @@ def check_point_fraction(count: int, d_p: float, R: float, centre_height: float,
     jam = 0.547 if dim == 2 else 0.384
     frac = count * v_p / usable if usable > 0 else math.inf
     if frac > jam:
-        raise ConfigError(f"particles.points.count {count}: {count} particles of diameter {d_p:g} would fill "
-                          f"{frac:.3g} of the drop's interior (random placement jams at {jam:g}); fewer or smaller "
-                          f"particles")
+        raise ConfigError(
+            f"particles.points.count {count}: {count} particles of diameter {d_p:g} would fill "
+            f"{frac:.3g} of the drop's interior (random placement jams at {jam:g}); fewer or smaller "
+            f"particles"
+        )

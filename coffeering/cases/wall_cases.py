@@ -70,11 +70,27 @@ def build_droplet_on_wall(case):
         hcap = R + yc
         v_drop = math.pi * hcap * hcap * (3 * R - hcap) / 3.0
     v_vap = float(np.prod(box)) - v_drop
-    built = _finish(case, liquid, np.vstack([vapour, buffer]), m, dens, domain, sv, v_vap,
-                    {"centre": centre.tolist(), "diameter": c.diameter, "drop_volume": v_drop,
-                     "wall_temperature": dens["T"] + case.wall.superheat, "wall_factor": case.wall.factor(),
-                     "n_buffer": int(len(buffer)), "buffer_thickness": domain.buffer, "top": float(Lh)})
-    built.state.kind[len(liquid) + len(vapour):] = KIND_BUFFER
+    built = _finish(
+        case,
+        liquid,
+        np.vstack([vapour, buffer]),
+        m,
+        dens,
+        domain,
+        sv,
+        v_vap,
+        {
+            "centre": centre.tolist(),
+            "diameter": c.diameter,
+            "drop_volume": v_drop,
+            "wall_temperature": dens["T"] + case.wall.superheat,
+            "wall_factor": case.wall.factor(),
+            "n_buffer": int(len(buffer)),
+            "buffer_thickness": domain.buffer,
+            "top": float(Lh),
+        },
+    )
+    built.state.kind[len(liquid) + len(vapour) :] = KIND_BUFFER
     built.info["n_vapour"] = int(len(vapour))
     built.info["n_particles"] = int(len(liquid) + len(vapour))
     return built

@@ -66,11 +66,18 @@ def write_checkpoint(sim, run_path, runner: dict) -> Path:
     st = sim.state
     n = st.n
     meta = {
-        "t": sim.t, "step": sim.step, "dt": sim.dt, "next_pid": sim.next_pid, "n": n, "capacity": st.capacity,
-        "budget": sim.budget.as_dict(), "contact_line": sim.contact_line,
+        "t": sim.t,
+        "step": sim.step,
+        "dt": sim.dt,
+        "next_pid": sim.next_pid,
+        "n": n,
+        "capacity": st.capacity,
+        "budget": sim.budget.as_dict(),
+        "contact_line": sim.contact_line,
         "e0": {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in sim.e0.items()},
         "conduction": bool(sim.backend.conduction),
-        "stage_seconds": dict(sim.backend.stage_seconds), "pair_counts": dict(sim.backend.pair_counts),
+        "stage_seconds": dict(sim.backend.stage_seconds),
+        "pair_counts": dict(sim.backend.pair_counts),
         "runner": runner,
     }
     with h5py.File(tmp, "w") as f:

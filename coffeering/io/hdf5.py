@@ -27,8 +27,9 @@ Layout of ``run.h5`` (every array in the dimensionless units of docs/model.md §
 Snapshot arrays are written in particle-id order; a snapshot's ``complete`` attribute is written
 after its last dataset (readers take only marked ones: ``complete_snapshots``).  Each snapshot and
 each batch of totals is flushed when written, so a run that stops, even by SIGKILL, keeps what it
-wrote; ``failure`` (attr) says why a run stopped early, ``resumed`` (attr, JSON) lists resumptions; the XDMF file beside it is
-rewritten after every snapshot, so ParaView opens a run in progress too.
+wrote; ``failure`` (attr) says why a run stopped early, ``resumed`` (attr, JSON) lists
+resumptions; the XDMF file beside it is rewritten after every snapshot, so ParaView opens a run in
+progress too.
 """
 
 from __future__ import annotations
@@ -56,11 +57,38 @@ SNAPSHOT_FIELDS = {
     "id": ("pid", False),
 }
 
-TOTAL_FIELDS = ("time", "step", "n_particles", "mass", "momentum", "kinetic_energy", "internal_energy",
-                "total_energy", "mass_out", "mass_in", "energy_out", "energy_in", "wall_heat", "wall_work",
-                "top_work", "body_work", "solid_work")
-DROPLET_FIELDS = ("time", "liquid_mass", "volume", "contact_radius", "contact_angle", "centroid",
-                  "mean_temperature", "wall_layer_temperature", "vapour_pressure", "ambient_pressure", "pinned")
+TOTAL_FIELDS = (
+    "time",
+    "step",
+    "n_particles",
+    "mass",
+    "momentum",
+    "kinetic_energy",
+    "internal_energy",
+    "total_energy",
+    "mass_out",
+    "mass_in",
+    "energy_out",
+    "energy_in",
+    "wall_heat",
+    "wall_work",
+    "top_work",
+    "body_work",
+    "solid_work",
+)
+DROPLET_FIELDS = (
+    "time",
+    "liquid_mass",
+    "volume",
+    "contact_radius",
+    "contact_angle",
+    "centroid",
+    "mean_temperature",
+    "wall_layer_temperature",
+    "vapour_pressure",
+    "ambient_pressure",
+    "pinned",
+)
 INT_FIELDS = ("step", "n_particles")
 #: the appended series of a run file and a dataset that counts their rows (a checkpoint stores
 #: the counts, and a resumed run cuts each series back to them)
@@ -70,8 +98,17 @@ SERIES = {"totals": "time", "droplet": "time", "deposits": "id", "escapes": "id"
 class RunWriter:
     """Writes one run: snapshots, totals and provenance."""
 
-    def __init__(self, path, case, backend, info: dict, dim: int, command_line: str | None = None,
-                 xdmf: bool = True, resume: dict | None = None):
+    def __init__(
+        self,
+        path,
+        case,
+        backend,
+        info: dict,
+        dim: int,
+        command_line: str | None = None,
+        xdmf: bool = True,
+        resume: dict | None = None,
+    ):
         """A new run file at ``path``; with ``resume`` (the row counts of a checkpoint, see
         :meth:`counts`) the existing file is reopened and cut back to what it held at the
         checkpoint: snapshots, totals, droplet rows and events written after it are dropped (the
@@ -120,11 +157,18 @@ class RunWriter:
                 for ds in f[group].values():
                     ds.resize(k, axis=0)
         self._droplet = "droplet" in f
-        self._snap_meta = [(name, float(self.snaps[name].attrs["time"]), int(self.snaps[name].attrs["n_particles"]))
-                           for name in sorted(self.snaps)]
+        self._snap_meta = [
+            (name, float(self.snaps[name].attrs["time"]), int(self.snaps[name].attrs["n_particles"]))
+            for name in sorted(self.snaps)
+        ]
         hist = json.loads(f.attrs.get("resumed", "[]"))
-        hist.append({"at_step": int(counts["step"]), "command_line": command_line or " ".join(sys.argv),
-                     "when": datetime.datetime.now(datetime.timezone.utc).isoformat()})
+        hist.append(
+            {
+                "at_step": int(counts["step"]),
+                "command_line": command_line or " ".join(sys.argv),
+                "when": datetime.datetime.now(datetime.timezone.utc).isoformat(),
+            }
+        )
         f.attrs["resumed"] = json.dumps(hist)
         if "summary" in f.attrs:
             del f.attrs["summary"]
@@ -144,8 +188,9 @@ class RunWriter:
         self.f.flush()
 
     # ------------------------------------------------------------------------------
-    def snapshot(self, state, time: float, step: int, pressure: np.ndarray | None = None, points=None,
-                 bodies=None) -> None:
+    def snapshot(
+        self, state, time: float, step: int, pressure: np.ndarray | None = None, points=None, bodies=None
+    ) -> None:
         n = state.n
         order = np.argsort(state.pid[:n], kind="stable")
         name = f"{len(self._snap_meta):06d}"
@@ -185,8 +230,13 @@ class RunWriter:
         g = self.f.create_group(group)
         for name in fields:
             vec = name in vectors
-            g.create_dataset(name, shape=(0, self.dim) if vec else (0,), maxshape=(None, self.dim) if vec else (None,),
-                             dtype="i8" if name in INT_FIELDS else "f8", chunks=True)
+            g.create_dataset(
+                name,
+                shape=(0, self.dim) if vec else (0,),
+                maxshape=(None, self.dim) if vec else (None,),
+                dtype="i8" if name in INT_FIELDS else "f8",
+                chunks=True,
+            )
 
     def _append(self, group: str, fields, vectors, row: dict) -> None:
         g = self.f[group]
@@ -254,22 +304,26 @@ def write_xdmf(h5path: Path, snaps, dim: int) -> Path:
             f'        <Time Value="{t:.17g}"/>',
             f'        <Topology TopologyType="Polyvertex" NumberOfElements="{n}" NodesPerElement="1"/>',
             f'        <Geometry GeometryType="{geom}">',
-            f'          <DataItem Dimensions="{n} {dim}" NumberType="Float" Precision="8" Format="HDF">{base}/position</DataItem>',
+            f'          <DataItem Dimensions="{n} {dim}" NumberType="Float" Precision="8" '
+            f'Format="HDF">{base}/position</DataItem>',
             "        </Geometry>",
             '        <Attribute Name="velocity" AttributeType="Vector" Center="Node">',
-            f'          <DataItem Dimensions="{n} {dim}" NumberType="Float" Precision="8" Format="HDF">{base}/velocity</DataItem>',
+            f'          <DataItem Dimensions="{n} {dim}" NumberType="Float" Precision="8" '
+            f'Format="HDF">{base}/velocity</DataItem>',
             "        </Attribute>",
         ]
         for key in ("density", "temperature", "internal_energy", "smoothing_length", "mass", "pressure"):
             lines += [
                 f'        <Attribute Name="{key}" AttributeType="Scalar" Center="Node">',
-                f'          <DataItem Dimensions="{n}" NumberType="Float" Precision="8" Format="HDF">{base}/{key}</DataItem>',
+                f'          <DataItem Dimensions="{n}" NumberType="Float" Precision="8" '
+                f'Format="HDF">{base}/{key}</DataItem>',
                 "        </Attribute>",
             ]
         for key, prec in (("kind", 4), ("id", 8)):
             lines += [
                 f'        <Attribute Name="{key}" AttributeType="Scalar" Center="Node">',
-                f'          <DataItem Dimensions="{n}" NumberType="Int" Precision="{prec}" Format="HDF">{base}/{key}</DataItem>',
+                f'          <DataItem Dimensions="{n}" NumberType="Int" Precision="{prec}" '
+                f'Format="HDF">{base}/{key}</DataItem>',
                 "        </Attribute>",
             ]
         lines.append("      </Grid>")
@@ -320,8 +374,14 @@ def run_header(path, need_snapshot: bool = True, flag: str = "") -> dict:
             raise ConfigError(f"{where}: the run file is damaged (its case or info attribute is not a mapping)")
         if need_snapshot and not names:
             raise ConfigError(f"{where}: the run file holds no complete snapshot (a run killed during its first?)")
-        return {"case": case, "info": info, "dim": dim, "snapshots": names, "summary": summary,
-                "finished": summary is not None and "failure" not in f.attrs}
+        return {
+            "case": case,
+            "info": info,
+            "dim": dim,
+            "snapshots": names,
+            "summary": summary,
+            "finished": summary is not None and "failure" not in f.attrs,
+        }
 
 
 def complete_snapshots(f) -> list[str]:

@@ -24,8 +24,10 @@ def check_slug(name: str, what: str) -> str:
     """``name`` if it can be one path component (letters, digits and ``_ . = + -``, not starting
     with a dot or a dash: no separator, no ``.`` or ``..``, no hidden file), else a ConfigError."""
     if not isinstance(name, str) or not _SLUG.fullmatch(name) or len(name) > 200:
-        raise ConfigError(f"{what} {name!r}: not a usable name (letters, digits, '_', '.', '=', '+', '-'; "
-                          "no '/', not starting with '.' or '-', at most 200 characters): it becomes a file name")
+        raise ConfigError(
+            f"{what} {name!r}: not a usable name (letters, digits, '_', '.', '=', '+', '-'; "
+            "no '/', not starting with '.' or '-', at most 200 characters): it becomes a file name"
+        )
     return name
 
 
@@ -53,8 +55,10 @@ def run_paths(out, flag: str = "--out") -> RunPaths:
     coincide with it or with another run's files."""
     out = Path(out)
     if out.suffix != ".h5" or out.name.endswith(".ckpt.h5") or out.name == ".h5":
-        raise ConfigError(f"{flag} {out}: a run file's name must end in .h5 (and not .ckpt.h5, a checkpoint's): "
-                          f"its XDMF and checkpoint go beside it as NAME.xdmf and NAME.ckpt.h5")
+        raise ConfigError(
+            f"{flag} {out}: a run file's name must end in .h5 (and not .ckpt.h5, a checkpoint's): "
+            f"its XDMF and checkpoint go beside it as NAME.xdmf and NAME.ckpt.h5"
+        )
     return RunPaths.of(out)
 
 
@@ -68,8 +72,10 @@ def claim_run(paths: RunPaths, *, xdmf: bool, overwrite: bool, flag: str = "--ou
     there = [p for p in paths.written(xdmf) if p.exists()]
     if there:
         names = ", ".join(str(p) for p in there)
-        raise ConfigError(f"{flag} {paths.run}: {names} exist{'s' if len(there) == 1 else ''} (--overwrite replaces "
-                          f"{'it' if len(there) == 1 else 'them'}; --resume {paths.run} continues a run)")
+        raise ConfigError(
+            f"{flag} {paths.run}: {names} exist{'s' if len(there) == 1 else ''} (--overwrite replaces "
+            f"{'it' if len(there) == 1 else 'them'}; --resume {paths.run} continues a run)"
+        )
 
 
 def inside(base: Path, path: Path, what: str) -> Path:

@@ -56,9 +56,16 @@ def machine() -> dict:
                 break
     except OSError:
         pass
-    return {"coffeering": __version__, "python": platform.python_version(), "numba": numba.__version__,
-            "numpy": numpy.__version__, "platform": platform.platform(), "cpu": cpu, "cores": os.cpu_count(),
-            "numba_threads": numba.get_num_threads()}
+    return {
+        "coffeering": __version__,
+        "python": platform.python_version(),
+        "numba": numba.__version__,
+        "numpy": numpy.__version__,
+        "platform": platform.platform(),
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "numba_threads": numba.get_num_threads(),
+    }
 
 
 def row_verdict(row: dict) -> str:
@@ -111,23 +118,31 @@ def write_report(results: list[dict], out: Path, quick: bool) -> Path:
     m = machine()
     total = sum(r["wall_seconds"] for r in results)
     passed = sum(1 for r in results if r["passed"])
-    lines = [f"# coffeering validation report ({'quick' if quick else 'full'})", "",
-             f"{datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}; coffeering "
-             f"{m['coffeering']}, Python {m['python']}, numba {m['numba']}, numpy {m['numpy']}; {m['cpu']}, "
-             f"{m['cores']} cores, {m['numba_threads']} numba threads; {m['platform']}.", "",
-             f"**{passed} of {len(results)} cases pass**; total run time {total:.0f} s.", "",
-             "The case's verdict stands beside its name; each metric's own verdict is in the last column but one "
-             "('-': judged with the case, not alone).", "",
-             "| case | metric | measured | reference | tolerance | verdict | run time (s) |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [
+        f"# coffeering validation report ({'quick' if quick else 'full'})",
+        "",
+        f"{datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}; coffeering "
+        f"{m['coffeering']}, Python {m['python']}, numba {m['numba']}, numpy {m['numpy']}; {m['cpu']}, "
+        f"{m['cores']} cores, {m['numba_threads']} numba threads; {m['platform']}.",
+        "",
+        f"**{passed} of {len(results)} cases pass**; total run time {total:.0f} s.",
+        "",
+        "The case's verdict stands beside its name; each metric's own verdict is in the last column but one "
+        "('-': judged with the case, not alone).",
+        "",
+        "| case | metric | measured | reference | tolerance | verdict | run time (s) |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for r in results:
         verdict = "pass" if r["passed"] else "**FAIL**"
         rows = r.get("table") or {"(no table)": {"value": "-", "reference": "-", "tolerance": "-"}}
         for i, (key, row) in enumerate(rows.items()):
             rv = row_verdict(row)
-            lines.append(f"| {r['name'] + ' (' + verdict + ')' if i == 0 else ''} | {key} | {fmt_value(row['value'])} "
-                         f"| {fmt_value(row['reference'])} | {row['tolerance']} | {'**FAIL**' if rv == 'FAIL' else rv} | "
-                         f"{format(r['wall_seconds'], '.1f') if i == 0 else ''} |")
+            lines.append(
+                f"| {r['name'] + ' (' + verdict + ')' if i == 0 else ''} | {key} | {fmt_value(row['value'])} "
+                f"| {fmt_value(row['reference'])} | {row['tolerance']} | {'**FAIL**' if rv == 'FAIL' else rv} | "
+                f"{format(r['wall_seconds'], '.1f') if i == 0 else ''} |"
+            )
     lines.append("")
     for r in results:
         lines += [f"## {r['name']}: {'pass' if r['passed'] else 'FAIL'} ({r['wall_seconds']:.0f} s)", ""]

@@ -74,7 +74,7 @@ def array_drag(dim: int, L: float, a: float, N: int, rho_u: float, mu: float = 1
                     w = w * (t[..., d] if c[d] else 1.0 - t[..., d])
                     idx.append((i0[..., d] + c[d]) % N)
                 acc += w * G[i, j][tuple(idx)]
-            A[i * M:(i + 1) * M, j * M:(j + 1) * M] = acc
+            A[i * M : (i + 1) * M, j * M : (j + 1) * M] = acc
     rhs = np.zeros(dim * M)
     rhs[:M] = -1.0  # U + sum_j G F_j = 0 at the surface, U = 1 along x
     F = np.linalg.solve(A, rhs)

@@ -44,16 +44,18 @@ def slab_case(T: float, dim: int, dx: float, mode: str | None = None, rows: int 
     lateral = max(24 * dx, 2.0 * 2.0 * reach)  # the vapour h fluctuates: keep a margin of 2
     gap = 3.0 * 4.0 * eps * s_v
     box = [lateral] * (dim - 1) + [rows * dx + gap]
-    return Case.model_validate({
-        "name": f"slab_{dim}d_T{T:g}",
-        "dim": dim,
-        "case": {"kind": "slab", "dx": dx, "box": box, "thickness": rows * dx},
-        "initial": {"temperature": T, "rho_liquid": "binodal", "vapour_density": "binodal"},
-        "thermal": {"isothermal": True},
-        "body": {"gravity": 0.0},
-        "numerics": {"long_range": {"mode": mode}},
-        "run": {"steps": steps},
-    })
+    return Case.model_validate(
+        {
+            "name": f"slab_{dim}d_T{T:g}",
+            "dim": dim,
+            "case": {"kind": "slab", "dx": dx, "box": box, "thickness": rows * dx},
+            "initial": {"temperature": T, "rho_liquid": "binodal", "vapour_density": "binodal"},
+            "thermal": {"isothermal": True},
+            "body": {"gravity": 0.0},
+            "numerics": {"long_range": {"mode": mode}},
+            "run": {"steps": steps},
+        }
+    )
 
 
 def slab_bulk(sim: Simulation) -> tuple[float, float, np.ndarray, np.ndarray]:
@@ -137,8 +139,10 @@ def coexistence(quick: bool, out: Path) -> dict:
     _coexistence_figure(out / "coexistence.png", points, profiles)
     return {
         "passed": passed,
-        "metrics": {"max_abs_err_l": max(abs(p["err_l"]) for p in judged),
-                    "max_abs_err_v": max(abs(p["err_v"]) for p in judged)},
+        "metrics": {
+            "max_abs_err_l": max(abs(p["err_l"]) for p in judged),
+            "max_abs_err_v": max(abs(p["err_v"]) for p in judged),
+        },
         "reference": "Maxwell construction of the vdW binodal (coffeering.thermo)",
         "tolerance": {"rho_l": tol_l, "rho_v": tol_v},
         "points": points,
@@ -159,10 +163,16 @@ def _coexistence_figure(path, points, profiles):
     for p in points:
         mk = {"adaptive": "o", "fixed": "s", "hybrid": "D"}[p["mode"]]
         col = "C0" if p["dim"] == 2 else "C3"
-        axs[0].plot([p["rho_l"], p["rho_v"]], [p["T"], p["T"]], mk, color=col, mfc=col if p["mode"] == "hybrid" else "none",
-                    label=f"{p['dim']}D {p['mode']}")
+        axs[0].plot(
+            [p["rho_l"], p["rho_v"]],
+            [p["T"], p["T"]],
+            mk,
+            color=col,
+            mfc=col if p["mode"] == "hybrid" else "none",
+            label=f"{p['dim']}D {p['mode']}",
+        )
     h, lab = axs[0].get_legend_handles_labels()
-    uniq = dict(zip(lab, h))
+    uniq = dict(zip(lab, h, strict=True))
     axs[0].legend(uniq.values(), uniq.keys(), fontsize=8)
     axs[0].set_xscale("log")
     axs[0].set_xlabel("density")
@@ -183,14 +193,16 @@ def _coexistence_figure(path, points, profiles):
 
 # ------------------------------------------------------------------------------------------
 def conservation_case(steps: int, dx: float = 0.25) -> Case:
-    return Case.model_validate({
-        "name": "conservation",
-        "dim": 2,
-        "case": {"kind": "drop", "dx": dx, "diameter": 8.0, "box_factor": 7.5},
-        "initial": {"temperature": 0.6, "rho_liquid": "binodal", "vapour_density": "binodal"},
-        "body": {"gravity": 0.0},
-        "run": {"steps": steps},
-    })
+    return Case.model_validate(
+        {
+            "name": "conservation",
+            "dim": 2,
+            "case": {"kind": "drop", "dx": dx, "diameter": 8.0, "box_factor": 7.5},
+            "initial": {"temperature": 0.6, "rho_liquid": "binodal", "vapour_density": "binodal"},
+            "body": {"gravity": 0.0},
+            "run": {"steps": steps},
+        }
+    )
 
 
 @register("conservation")
@@ -308,8 +320,13 @@ def drop_stability(quick: bool, out: Path) -> dict:
     sim = Simulation(case)
     e0 = sim.state.totals()["total_energy"]
     s0 = drop_shape(sim)
-    hist = {"step": [0], "aspect": [s0["aspect"]], "radius_gyration": [s0["radius_gyration"]],
-            "liquid_mass": [s0["liquid_mass"]], "min_separation_over_dx": [s0["min_separation_over_dx"]]}
+    hist = {
+        "step": [0],
+        "aspect": [s0["aspect"]],
+        "radius_gyration": [s0["radius_gyration"]],
+        "liquid_mass": [s0["liquid_mass"]],
+        "min_separation_over_dx": [s0["min_separation_over_dx"]],
+    }
     every = max(1, steps // 40)
     while sim.step < steps:
         sim.run(steps=min(every, steps - sim.step))
@@ -340,12 +357,23 @@ def drop_stability(quick: bool, out: Path) -> dict:
     plt.close(fig)
     return {
         "passed": bool(passed),
-        "metrics": {"steps": sim.step, "time": sim.t, "aspect_late_max": aspect_late, "liquid_mass_ratio": mass_ratio,
-                    "min_separation_over_dx": sep, "energy_drift_relative": dE, "max_speed_end": s1["max_speed"],
-                    "radius_gyration_end": s1["radius_gyration"]},
+        "metrics": {
+            "steps": sim.step,
+            "time": sim.t,
+            "aspect_late_max": aspect_late,
+            "liquid_mass_ratio": mass_ratio,
+            "min_separation_over_dx": sep,
+            "energy_drift_relative": dE,
+            "max_speed_end": s1["max_speed"],
+            "radius_gyration_end": s1["radius_gyration"],
+        },
         "reference": "a round drop (aspect 1), liquid mass kept, no pairing (separation >> 0), bounded energy",
-        "tolerance": {"aspect": "< 1.1 over the second half", "liquid_mass_ratio": "within 10 %",
-                      "min_separation_over_dx": "> 0.5", "energy_relative": 5e-3},
+        "tolerance": {
+            "aspect": "< 1.1 over the second half",
+            "liquid_mass_ratio": "within 10 %",
+            "min_separation_over_dx": "> 0.5",
+            "energy_relative": 5e-3,
+        },
         "history": hist,
         "table": {
             "aspect (late max)": {"value": aspect_late, "reference": 1.0, "tolerance": "< 1.1"},

@@ -43,13 +43,24 @@ def reference_cd(U: float, L: float, dim: int) -> dict:
         stokes = 24.0 / re  # an isolated sphere: F = 3 pi mu D U
         k = hasimoto_factor(c, 3)
         osf = oseen_factor(3, L, D_P, re)
-        return {"re": re, "c": c, "stokes_isolated": stokes, "hasimoto": k, "oseen_array": osf,
-                "reference": stokes * k * osf}
+        return {
+            "re": re,
+            "c": c,
+            "stokes_isolated": stokes,
+            "hasimoto": k,
+            "oseen_array": osf,
+            "reference": stokes * k * osf,
+        }
     c = math.pi * (0.5 * D_P) ** 2 / L**2
     osf = oseen_factor(2, L, D_P, re)
     F = 4.0 * math.pi * ETA * U * hasimoto_factor(c, 2) * osf  # per unit length
-    return {"re": re, "c": c, "hasimoto": hasimoto_factor(c, 2), "oseen_array": osf,
-            "reference": F / (0.5 * RHO_F * U * U * D_P)}
+    return {
+        "re": re,
+        "c": c,
+        "hasimoto": hasimoto_factor(c, 2),
+        "oseen_array": osf,
+        "reference": F / (0.5 * RHO_F * U * U * D_P),
+    }
 
 
 def flow_case(dim: int, dx: float, L: float, g: float, smoothing: float = 1.8) -> Case:
@@ -68,19 +79,32 @@ def flow_case(dim: int, dx: float, L: float, g: float, smoothing: float = 1.8) -
     resolution past the reference (+2.2 -> +6.7 %, +6.7 -> +10.2 % from D/dx 10 to 20), while with
     this fluid it stays within 5 % (issue 4's note)."""
     kT = 3.2
-    return Case.model_validate({
-        "name": f"flow_past_{'sphere' if dim == 3 else 'disc'}",
-        "dim": dim,
-        "case": {"kind": "periodic_box", "dx": dx, "box": [L] * dim},
-        "fluid": {"alpha": 0.98 * kT / 0.4, "beta": 0.6, "kbar": 2.0, "eta_liquid": ETA, "eta_vapour": ETA,
-                  "kappa_liquid": 1.0, "kappa_vapour": 1.0},
-        "initial": {"temperature": kT / 2.0, "rho_liquid": RHO_F, "relax_steps": 0,
-                    "velocity": [V_INF] + [0.0] * (dim - 1)},
-        "numerics": {"long_range": {"mode": "fixed", "length": smoothing * dx}, "smoothing_factor": smoothing},
-        "thermal": {"isothermal": True},
-        "body": {"acceleration": [g] + [0.0] * (dim - 1)},
-        "particles": {"rigid": [{"count": 1, "diameter": D_P, "fixed": True, "positions": [[0.5 * L] * dim]}]},
-    })
+    return Case.model_validate(
+        {
+            "name": f"flow_past_{'sphere' if dim == 3 else 'disc'}",
+            "dim": dim,
+            "case": {"kind": "periodic_box", "dx": dx, "box": [L] * dim},
+            "fluid": {
+                "alpha": 0.98 * kT / 0.4,
+                "beta": 0.6,
+                "kbar": 2.0,
+                "eta_liquid": ETA,
+                "eta_vapour": ETA,
+                "kappa_liquid": 1.0,
+                "kappa_vapour": 1.0,
+            },
+            "initial": {
+                "temperature": kT / 2.0,
+                "rho_liquid": RHO_F,
+                "relax_steps": 0,
+                "velocity": [V_INF] + [0.0] * (dim - 1),
+            },
+            "numerics": {"long_range": {"mode": "fixed", "length": smoothing * dx}, "smoothing_factor": smoothing},
+            "thermal": {"isothermal": True},
+            "body": {"acceleration": [g] + [0.0] * (dim - 1)},
+            "particles": {"rigid": [{"count": 1, "diameter": D_P, "fixed": True, "positions": [[0.5 * L] * dim]}]},
+        }
+    )
 
 
 def run_flow(dim: int, dx: float, L: float, t_end: float, smoothing: float = 1.8, gains: tuple = (8.0, 16.0)) -> dict:
@@ -138,10 +162,28 @@ def run_flow(dim: int, dx: float, L: float, t_end: float, smoothing: float = 1.8
     ref = reference_cd(U_end, L, dim)
     half = k // 2  # drift of the drag inside the window (the flow still changing at fixed U)
     drift = float(np.mean(G_w[half:]) / np.mean(G_w[:half]) - 1.0)
-    return {"dim": dim, "dx": dx, "L": L, "g0": g0, "time": t, "U": U, "cd": cd, "driving": G, "U_end": U_end,
-            "U_target": V_INF, "cd_end": cd_end, "drag_end": F_end, "fluid_fraction": phi, "reference": ref,
-            "error": cd_end / ref["reference"] - 1.0, "n_particles": int(st.n), "dUdt_end": dPdt / M,
-            "diameter_over_dx": D_P / dx, "driving_drift_in_window": drift, "controller_gains": [kp, ki]}
+    return {
+        "dim": dim,
+        "dx": dx,
+        "L": L,
+        "g0": g0,
+        "time": t,
+        "U": U,
+        "cd": cd,
+        "driving": G,
+        "U_end": U_end,
+        "U_target": V_INF,
+        "cd_end": cd_end,
+        "drag_end": F_end,
+        "fluid_fraction": phi,
+        "reference": ref,
+        "error": cd_end / ref["reference"] - 1.0,
+        "n_particles": int(st.n),
+        "dUdt_end": dPdt / M,
+        "diameter_over_dx": D_P / dx,
+        "driving_drift_in_window": drift,
+        "controller_gains": [kp, ki],
+    }
 
 
 @register("flow_past_sphere")
@@ -156,8 +198,12 @@ def flow_past_sphere(quick: bool, out: Path) -> dict:
     else:
         # long enough for a steady window: at t_end 40 (2D D/dx 20) and 15 (3D) the drag still
         # drifted by -5 % inside the window; at 80 and 30 by less than 0.3 %
-        runs = [run_flow(2, 0.25, 10.0, 40.0), run_flow(2, 0.125, 10.0, 80.0), run_flow(3, 0.3125, 7.5, 30.0),
-                run_flow(3, 0.25, 7.5, 30.0)]
+        runs = [
+            run_flow(2, 0.25, 10.0, 40.0),
+            run_flow(2, 0.125, 10.0, 80.0),
+            run_flow(3, 0.3125, 7.5, 30.0),
+            run_flow(3, 0.25, 7.5, 30.0),
+        ]
     finest = {}
     for r in runs:
         if r["dim"] not in finest or r["dx"] < finest[r["dim"]]["dx"]:
@@ -165,7 +211,7 @@ def flow_past_sphere(quick: bool, out: Path) -> dict:
     plt = _figure()
     fig, ax = plt.subplots(figsize=(5, 3.5))
     for r in runs:
-        line, = ax.plot(r["time"], r["cd"], label=f"{r['dim']}D, D/dx = {r['diameter_over_dx']:g}")
+        (line,) = ax.plot(r["time"], r["cd"], label=f"{r['dim']}D, D/dx = {r['diameter_over_dx']:g}")
         ax.axhline(r["reference"]["reference"], color=line.get_color(), ls="--", lw=0.8)
     ax.set_xlabel("t")
     ax.set_ylabel("C_d")
@@ -179,18 +225,40 @@ def flow_past_sphere(quick: bool, out: Path) -> dict:
     key = lambda r: f"{r['dim']}d_D_over_dx_{r['diameter_over_dx']:g}"  # noqa: E731
     return {
         "passed": bool(passed),
-        "metrics": {key(r): {k: r[k] for k in ("cd_end", "U_end", "U_target", "error", "dx", "L", "n_particles",
-                                               "drag_end", "fluid_fraction", "dUdt_end", "diameter_over_dx",
-                                               "driving_drift_in_window",
-                                               "controller_gains")}
-                    | {"reference": r["reference"]}
-                    for r in runs},
+        "metrics": {
+            key(r): {
+                k: r[k]
+                for k in (
+                    "cd_end",
+                    "U_end",
+                    "U_target",
+                    "error",
+                    "dx",
+                    "L",
+                    "n_particles",
+                    "drag_end",
+                    "fluid_fraction",
+                    "dUdt_end",
+                    "diameter_over_dx",
+                    "driving_drift_in_window",
+                    "controller_gains",
+                )
+            }
+            | {"reference": r["reference"]}
+            for r in runs
+        },
         "reference": "Hasimoto (1959) periodic-array Stokes drag x the array's Oseen/Stokes ratio (regularised-"
-                     "Stokeslet solution, coffeering.validation.array_drag); U the cell-averaged velocity; the "
-                     "body's force over the fluid fraction (the pressure-driven array's force, run_flow)",
+        "Stokeslet solution, coffeering.validation.array_drag); U the cell-averaged velocity; the "
+        "body's force over the fluid fraction (the pressure-driven array's force, run_flow)",
         "tolerance": "5 % (the finest run of each dimension)",
-        "table": {f"C_d {r['dim']}D, D/dx = {r['diameter_over_dx']:g}": {
-            "value": r["cd_end"], "reference": r["reference"]["reference"], "tolerance": "5 %"} for r in runs},
+        "table": {
+            f"C_d {r['dim']}D, D/dx = {r['diameter_over_dx']:g}": {
+                "value": r["cd_end"],
+                "reference": r["reference"]["reference"],
+                "tolerance": "5 %",
+            }
+            for r in runs
+        },
         "figure": "flow_past_sphere.png",
         "series": runs,
     }
@@ -214,7 +282,7 @@ def deposition_pattern(quick: bool, out: Path) -> dict:
     dx, D, dT, th_r, t_end = su["dx"], su["D"], su["dT"], su["recedings"][0], su["t_end"]
     paths = {"hysteresis": pinned_run(out, dx, D, dT, th_r, t_end), "free": pinned_run(out, dx, D, dT, None, t_end)}
     res = analyze(list(paths.values()), out / "deposition_pattern_analysis", bins=12, windows=4)
-    runs = dict(zip(paths, res["runs"]))
+    runs = dict(zip(paths, res["runs"], strict=True))
     ph = pinning_phases(pinned_series(paths["hysteresis"]), th_r, dx)
     R_pin = ph.get("radius_at_pin", float("nan"))
     out_rows = {}
@@ -224,35 +292,48 @@ def deposition_pattern(quick: bool, out: Path) -> dict:
         peak = ring.get("peak_radius")
         ratio = ring.get("ring_to_centre")
         out_rows[key] = {
-            "counts": c, "ring": ring, "mean_range": r["mean_range"], "initial_contact_radius": r["initial_contact_radius"],
+            "counts": c,
+            "ring": ring,
+            "mean_range": r["mean_range"],
+            "initial_contact_radius": r["initial_contact_radius"],
             "one_state": bool(c["suspended"] + c["deposited"] + c["escaped"] == c["total"] == 60),
             "peak_over_pinned_radius": (peak / R_pin) if (peak is not None and R_pin == R_pin) else float("nan"),
-            "is_ring": bool(peak is not None and ratio is not None and abs(peak / R_pin - 1) <= 0.15
-                                          and ratio >= 2.0),
-            "figures": r["figures"]}
-    passed = (all(v["one_state"] for v in out_rows.values()) and out_rows["hysteresis"]["is_ring"]
-              and not out_rows["free"]["is_ring"])
+            "is_ring": bool(peak is not None and ratio is not None and abs(peak / R_pin - 1) <= 0.15 and ratio >= 2.0),
+            "figures": r["figures"],
+        }
+    passed = (
+        all(v["one_state"] for v in out_rows.values())
+        and out_rows["hysteresis"]["is_ring"]
+        and not out_rows["free"]["is_ring"]
+    )
     table = {}
     for key, v in out_rows.items():
-        table[f"{key}: peak radius / pinned radius"] = {"value": v["peak_over_pinned_radius"], "reference": 1.0,
-                                                        "tolerance": "within 15 % (hysteresis); a ring: not free"}
-        table[f"{key}: ring-to-centre ratio"] = {"value": v["ring"].get("ring_to_centre"), "reference": 2.0,
-                                                 "tolerance": ">= 2 (hysteresis)"}
+        table[f"{key}: peak radius / pinned radius"] = {
+            "value": v["peak_over_pinned_radius"],
+            "reference": 1.0,
+            "tolerance": "within 15 % (hysteresis); a ring: not free",
+        }
+        table[f"{key}: ring-to-centre ratio"] = {
+            "value": v["ring"].get("ring_to_centre"),
+            "reference": 2.0,
+            "tolerance": ">= 2 (hysteresis)",
+        }
         table[f"{key}: deposited"] = {"value": v["counts"]["deposited"], "reference": 60, "tolerance": "reported"}
     return {
         "passed": bool(passed),
         "metrics": {"runs": out_rows, "pinned_radius": R_pin, "receding_angle": th_r},
         "reference": "a pinned line gives a ring at the contact radius (Deegan et al. 1997); a free one does not",
         "tolerance": "peak within 15 % of the pinned contact radius and ring-to-centre >= 2 with hysteresis; "
-                     "not both with a free line; every particle in one state",
+        "not both with a free line; every particle in one state",
         "table": table,
         "figure": f"deposition_pattern_analysis/{runs['hysteresis']['name']}_radial.png",
     }
 
 
 # ---- Brownian motion ------------------------------------------------------------------------
-def brownian_run(dim: int, n: int, tau_per_step: float, steps: int, seed: int = 0, T: float = 0.6,
-                 d_p: float = 0.25) -> dict:
+def brownian_run(
+    dim: int, n: int, tau_per_step: float, steps: int, seed: int = 0, T: float = 0.6, d_p: float = 0.25
+) -> dict:
     """``n`` point particles in a quiescent isothermal liquid filling a periodic box (a lattice at
     the binodal density of T, at rest: the drag's fluid is exactly still), started with
     equilibrium (Maxwell) velocities, moved by the backend's point-particle passes for ``steps``
@@ -283,7 +364,7 @@ def brownian_run(dim: int, n: int, tau_per_step: float, steps: int, seed: int = 
     be = CPUBackend(dom, build_params(case, info, dom), dim, case.numerics.smoothing_factor)
     be.sort(st)
     be.density(st, update_h=False)
-    st.T[:st.n] = T  # the density pass derives T from the internal energy, which this frozen lattice does not carry
+    st.T[: st.n] = T  # the density pass derives T from the internal energy, which this frozen lattice does not carry
     mu = case.fluid.eta_liquid  # the lattice is at rho_l: the liquid's viscosity
     rho_p = case.particles.points.density
     tau = rho_p * d_p**2 / (18.0 * mu)
@@ -294,8 +375,16 @@ def brownian_run(dim: int, n: int, tau_per_step: float, steps: int, seed: int = 
     pos[:dim] = rng.random((dim, n)) * L
     vel = np.zeros((3, n))
     vel[:dim] = rng.normal(0.0, math.sqrt(var_v), (dim, n))
-    pts = PointParticles(pos=pos, vel=vel, diameter=np.full(n, d_p), density=np.full(n, rho_p),
-                         pid=np.arange(n, dtype=np.int64), h=np.full(n, h), brownian=True, seed=seed)
+    pts = PointParticles(
+        pos=pos,
+        vel=vel,
+        diameter=np.full(n, d_p),
+        density=np.full(n, rho_p),
+        pid=np.arange(n, dtype=np.int64),
+        h=np.full(n, h),
+        brownian=True,
+        seed=seed,
+    )
     dt = tau / tau_per_step
     disp = np.zeros((dim, n))
     t, msd, vvar = [0.0], [0.0], [float(np.mean(pts.vel[:dim] ** 2))]
@@ -314,14 +403,31 @@ def brownian_run(dim: int, n: int, tau_per_step: float, steps: int, seed: int = 
     ref = 2 * dim * D * (t - tau * -np.expm1(-t / tau))
     err = msd[1:] / ref[1:] - 1.0
     drift = disp.mean(axis=1) / (disp.std(axis=1) / math.sqrt(n))
-    return {"dim": dim, "n": n, "tau": tau, "dt": dt, "tau_over_dt": tau_per_step, "steps": steps, "D": D,
-            "mu": mu, "T": T, "d_p": d_p, "rho_p": rho_p, "time": t.tolist(), "msd": msd.tolist(),
-            "msd_reference": ref.tolist(), "msd_error_max": float(np.max(np.abs(err))),
-            "msd_error_end": float(err[-1]), "msd_over_2dDt_end": float(msd[-1] / (2 * dim * D * t[-1])),
-            "drift_in_standard_errors": [float(x) for x in drift],
-            "velocity_variance": float(np.mean(vvar[1:])), "velocity_variance_reference": var_v,
-            "velocity_variance_error": float(np.mean(vvar[1:]) / var_v - 1.0),
-            "fluid_temperature_sampled": float(np.mean(pts.T_f)), "fluid_viscosity_sampled": float(np.mean(pts.mu_f))}
+    return {
+        "dim": dim,
+        "n": n,
+        "tau": tau,
+        "dt": dt,
+        "tau_over_dt": tau_per_step,
+        "steps": steps,
+        "D": D,
+        "mu": mu,
+        "T": T,
+        "d_p": d_p,
+        "rho_p": rho_p,
+        "time": t.tolist(),
+        "msd": msd.tolist(),
+        "msd_reference": ref.tolist(),
+        "msd_error_max": float(np.max(np.abs(err))),
+        "msd_error_end": float(err[-1]),
+        "msd_over_2dDt_end": float(msd[-1] / (2 * dim * D * t[-1])),
+        "drift_in_standard_errors": [float(x) for x in drift],
+        "velocity_variance": float(np.mean(vvar[1:])),
+        "velocity_variance_reference": var_v,
+        "velocity_variance_error": float(np.mean(vvar[1:]) / var_v - 1.0),
+        "fluid_temperature_sampled": float(np.mean(pts.T_f)),
+        "fluid_viscosity_sampled": float(np.mean(pts.mu_f)),
+    }
 
 
 @register("brownian")
@@ -339,16 +445,30 @@ def brownian(quick: bool, out: Path) -> dict:
         runs.append(brownian_run(dim, n, 4.0, 400))  # dt = tau / 4: t from 0.25 to 100 tau
         runs.append(brownian_run(dim, n, 1 / 20.0, 50))  # dt = 20 tau: t to 1000 tau
     tol_msd, tol_drift, tol_v = 0.03, 4.0, 0.03
-    ok = all(r["msd_error_max"] <= tol_msd and max(abs(x) for x in r["drift_in_standard_errors"]) <= tol_drift
-             and abs(r["velocity_variance_error"]) <= tol_v for r in runs)
+    ok = all(
+        r["msd_error_max"] <= tol_msd
+        and max(abs(x) for x in r["drift_in_standard_errors"]) <= tol_drift
+        and abs(r["velocity_variance_error"]) <= tol_v
+        for r in runs
+    )
     plt = _figure()
     fig, ax = plt.subplots(figsize=(5, 3.5))
     for r in runs:
         t = np.array(r["time"][1:]) / r["tau"]
-        line, = ax.loglog(t, np.array(r["msd"][1:]) / (2 * r["dim"] * r["D"] * r["tau"]), ".", ms=3,
-                          label=f"{r['dim']}D, dt = {1 / r['tau_over_dt']:g} tau")
-        ax.loglog(t, np.array(r["msd_reference"][1:]) / (2 * r["dim"] * r["D"] * r["tau"]), "-", lw=0.8,
-                  color=line.get_color())
+        (line,) = ax.loglog(
+            t,
+            np.array(r["msd"][1:]) / (2 * r["dim"] * r["D"] * r["tau"]),
+            ".",
+            ms=3,
+            label=f"{r['dim']}D, dt = {1 / r['tau_over_dt']:g} tau",
+        )
+        ax.loglog(
+            t,
+            np.array(r["msd_reference"][1:]) / (2 * r["dim"] * r["D"] * r["tau"]),
+            "-",
+            lw=0.8,
+            color=line.get_color(),
+        )
     ax.set_xlabel("t / tau")
     ax.set_ylabel("MSD / (2 d D tau)")
     ax.legend(fontsize=8)
@@ -360,19 +480,31 @@ def brownian(quick: bool, out: Path) -> dict:
     table = {}
     for r in runs:
         table[f"MSD max error, {key(r)}"] = {"value": r["msd_error_max"], "reference": 0.0, "tolerance": "3 %"}
-        table[f"MSD / 2dDt at t_end, {key(r)}"] = {"value": r["msd_over_2dDt_end"], "reference": 1.0,
-                                                    "tolerance": "reported"}
-        table[f"max |drift| / s.e., {key(r)}"] = {"value": max(abs(x) for x in r["drift_in_standard_errors"]),
-                                                  "reference": 0.0, "tolerance": "4"}
-        table[f"<v^2> / (k_B T / m_p) - 1, {key(r)}"] = {"value": r["velocity_variance_error"], "reference": 0.0,
-                                                        "tolerance": "3 %"}
+        table[f"MSD / 2dDt at t_end, {key(r)}"] = {
+            "value": r["msd_over_2dDt_end"],
+            "reference": 1.0,
+            "tolerance": "reported",
+        }
+        table[f"max |drift| / s.e., {key(r)}"] = {
+            "value": max(abs(x) for x in r["drift_in_standard_errors"]),
+            "reference": 0.0,
+            "tolerance": "4",
+        }
+        table[f"<v^2> / (k_B T / m_p) - 1, {key(r)}"] = {
+            "value": r["velocity_variance_error"],
+            "reference": 0.0,
+            "tolerance": "3 %",
+        }
     return {
         "passed": bool(ok),
         "metrics": {key(r): {k: v for k, v in r.items() if k not in ("time", "msd", "msd_reference")} for r in runs},
         "reference": "Ornstein–Uhlenbeck MSD 2dD[t - tau(1 - exp(-t/tau))] with the Stokes–Einstein D = k_B T / "
-                     "(3 pi mu D_p) (Gillespie 1996, Phys Rev E 54:2084); equipartition <v_i^2> = k_B T / m_p",
-        "tolerance": {"msd": "3 % at every sampled time", "drift": "4 standard errors per axis",
-                      "velocity variance": "3 %"},
+        "(3 pi mu D_p) (Gillespie 1996, Phys Rev E 54:2084); equipartition <v_i^2> = k_B T / m_p",
+        "tolerance": {
+            "msd": "3 % at every sampled time",
+            "drift": "4 standard errors per axis",
+            "velocity variance": "3 %",
+        },
         "table": table,
         "figure": "brownian.png",
         "series": runs,

@@ -46,19 +46,32 @@ def film_tension(T: float, dim: int, dx: float, steps: int, samples: int = 10, r
         pn = tot[nax]
         pt = float(np.mean(tot[:nax]))
         sig.append((pn - pt) / (2.0 * area))  # V (P_N - P_T) / (2 A) = (L_N / 2)(P_N - P_T)
-    return {"T": T, "dim": dim, "dx": dx, "steps": steps, "sigma": float(np.mean(sig)),
-            "sigma_std": float(np.std(sig)), "samples": sig, "n_particles": int(sim.state.n)}
+    return {
+        "T": T,
+        "dim": dim,
+        "dx": dx,
+        "steps": steps,
+        "sigma": float(np.mean(sig)),
+        "sigma_std": float(np.std(sig)),
+        "samples": sig,
+        "n_particles": int(sim.state.n),
+    }
 
 
 def drop_case(T: float, dim: int, dx: float, D: float, steps: int) -> Case:
     """An isothermal free drop of diameter D in its vapour, in a periodic box wide enough for the
     vapour's reach (5 D, at least 40)."""
-    return Case.model_validate({
-        "name": f"laplace_{dim}d_T{T:g}_D{D:g}", "dim": dim,
-        "case": {"kind": "drop", "dx": dx, "diameter": D, "box_factor": max(5.0, 40.0 / D)},
-        "initial": {"temperature": T, "rho_liquid": "binodal", "vapour_density": "binodal"},
-        "thermal": {"isothermal": True}, "body": {"gravity": 0.0}, "run": {"steps": steps},
-    })
+    return Case.model_validate(
+        {
+            "name": f"laplace_{dim}d_T{T:g}_D{D:g}",
+            "dim": dim,
+            "case": {"kind": "drop", "dx": dx, "diameter": D, "box_factor": max(5.0, 40.0 / D)},
+            "initial": {"temperature": T, "rho_liquid": "binodal", "vapour_density": "binodal"},
+            "thermal": {"isothermal": True},
+            "body": {"gravity": 0.0},
+            "run": {"steps": steps},
+        }
+    )
 
 
 def drop_pressures(T: float, dim: int, dx: float, D: float, steps: int, samples: int = 10) -> dict:
@@ -101,10 +114,22 @@ def drop_pressures(T: float, dim: int, dx: float, D: float, steps: int, samples:
     a = np.array(rows)
     Re, p_in, p_out = float(a[:, 0].mean()), float(a[:, 1].mean()), float(a[:, 2].mean())
     dp = p_in - p_out
-    return {"T": T, "dim": dim, "dx": dx, "D": D, "steps": steps, "R_e": Re, "p_in": p_in, "p_out": p_out,
-            "dp": dp, "dp_std": float(np.std(a[:, 1] - a[:, 2])), "rho_l_core": float(a[:, 3].mean()),
-            "rho_v_far": float(a[:, 4].mean()), "sigma_laplace": dp * Re / (dim - 1),
-            "n_particles": int(sim.state.n)}
+    return {
+        "T": T,
+        "dim": dim,
+        "dx": dx,
+        "D": D,
+        "steps": steps,
+        "R_e": Re,
+        "p_in": p_in,
+        "p_out": p_out,
+        "dp": dp,
+        "dp_std": float(np.std(a[:, 1] - a[:, 2])),
+        "rho_l_core": float(a[:, 3].mean()),
+        "rho_v_far": float(a[:, 4].mean()),
+        "sigma_laplace": dp * Re / (dim - 1),
+        "n_particles": int(sim.state.n),
+    }
 
 
 @register("surface_tension")
@@ -134,22 +159,42 @@ def surface_tension(quick: bool, out: Path) -> dict:
         dp = np.array([d["dp"] for d in drops])
         slope, intercept = np.polyfit(Re, 1.0 / dp, 1)  # 1/dp = (R_e - delta) / sigma
         sig_l = float(1.0 / slope)
-        rows.append({"T": T, "film": film, "drops": drops, "sigma_film": film["sigma"], "sigma_laplace": sig_l,
-                     "delta": float(-intercept * sig_l),
-                     "sigma_laplace_each_at_R_e": [d["sigma_laplace"] for d in drops],
-                     "error": sig_l / film["sigma"] - 1.0})
+        rows.append(
+            {
+                "T": T,
+                "film": film,
+                "drops": drops,
+                "sigma_film": film["sigma"],
+                "sigma_laplace": sig_l,
+                "delta": float(-intercept * sig_l),
+                "sigma_laplace_each_at_R_e": [d["sigma_laplace"] for d in drops],
+                "error": sig_l / film["sigma"] - 1.0,
+            }
+        )
     passed = all(abs(r["error"]) <= 0.05 for r in rows)
     plt = _figure()
     fig, ax = plt.subplots(figsize=(5, 3.5))
     for r in rows:
         R = np.array([d["R_e"] for d in r["drops"]])
         dp = np.array([d["dp"] for d in r["drops"]])
-        line, = ax.plot(R, 1 / dp, "o", label=f"T = {r['T']:g}: drops")
+        (line,) = ax.plot(R, 1 / dp, "o", label=f"T = {r['T']:g}: drops")
         xs = np.linspace(0, 1.1 * R.max(), 20)
-        ax.plot(xs, (xs - r["delta"]) / r["sigma_film"], "-", color=line.get_color(), lw=0.8,
-                label="(R - delta) / sigma_film")
-        ax.plot(xs, (xs - r["delta"]) / r["sigma_laplace"], ":", color=line.get_color(), lw=0.8,
-                label="fit: slope 1 / sigma_L")
+        ax.plot(
+            xs,
+            (xs - r["delta"]) / r["sigma_film"],
+            "-",
+            color=line.get_color(),
+            lw=0.8,
+            label="(R - delta) / sigma_film",
+        )
+        ax.plot(
+            xs,
+            (xs - r["delta"]) / r["sigma_laplace"],
+            ":",
+            color=line.get_color(),
+            lw=0.8,
+            label="fit: slope 1 / sigma_L",
+        )
     ax.set_xlabel("equimolar radius R_e")
     ax.set_ylabel("1 / Delta p")
     ax.legend(fontsize=7)
@@ -160,16 +205,39 @@ def surface_tension(quick: bool, out: Path) -> dict:
     table = {}
     for r in rows:
         table[f"sigma film T = {r['T']:g}"] = {"value": r["sigma_film"], "reference": "-", "tolerance": "reported"}
-        table[f"sigma Laplace T = {r['T']:g}"] = {"value": r["sigma_laplace"], "reference": r["sigma_film"],
-                                                  "tolerance": "5 %"}
+        table[f"sigma Laplace T = {r['T']:g}"] = {
+            "value": r["sigma_laplace"],
+            "reference": r["sigma_film"],
+            "tolerance": "5 %",
+        }
     return {
         "passed": bool(passed),
-        "metrics": {f"T_{r['T']:g}": {k: v for k, v in r.items() if k not in ("film", "drops")} |
-                    {"drops": [{k: d[k] for k in ("D", "R_e", "dp", "dp_std", "p_in", "p_out", "rho_l_core",
-                                                   "rho_v_far", "sigma_laplace")} for d in r["drops"]],
-                     "film_sigma_std": r["film"]["sigma_std"]} for r in rows},
+        "metrics": {
+            f"T_{r['T']:g}": {k: v for k, v in r.items() if k not in ("film", "drops")}
+            | {
+                "drops": [
+                    {
+                        k: d[k]
+                        for k in (
+                            "D",
+                            "R_e",
+                            "dp",
+                            "dp_std",
+                            "p_in",
+                            "p_out",
+                            "rho_l_core",
+                            "rho_v_far",
+                            "sigma_laplace",
+                        )
+                    }
+                    for d in r["drops"]
+                ],
+                "film_sigma_std": r["film"]["sigma_std"],
+            }
+            for r in rows
+        },
         "reference": "mechanical definition sigma = integral (p_N - p_T) dz across a flat film (Kirkwood & Buff "
-                     "1949) against the Laplace law Delta p = sigma / R (2D) of free drops",
+        "1949) against the Laplace law Delta p = sigma / R (2D) of free drops",
         "tolerance": "Laplace sigma within 5 % of the film's at each temperature",
         "table": table,
         "figure": "surface_tension.png",

@@ -14,22 +14,42 @@ from . import register
 from .fluid import _figure
 
 
-def sessile_case(dx: float, diameter: float, superheat: float, wettability, *, isothermal: bool = False,
-                 height_factor: float = 7.5, box_factor: float = 7.5, vapour="binodal", relax_steps: int = 500,
-                 smoothing_factor: float = 1.8, name: str = "sessile", steps=None, t_end=None) -> Case:
+def sessile_case(
+    dx: float,
+    diameter: float,
+    superheat: float,
+    wettability,
+    *,
+    isothermal: bool = False,
+    height_factor: float = 7.5,
+    box_factor: float = 7.5,
+    vapour="binodal",
+    relax_steps: int = 500,
+    smoothing_factor: float = 1.8,
+    name: str = "sessile",
+    steps=None,
+    t_end=None,
+) -> Case:
     """A 2D drop on the wall (the validation cases' common case)."""
-    return Case.model_validate({
-        "name": name,
-        "dim": 2,
-        "case": {"kind": "droplet_on_wall", "dx": dx, "diameter": diameter, "box_factor": box_factor,
-                 "height_factor": height_factor},
-        "initial": {"vapour_density": vapour, "relax_steps": relax_steps},
-        "thermal": {"isothermal": isothermal},
-        "wall": {"superheat": superheat, "wettability": wettability},
-        "body": {"gravity": 0.0},
-        "numerics": {"smoothing_factor": smoothing_factor},
-        "run": {"steps": steps, "t_end": t_end} if (steps or t_end) else {"steps": 1000},
-    })
+    return Case.model_validate(
+        {
+            "name": name,
+            "dim": 2,
+            "case": {
+                "kind": "droplet_on_wall",
+                "dx": dx,
+                "diameter": diameter,
+                "box_factor": box_factor,
+                "height_factor": height_factor,
+            },
+            "initial": {"vapour_density": vapour, "relax_steps": relax_steps},
+            "thermal": {"isothermal": isothermal},
+            "wall": {"superheat": superheat, "wettability": wettability},
+            "body": {"gravity": 0.0},
+            "numerics": {"smoothing_factor": smoothing_factor},
+            "run": {"steps": steps, "t_end": t_end} if (steps or t_end) else {"steps": 1000},
+        }
+    )
 
 
 # ------------------------------------------------------------------------------------------
@@ -44,10 +64,16 @@ def equilibrium_angle(w: float, dx: float, diameter: float, steps: int, every: i
         ang.append(me["contact_angle"])
         rad.append(me["contact_radius"])
     a = np.array(ang)
-    tail = a[len(a) * 2 // 3:]
-    return {"factor": w, "angle": float(np.nanmean(tail)), "angle_std": float(np.nanstd(tail)),
-            "contact_radius": float(np.mean(rad[len(rad) * 2 // 3:])), "time": t, "angle_series": ang,
-            "min_height": float(sim.state.pos[1, : sim.state.n].min())}
+    tail = a[len(a) * 2 // 3 :]
+    return {
+        "factor": w,
+        "angle": float(np.nanmean(tail)),
+        "angle_std": float(np.nanstd(tail)),
+        "contact_radius": float(np.mean(rad[len(rad) * 2 // 3 :])),
+        "time": t,
+        "angle_series": ang,
+        "min_height": float(sim.state.pos[1, : sim.state.n].min()),
+    }
 
 
 @register("contact_angle")
@@ -60,7 +86,7 @@ def contact_angle(quick: bool, out: Path) -> dict:
     factors = sorted({0.75, *WETTABILITY_PRESETS.values()} | (set() if quick else {0.5, 1.25}))
     curve = [equilibrium_angle(w, dx, D, steps) for w in factors]
     angles = [c["angle"] for c in curve]
-    decreasing = all(b < a for a, b in zip(angles, angles[1:]))
+    decreasing = all(b < a for a, b in zip(angles, angles[1:], strict=False))
     preset = {k: angles[factors.index(v)] for k, v in WETTABILITY_PRESETS.items()}
     passed = bool(decreasing and preset["hydrophilic"] < 90.0 < preset["hydrophobic"])
     plt = _figure()
@@ -77,14 +103,21 @@ def contact_angle(quick: bool, out: Path) -> dict:
     plt.close(fig)
     return {
         "passed": passed,
-        "metrics": {"factors": factors, "angles": angles, "angle_std": [c["angle_std"] for c in curve],
-                    "presets": preset, "strictly_decreasing": decreasing,
-                    "lowest_particle": min(c["min_height"] for c in curve)},
+        "metrics": {
+            "factors": factors,
+            "angles": angles,
+            "angle_std": [c["angle_std"] for c in curve],
+            "presets": preset,
+            "strictly_decreasing": decreasing,
+            "lowest_particle": min(c["min_height"] for c in curve),
+        },
         "reference": "angle falls strictly with w; hydrophilic < 90 deg < hydrophobic",
         "tolerance": "strict ordering; the std over the last third of each run is reported",
         "table": {
-            **{f"angle at w = {w:g} (deg)": {"value": a, "reference": 90.0,
-                                              "tolerance": "falls strictly with w"} for w, a in zip(factors, angles)},
+            **{
+                f"angle at w = {w:g} (deg)": {"value": a, "reference": 90.0, "tolerance": "falls strictly with w"}
+                for w, a in zip(factors, angles, strict=True)
+            },
             "hydrophilic (deg)": {"value": preset["hydrophilic"], "reference": 90.0, "tolerance": "< 90"},
             "hydrophobic (deg)": {"value": preset["hydrophobic"], "reference": 90.0, "tolerance": "> 90"},
         },
@@ -95,24 +128,47 @@ def contact_angle(quick: bool, out: Path) -> dict:
 
 
 # ------------------------------------------------------------------------------------------
-def evaporation_series(sim: Simulation, t_end: float, every: int = 50, stop_fraction: float = 0.25,
-                       on_record=None) -> dict:
+def evaporation_series(
+    sim: Simulation, t_end: float, every: int = 50, stop_fraction: float = 0.25, on_record=None
+) -> dict:
     """Run an evaporating drop, recording the droplet measures and the books every ``every``
     steps, until t_end or until the liquid volume falls below ``stop_fraction`` of its start."""
     v0 = sim.droplet()["volume"]
     p0 = sim.droplet()["vapour_pressure"]
     pa0 = sim.droplet()["ambient_pressure"]
-    rec = {k: [] for k in ("time", "volume", "contact_radius", "contact_angle", "mean_temperature",
-                           "wall_layer_temperature", "vapour_pressure", "ambient_pressure", "wall_heat", "mass_out",
-                           "energy_closure_relative_to_wall_heat", "mass_closure_relative", "n_particles")}
+    rec = {
+        k: []
+        for k in (
+            "time",
+            "volume",
+            "contact_radius",
+            "contact_angle",
+            "mean_temperature",
+            "wall_layer_temperature",
+            "vapour_pressure",
+            "ambient_pressure",
+            "wall_heat",
+            "mass_out",
+            "energy_closure_relative_to_wall_heat",
+            "mass_closure_relative",
+            "n_particles",
+        )
+    }
     lowest = np.inf
 
     def record():
         me = sim.droplet()
         c = sim.closure()
         rec["time"].append(sim.t)
-        for k in ("volume", "contact_radius", "contact_angle", "mean_temperature", "wall_layer_temperature",
-                  "vapour_pressure", "ambient_pressure"):
+        for k in (
+            "volume",
+            "contact_radius",
+            "contact_angle",
+            "mean_temperature",
+            "wall_layer_temperature",
+            "vapour_pressure",
+            "ambient_pressure",
+        ):
             rec[k].append(me[k])
         for k in ("wall_heat", "mass_out", "energy_closure_relative_to_wall_heat", "mass_closure_relative"):
             rec[k].append(c[k] if c[k] is not None else 0.0)
@@ -153,19 +209,39 @@ def sessile_evaporation(quick: bool, out: Path) -> dict:
     spreading."""
     superheats = (0.2, 0.3)
     if quick:
-        setup = {"dx": 0.5, "diameter": 8.0, "box_factor": 7.5, "height_factor": 3.0, "smoothing_factor": 1.8,
-                 "t_end": 0.9}
+        setup = {
+            "dx": 0.5,
+            "diameter": 8.0,
+            "box_factor": 7.5,
+            "height_factor": 3.0,
+            "smoothing_factor": 1.8,
+            "t_end": 0.9,
+        }
     else:
         # the study's resolution: dx = D / 13.3 (100 spacings across 7.5 D) and h = 2.0 dx.  The box
         # is 10 D wide, not 7.5 D: with h = 2.0 dx the vapour at 0.008 rho_l reaches 2 h = 27 and
         # more as it heats, beyond half of a 7.5 D box (30), which the periodic sides cannot take
-        setup = {"dx": 0.6, "diameter": 8.0, "box_factor": 10.0, "height_factor": 7.5, "smoothing_factor": 2.0,
-                 "t_end": 1.5}
+        setup = {
+            "dx": 0.6,
+            "diameter": 8.0,
+            "box_factor": 10.0,
+            "height_factor": 7.5,
+            "smoothing_factor": 2.0,
+            "t_end": 1.5,
+        }
     runs = {}
     for dT in superheats:
-        case = sessile_case(setup["dx"], setup["diameter"], dT, "neutral", vapour={"ratio": 0.008},
-                            height_factor=setup["height_factor"], smoothing_factor=setup["smoothing_factor"],
-                            box_factor=setup["box_factor"], name=f"sessile_dT{dT:g}")
+        case = sessile_case(
+            setup["dx"],
+            setup["diameter"],
+            dT,
+            "neutral",
+            vapour={"ratio": 0.008},
+            height_factor=setup["height_factor"],
+            smoothing_factor=setup["smoothing_factor"],
+            box_factor=setup["box_factor"],
+            name=f"sessile_dT{dT:g}",
+        )
         sim = Simulation(case)
         rec = evaporation_series(sim, setup["t_end"])
         rec["rate"] = evaporation_rate(rec)
@@ -192,9 +268,14 @@ def sessile_evaporation(quick: bool, out: Path) -> dict:
     for key, r in runs.items():
         t = np.array(r["time"])
         axs[0].plot(t, np.array(r["volume"]) / r["v0"], label=f"dT = {key} (rate {r['rate']:.3g})")
-        line, = axs[1].plot(t, np.array(r["vapour_pressure"]) / r["p0"], label=f"dT = {key}, all vapour")
-        axs[1].plot(t, np.array(r["ambient_pressure"]) / r["pa0"], ls="--", color=line.get_color(),
-                    label=f"dT = {key}, upper half")
+        (line,) = axs[1].plot(t, np.array(r["vapour_pressure"]) / r["p0"], label=f"dT = {key}, all vapour")
+        axs[1].plot(
+            t,
+            np.array(r["ambient_pressure"]) / r["pa0"],
+            ls="--",
+            color=line.get_color(),
+            label=f"dT = {key}, upper half",
+        )
     axs[0].axhline(0.5, color="grey", lw=0.8, ls="--")
     axs[0].set_xlabel("t")
     axs[0].set_ylabel("V / V0")
@@ -210,25 +291,61 @@ def sessile_evaporation(quick: bool, out: Path) -> dict:
     return {
         "passed": all(checks.values()),
         "checks": checks,
-        "metrics": {k: {m: r[m] for m in ("rate", "final_fraction", "pressure_max_deviation",
-                                          "ambient_pressure_max_deviation", "energy_closure_max",
-                                          "mass_closure_max", "lowest_particle", "n_particles_start")}
-                    for k, r in runs.items()},
+        "metrics": {
+            k: {
+                m: r[m]
+                for m in (
+                    "rate",
+                    "final_fraction",
+                    "pressure_max_deviation",
+                    "ambient_pressure_max_deviation",
+                    "energy_closure_max",
+                    "mass_closure_max",
+                    "lowest_particle",
+                    "n_particles_start",
+                )
+            }
+            for k, r in runs.items()
+        },
         "reference": "V falls below V0/2; rate(dT = 0.3) > rate(dT = 0.2); books close; pressure within 25 %",
         "tolerance": "mass 1e-12, energy 1 % of the wall heat, pressure 25 %",
         "table": {
-            **{f"V_end / V0, dT = {k}": {"value": r["final_fraction"], "reference": 0.5, "tolerance": "< 0.5"}
-               for k, r in runs.items()},
-            **{f"rate -dV/dt, dT = {k}": {"value": r["rate"], "reference": lo["rate"],
-                                          "tolerance": "hotter faster"} for k, r in runs.items()},
-            **{f"max |p/p0 - 1|, dT = {k}": {"value": r["pressure_max_deviation"], "reference": 0.0,
-                                             "tolerance": "<= 0.25"} for k, r in runs.items()},
-            **{f"max |ambient p/p0 - 1|, dT = {k}": {"value": r["ambient_pressure_max_deviation"], "reference": 0.0,
-                                                     "tolerance": "reported"} for k, r in runs.items()},
-            **{f"energy closure / wall heat, dT = {k}": {"value": r["energy_closure_max"], "reference": 0.0,
-                                                         "tolerance": "< 0.01"} for k, r in runs.items()},
-            **{f"mass closure, dT = {k}": {"value": r["mass_closure_max"], "reference": 0.0,
-                                           "tolerance": "<= 1e-12"} for k, r in runs.items()},
+            **{
+                f"V_end / V0, dT = {k}": {"value": r["final_fraction"], "reference": 0.5, "tolerance": "< 0.5"}
+                for k, r in runs.items()
+            },
+            **{
+                f"rate -dV/dt, dT = {k}": {"value": r["rate"], "reference": lo["rate"], "tolerance": "hotter faster"}
+                for k, r in runs.items()
+            },
+            **{
+                f"max |p/p0 - 1|, dT = {k}": {
+                    "value": r["pressure_max_deviation"],
+                    "reference": 0.0,
+                    "tolerance": "<= 0.25",
+                }
+                for k, r in runs.items()
+            },
+            **{
+                f"max |ambient p/p0 - 1|, dT = {k}": {
+                    "value": r["ambient_pressure_max_deviation"],
+                    "reference": 0.0,
+                    "tolerance": "reported",
+                }
+                for k, r in runs.items()
+            },
+            **{
+                f"energy closure / wall heat, dT = {k}": {
+                    "value": r["energy_closure_max"],
+                    "reference": 0.0,
+                    "tolerance": "< 0.01",
+                }
+                for k, r in runs.items()
+            },
+            **{
+                f"mass closure, dT = {k}": {"value": r["mass_closure_max"], "reference": 0.0, "tolerance": "<= 1e-12"}
+                for k, r in runs.items()
+            },
         },
         "figure": "sessile_evaporation.png",
         "setup": {**setup, "superheats": list(superheats)},
@@ -283,14 +400,36 @@ def droplet_flow(quick: bool, out: Path) -> dict:
     (study: 200 x 200 particles, h = 2.0 dx)."""
     dT = 0.2
     if quick:
-        setup = {"dx": 0.5, "diameter": 8.0, "box_factor": 7.5, "height_factor": 3.0, "smoothing_factor": 1.8,
-                 "t_start": 0.1, "t_end": 0.4}
+        setup = {
+            "dx": 0.5,
+            "diameter": 8.0,
+            "box_factor": 7.5,
+            "height_factor": 3.0,
+            "smoothing_factor": 1.8,
+            "t_start": 0.1,
+            "t_end": 0.4,
+        }
     else:  # 200 x 200 liquid spacings in the 7.5 D box, h = 2.0 dx
-        setup = {"dx": 0.3, "diameter": 8.0, "box_factor": 7.5, "height_factor": 7.5, "smoothing_factor": 2.0,
-                 "t_start": 0.1, "t_end": 0.6}
-    case = sessile_case(setup["dx"], setup["diameter"], dT, "neutral", vapour={"ratio": 0.008},
-                        height_factor=setup["height_factor"], smoothing_factor=setup["smoothing_factor"],
-                        box_factor=setup["box_factor"], name="droplet_flow")
+        setup = {
+            "dx": 0.3,
+            "diameter": 8.0,
+            "box_factor": 7.5,
+            "height_factor": 7.5,
+            "smoothing_factor": 2.0,
+            "t_start": 0.1,
+            "t_end": 0.6,
+        }
+    case = sessile_case(
+        setup["dx"],
+        setup["diameter"],
+        dT,
+        "neutral",
+        vapour={"ratio": 0.008},
+        height_factor=setup["height_factor"],
+        smoothing_factor=setup["smoothing_factor"],
+        box_factor=setup["box_factor"],
+        name="droplet_flow",
+    )
     sim = Simulation(case)
     D = setup["diameter"]
     cell = 2.0 * setup["dx"]
@@ -305,8 +444,11 @@ def droplet_flow(quick: bool, out: Path) -> dict:
     thr = sim.droplet()["threshold"]
     liquid = rho > thr
     centre = int(np.argmin(np.abs(xc)))
-    line = {"y": yc[liquid[centre]].tolist(), "v_y": v[1, centre][liquid[centre]].tolist(),
-            "v_x": v[0, centre][liquid[centre]].tolist()}
+    line = {
+        "y": yc[liquid[centre]].tolist(),
+        "v_y": v[1, centre][liquid[centre]].tolist(),
+        "v_x": v[0, centre][liquid[centre]].tolist(),
+    }
     speed = np.where(liquid, np.hypot(v[0], v[1]), np.nan)
     plt = _figure()
     fig, axs = plt.subplots(1, 2, figsize=(10, 3.8), gridspec_kw={"width_ratios": [2.2, 1]})
@@ -327,40 +469,64 @@ def droplet_flow(quick: bool, out: Path) -> dict:
     plt.close(fig)
     return {
         "passed": bool(acc.samples > 0 and len(line["y"]) >= 3),
-        "metrics": {"samples": acc.samples, "liquid_bins": int(liquid.sum()),
-                    "max_liquid_speed": float(np.nanmax(speed)) if liquid.any() else float("nan"),
-                    "centre_line": line, "final_volume_fraction": rec["volume"][-1] / rec["v0"]},
+        "metrics": {
+            "samples": acc.samples,
+            "liquid_bins": int(liquid.sum()),
+            "max_liquid_speed": float(np.nanmax(speed)) if liquid.any() else float("nan"),
+            "centre_line": line,
+            "final_volume_fraction": rec["volume"][-1] / rec["v0"],
+        },
         "reference": "figure and centre-line profile written (the flow is described in the README)",
         "tolerance": "none: a qualitative case",
         "table": {
             "time-averaged samples": {"value": acc.samples, "reference": 1, "tolerance": ">= 1"},
             "centre-line points": {"value": len(line["y"]), "reference": 3, "tolerance": ">= 3"},
-            "max liquid speed": {"value": float(np.nanmax(speed)) if liquid.any() else float("nan"),
-                                 "reference": 0.0, "tolerance": "reported"},
+            "max liquid speed": {
+                "value": float(np.nanmax(speed)) if liquid.any() else float("nan"),
+                "reference": 0.0,
+                "tolerance": "reported",
+            },
         },
         "figure": "droplet_flow.png",
         "setup": {**setup, "superheat": dT, "cell": cell},
-        "grid": {"x": xc.tolist(), "y": yc.tolist(), "vx": np.where(liquid, v[0], np.nan).tolist(),
-                 "vy": np.where(liquid, v[1], np.nan).tolist()},
+        "grid": {
+            "x": xc.tolist(),
+            "y": yc.tolist(),
+            "vx": np.where(liquid, v[0], np.nan).tolist(),
+            "vy": np.where(liquid, v[1], np.nan).tolist(),
+        },
     }
 
 
 # ------------------------------------------------------------------------------------------
-def pinned_case(dx: float, diameter: float, superheat: float, contact_line: dict, t_end: float,
-                name: str = "pinned", points: int = 0) -> Case:
+def pinned_case(
+    dx: float,
+    diameter: float,
+    superheat: float,
+    contact_line: dict,
+    t_end: float,
+    name: str = "pinned",
+    points: int = 0,
+) -> Case:
     """A 2D drop cap of 75 degrees on a hydrophilic heated wall with an open top (the default
     cohesive range), the given wall.contact_line and ``points`` point particles of D_p = 0.25; snapshots every 0.02
     (the evaporation events are read from them), the droplet measures every 10 steps, run to
     t_end or the end of evaporation (5 % of the liquid left)."""
-    case = sessile_case(dx, diameter, superheat, "hydrophilic", vapour={"ratio": 0.008}, height_factor=3.0,
-                        name=name, t_end=t_end)
+    case = sessile_case(
+        dx, diameter, superheat, "hydrophilic", vapour={"ratio": 0.008}, height_factor=3.0, name=name, t_end=t_end
+    )
     data = case.model_dump()
     data["case"]["initial_contact_angle"] = 75.0
     data["wall"]["contact_line"] = contact_line
     data["particles"]["points"] = {"count": points, "diameter": 0.25, "seed": 0}
     data["run"]["stop_liquid_fraction"] = 0.05
-    data["output"] = {**data["output"], "every_time": 0.02, "totals_every": 10, "checkpoint_every_time": 1e6,
-                      "xdmf": False}
+    data["output"] = {
+        **data["output"],
+        "every_time": 0.02,
+        "totals_every": 10,
+        "checkpoint_every_time": 1e6,
+        "xdmf": False,
+    }
     return Case.model_validate(data)
 
 
@@ -381,8 +547,9 @@ def pinned_setup(quick: bool) -> dict:
     return {"dx": 0.25, "D": 8.0, "dT": 0.2, "recedings": (45.0, 55.0), "t_end": 4.0}
 
 
-def pinned_run(out: Path, dx: float, D: float, dT: float, receding: float | None, t_end: float,
-               points: int = 60) -> Path:
+def pinned_run(
+    out: Path, dx: float, D: float, dT: float, receding: float | None, t_end: float, points: int = 60
+) -> Path:
     """The run file of the pinned_evaporation drop (receding None: a free line), made once per
     process and output folder: pinned_evaporation, evaporation_flux and deposition_pattern read
     the same runs."""
@@ -392,8 +559,11 @@ def pinned_run(out: Path, dx: float, D: float, dT: float, receding: float | None
     path = Path(out) / "runs" / f"{name}_dx{dx:g}_D{D:g}_dT{dT:g}.h5"
     key = (str(path), t_end, points)
     if key not in _PINNED_RUNS:
-        cl = ({"model": "free"} if receding is None else
-              {"model": "hysteresis", "receding_angle": receding, "advancing_angle": 100.0})
+        cl = (
+            {"model": "free"}
+            if receding is None
+            else {"model": "hysteresis", "receding_angle": receding, "advancing_angle": 100.0}
+        )
         path.parent.mkdir(parents=True, exist_ok=True)
         for old in (path, path.with_name(path.stem + ".ckpt.h5")):
             old.unlink(missing_ok=True)  # the validation's own output folder
@@ -414,8 +584,7 @@ def pinned_series(path: Path) -> dict:
     from ..io.hdf5 import complete_snapshots, read_droplet
 
     d = read_droplet(path)
-    rec = {k: np.asarray(d[k], float).tolist() for k in ("time", "volume", "contact_radius", "contact_angle",
-                                                           "pinned")}
+    rec = {k: np.asarray(d[k], float).tolist() for k in ("time", "volume", "contact_radius", "contact_angle", "pinned")}
     rec["v0"] = rec["volume"][0]
     ev = {"time": [], "r": [], "height": [], "mass": [], "contact_radius": []}
     with h5py.File(path, "r") as f:
@@ -467,22 +636,32 @@ def pinning_phases(rec: dict, receding: float, dx: float, window: float = 5.0, v
     i0 = int(np.argmax(pin))
     rel = np.flatnonzero(~pin[i0:])
     i1 = i0 + int(rel[0]) if rel.size else len(t)
-    out.update(pin_time=float(t[i0]), release_time=float(t[i1]) if i1 < len(t) else None,
-               radius_at_pin=float(R[i0]), pinned_radius_departure=float(np.max(np.abs(R[i0:i1] - R[i0]))),
-               angle_at_pin=float(th[i0]), angle_before_release=float(th[i1 - 1]),
-               angle_at_release=float(th[i1]) if i1 < len(t) else None)
+    out.update(
+        pin_time=float(t[i0]),
+        release_time=float(t[i1]) if i1 < len(t) else None,
+        radius_at_pin=float(R[i0]),
+        pinned_radius_departure=float(np.max(np.abs(R[i0:i1] - R[i0]))),
+        angle_at_pin=float(th[i0]),
+        angle_before_release=float(th[i1 - 1]),
+        angle_at_release=float(th[i1]) if i1 < len(t) else None,
+    )
     if i1 < len(t):
         late = np.arange(i1, len(t))
         late = late[v[late] >= v_stop]
         if late.size:
             a = th[late]
-            out.update(receding_radius_fall=float(R[i1] - R[late[-1]]), receding_angle_median=float(np.median(a)),
-                       receding_angle_within_window=float(np.mean(np.abs(a - receding) <= window)),
-                       receding_angle_p10_p90=[float(np.percentile(a, 10)), float(np.percentile(a, 90))],
-                       receding_samples=int(late.size), receding_end_time=float(t[late[-1]]))
+            out.update(
+                receding_radius_fall=float(R[i1] - R[late[-1]]),
+                receding_angle_median=float(np.median(a)),
+                receding_angle_within_window=float(np.mean(np.abs(a - receding) <= window)),
+                receding_angle_p10_p90=[float(np.percentile(a, 10)), float(np.percentile(a, 90))],
+                receding_samples=int(late.size),
+                receding_end_time=float(t[late[-1]]),
+            )
     out["pinned_radius_within_dx"] = bool(out["pinned_radius_departure"] <= dx)
-    out["release_angle_within_window"] = bool(out.get("angle_at_release") is not None
-                                              and abs(out["angle_before_release"] - receding) <= window)
+    out["release_angle_within_window"] = bool(
+        out.get("angle_at_release") is not None and abs(out["angle_before_release"] - receding) <= window
+    )
     return out
 
 
@@ -515,13 +694,14 @@ def pinned_evaporation(quick: bool, out: Path) -> dict:
         checks[f"{th_r:g}: released within 5 deg of receding"] = bool(ph.get("release_angle_within_window", False))
         checks[f"{th_r:g}: recedes after release"] = bool(ph.get("receding_radius_fall", 0.0) > 2 * dx)
         checks[f"{th_r:g}: receding angle median within 5 deg"] = bool(
-            "receding_angle_median" in ph and abs(ph["receding_angle_median"] - th_r) <= 5.0)
+            "receding_angle_median" in ph and abs(ph["receding_angle_median"] - th_r) <= 5.0
+        )
     checks["free: recedes from the start (by V/V0 = 0.5)"] = bool(free_fall > 2 * dx)
     plt = _figure()
     fig, axs = plt.subplots(1, 3, figsize=(13, 3.6))
     for key, r in runs.items():
         t = np.array(r["time"])
-        line, = axs[0].plot(t, r["contact_radius"], label=key)
+        (line,) = axs[0].plot(t, r["contact_radius"], label=key)
         axs[1].plot(t, r["contact_angle"], color=line.get_color())
         axs[2].plot(t, np.array(r["volume"]) / r["v0"], color=line.get_color())
         if key.startswith("hysteresis"):
@@ -540,28 +720,48 @@ def pinned_evaporation(quick: bool, out: Path) -> dict:
     table = {}
     for th_r in recedings:
         ph = runs[f"hysteresis_{th_r:g}"]["phases"]
-        ok = lambda key: checks[f"{th_r:g}: {key}"]  # noqa: E731  (each row's own verdict)
-        table[f"{th_r:g}: |R - R_pin| max while pinned"] = {"value": ph.get("pinned_radius_departure", float("nan")),
-                                                          "reference": 0.0, "tolerance": f"<= dx = {dx:g}",
-                                                          "passed": ok("pinned radius within dx")}
-        table[f"{th_r:g}: angle at release"] = {"value": ph.get("angle_before_release", float("nan")),
-                                                "reference": th_r, "tolerance": "5 deg",
-                                                "passed": ok("released within 5 deg of receding")}
-        table[f"{th_r:g}: receding angle (median)"] = {"value": ph.get("receding_angle_median", float("nan")),
-                                                       "reference": th_r, "tolerance": "5 deg",
-                                                       "passed": ok("receding angle median within 5 deg")}
-        table[f"{th_r:g}: radius fall after release"] = {"value": ph.get("receding_radius_fall", float("nan")),
-                                                         "reference": 2 * dx, "tolerance": "> 2 dx",
-                                                         "passed": ok("recedes after release")}
-    table["free: radius fall by V/V0 = 0.5"] = {"value": free_fall, "reference": 2 * dx, "tolerance": "> 2 dx",
-                                                "passed": checks["free: recedes from the start (by V/V0 = 0.5)"]}
+        ok = lambda key, th_r=th_r: checks[f"{th_r:g}: {key}"]  # noqa: E731  (each row's own verdict)
+        table[f"{th_r:g}: |R - R_pin| max while pinned"] = {
+            "value": ph.get("pinned_radius_departure", float("nan")),
+            "reference": 0.0,
+            "tolerance": f"<= dx = {dx:g}",
+            "passed": ok("pinned radius within dx"),
+        }
+        table[f"{th_r:g}: angle at release"] = {
+            "value": ph.get("angle_before_release", float("nan")),
+            "reference": th_r,
+            "tolerance": "5 deg",
+            "passed": ok("released within 5 deg of receding"),
+        }
+        table[f"{th_r:g}: receding angle (median)"] = {
+            "value": ph.get("receding_angle_median", float("nan")),
+            "reference": th_r,
+            "tolerance": "5 deg",
+            "passed": ok("receding angle median within 5 deg"),
+        }
+        table[f"{th_r:g}: radius fall after release"] = {
+            "value": ph.get("receding_radius_fall", float("nan")),
+            "reference": 2 * dx,
+            "tolerance": "> 2 dx",
+            "passed": ok("recedes after release"),
+        }
+    table["free: radius fall by V/V0 = 0.5"] = {
+        "value": free_fall,
+        "reference": 2 * dx,
+        "tolerance": "> 2 dx",
+        "passed": checks["free: recedes from the start (by V/V0 = 0.5)"],
+    }
     strip = lambda r: {k: v for k, v in r.items() if k != "events"}  # noqa: E731
     return {
         "passed": bool(all(checks.values())),
-        "metrics": {"checks": checks, "phases": {k: r["phases"] for k, r in runs.items() if "phases" in r},
-                    "free_radius_fall_to_half_volume": free_fall, "dx": dx},
+        "metrics": {
+            "checks": checks,
+            "phases": {k: r["phases"] for k, r in runs.items() if "phases" in r},
+            "free_radius_fall_to_half_volume": free_fall,
+            "dx": dx,
+        },
         "reference": "contact-angle hysteresis: constant contact radius while receding_angle <= angle, then "
-                     "receding at the receding angle (Deegan et al. 1997 stick; Hu & Larson 2002)",
+        "receding at the receding angle (Deegan et al. 1997 stick; Hu & Larson 2002)",
         "tolerance": {"radius": "within 1 dx while pinned", "angle": "5 degrees of the receding angle"},
         "table": table,
         "figure": "pinned_evaporation.png",
@@ -589,9 +789,16 @@ def flux_profile(rec: dict, t0: float, t1: float, bins: int = 10) -> dict:
     mass, _ = np.histogram(x, bins=edges, weights=m)
     R = float(np.mean(np.asarray(ev["contact_radius"])[sel])) if sel.any() else float("nan")
     J = mass / (2.0 * np.diff(edges) * R * max(t1 - t0, 1e-300))
-    return {"edges": edges.tolist(), "flux": J.tolist(), "events": int(sel.sum()), "mass": float(m.sum()),
-            "mean_radius": R, "t0": t0, "t1": t1, "height_mean": float(np.mean(np.asarray(ev["height"])[sel]))
-            if sel.any() else float("nan")}
+    return {
+        "edges": edges.tolist(),
+        "flux": J.tolist(),
+        "events": int(sel.sum()),
+        "mass": float(m.sum()),
+        "mean_radius": R,
+        "t0": t0,
+        "t1": t1,
+        "height_mean": float(np.mean(np.asarray(ev["height"])[sel])) if sel.any() else float("nan"),
+    }
 
 
 @register("evaporation_flux")
@@ -643,13 +850,23 @@ def evaporation_flux(quick: bool, out: Path) -> dict:
     plt.close(fig)
     return {
         "passed": bool(passed),
-        "metrics": {"profile": prof, "edge_over_apex": ratio, "apex_flux": apex, "edge_flux": edge,
-                    "loglog_slope": slope, "deegan_lambda": lam, "mean_angle": theta_mean, "window": [t0, t1],
-                    "every_bin_measured": measured},
+        "metrics": {
+            "profile": prof,
+            "edge_over_apex": ratio,
+            "apex_flux": apex,
+            "edge_flux": edge,
+            "loglog_slope": slope,
+            "deegan_lambda": lam,
+            "mean_angle": theta_mean,
+            "window": [t0, t1],
+            "every_bin_measured": measured,
+        },
         "reference": "Deegan et al. 2000 (Phys Rev E 62:756): J ~ (R - r)^-lambda, lambda = (pi - 2 theta)/(2 pi - "
-                     "2 theta) for diffusion-limited evaporation; the heated wall adds conduction to the edge",
+        "2 theta) for diffusion-limited evaporation; the heated wall adds conduction to the edge",
         "tolerance": "edge flux (r > 0.8 R) above the apex flux (r < 0.2 R); slope and lambda reported",
-        "table": {"flux ratio edge / apex": {"value": ratio, "reference": 1.0, "tolerance": "> 1"},
-                  "log-log slope": {"value": slope, "reference": -lam, "tolerance": "reported"}},
+        "table": {
+            "flux ratio edge / apex": {"value": ratio, "reference": 1.0, "tolerance": "> 1"},
+            "log-log slope": {"value": slope, "reference": -lam, "tolerance": "reported"},
+        },
         "figure": "evaporation_flux.png",
     }

@@ -61,7 +61,7 @@ def test_wall_repulsion_formula():
     assert B.wall_repulsion(y, r0, D) == pytest.approx(D / y * (q**12 - q**4), rel=1e-14)
     ys = np.linspace(0.05, r0, 50)
     a = [B.wall_repulsion(v, r0, D) for v in ys]
-    assert all(x > y_ for x, y_ in zip(a, a[1:]))  # monotone: stronger the deeper
+    assert all(x > y_ for x, y_ in zip(a, a[1:], strict=False))  # monotone: stronger the deeper
 
 
 def test_removal_energy_formula():

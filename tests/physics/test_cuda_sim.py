@@ -26,7 +26,8 @@ def k(r, out):
         v = dev.viscous_pair(.5, 101., 10., 1.3, .02, -r[i] * dw, r[i] * r[i], 1., .01, r[i], .3, -.2, .1, .2, .3, 3)
         ok, sx, sy, sz = dev.surface_return(.4, .7, .3, -.2 * r[i], .1, 1.5)
         out[i, 6] = v[0] + v[3] + dev.noslip_factor(r[i] - 1.0, .3, 8.0) + sx + sy
-        out[i, 7] = dev.stress_pressure(1. + .1 * r[i], .6, .58, 3e4, .01)[0] + dev.drag_response_time(1.87, .25, 1.3, 101., r[i])
+        out[i, 7] = (dev.stress_pressure(1. + .1 * r[i], .6, .58, 3e4, .01)[0]
+                     + dev.drag_response_time(1.87, .25, 1.3, 101., r[i]))
 
 r = np.linspace(0.05, 1.95, 32)
 out = np.zeros((32, 8))
@@ -42,7 +43,8 @@ for i, x in enumerate(r):
     v = pairs.viscous_pair(.5, 101., 10., 1.3, .02, -x * dw, x * x, 1., .01, x, .3, -.2, .1, .2, .3, 3)
     ok, sx, sy, sz = particles.surface_return(.4, .7, .3, -.2 * x, .1, 1.5)
     ref[i, 6] = v[0] + v[3] + boundary.noslip_factor(x - 1.0, .3, 8.0) + sx + sy
-    ref[i, 7] = pairs.stress_pressure(1. + .1 * x, .6, .58, 3e4, .01)[0] + particles.drag_response_time(1.87, .25, 1.3, 101., x)
+    ref[i, 7] = (pairs.stress_pressure(1. + .1 * x, .6, .58, 3e4, .01)[0]
+                 + particles.drag_response_time(1.87, .25, 1.3, 101., x))
 err = np.abs(out - ref).max() / np.abs(ref).max()
 print("ERR", err)
 assert err < 1e-14, err

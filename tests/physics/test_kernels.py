@@ -14,9 +14,9 @@ def _gauss_legendre_integral(f, a, b, n=64, pieces=8):
     x, w = np.polynomial.legendre.leggauss(n)
     total = 0.0
     edges = np.linspace(a, b, pieces + 1)
-    for lo, hi in zip(edges[:-1], edges[1:]):
+    for lo, hi in zip(edges[:-1], edges[1:], strict=False):
         xm = 0.5 * (hi - lo) * x + 0.5 * (hi + lo)
-        total += 0.5 * (hi - lo) * sum(wi * f(xi) for xi, wi in zip(xm, w))
+        total += 0.5 * (hi - lo) * sum(wi * f(xi) for xi, wi in zip(xm, w, strict=True))
     return total
 
 
@@ -61,8 +61,12 @@ def test_kernel_shape():
     h = 1.3
     for dim in (1, 2, 3):
         # continuous with a continuous slope at q = 1, zero at and beyond 2h, slope -6 sigma/h at 0
-        assert kernel_hyperbolic_w(h * (1 - 1e-12), h, dim) == pytest.approx(kernel_hyperbolic_w(h * (1 + 1e-12), h, dim))
-        assert kernel_hyperbolic_dwdr(h * (1 - 1e-12), h, dim) == pytest.approx(kernel_hyperbolic_dwdr(h * (1 + 1e-12), h, dim))
+        assert kernel_hyperbolic_w(h * (1 - 1e-12), h, dim) == pytest.approx(
+            kernel_hyperbolic_w(h * (1 + 1e-12), h, dim)
+        )
+        assert kernel_hyperbolic_dwdr(h * (1 - 1e-12), h, dim) == pytest.approx(
+            kernel_hyperbolic_dwdr(h * (1 + 1e-12), h, dim)
+        )
         assert kernel_hyperbolic_w(2 * h, h, dim) == 0.0
         assert kernel_hyperbolic_dwdr(2.5 * h, h, dim) == 0.0
         sig = kernel_hyperbolic_w(0.0, h, dim) / 6.0
