@@ -110,43 +110,11 @@ from ..physics.params import (
     P_WALL_T,
     P_WALL_W,
 )
+from ..physics.compile import inline
 from ..physics.transport import blend_phase
 
-#: small helpers of the innermost loops, inlined in numba IR on the CPU (physics.compile)
-INLINE = (
-    "density_add",
-    "rates_range",
-    "rates_add",
-    "row_run",
-    "density_pair",
-    "density_result",
-    "image_weight",
-    "tile_stencil",
-    "gradient_own",
-    "gradient_pair",
-    "gradient_finish",
-    "rates_pair",
-    "rates_constants",
-    "rates_own",
-    "axis_gap",
-    "pair_bound",
-    "cell_in_reach",
-    "min_image",
-    "image_query",
-    "separation",
-    "flip",
-    "stencil_lists",
-    "visit_cell",
-    "cell_of",
-    "child_offset",
-    "freeze_buffer_particle",
-    "kick_particle",
-    "predict_particle",
-    "drift_particle",
-    "state_update_particle",
-)
 
-
+@inline
 def axis_gap(o, f, c):
     """Gap along one axis between a point at offset f inside its cell and the cell o cells away."""
     if o > 0:
@@ -156,6 +124,7 @@ def axis_gap(o, f, c):
     return 0.0
 
 
+@inline
 def pair_bound(ha, hb, k1, k2, c0, l1, l2, e0):
     """The largest separation at which a pass needs (a, b): the larger of two linear bounds
     k1 h_a + k2 h_b + c0 (short range) and l1 h_a + l2 h_b + e0 (long range, or zero)."""
@@ -209,6 +178,7 @@ def axis_list(d, x, lo, c, n, reach, periodic, axt, axg):
     return cnt
 
 
+@inline
 def cell_in_reach(cell, cell_start, hmax, ha, k1, k2, c0, l1, l2, e0, gap2):
     """A cell to visit: it holds particles, and its box (squared gap gap2 from the particle) lies
     within the pair bound of the largest h it holds."""
@@ -218,6 +188,7 @@ def cell_in_reach(cell, cell_start, hmax, ha, k1, k2, c0, l1, l2, e0, gap2):
     return gap2 < b * b
 
 
+@inline
 def min_image(d, length, periodic):
     if periodic:
         half = 0.5 * length
@@ -228,6 +199,7 @@ def min_image(d, length, periodic):
     return d
 
 
+@inline
 def separation(xa, ya, za, pos, b, length, periodic):
     """x_a - x_b (minimum image on periodic axes) and its squared length."""
     dx = min_image(xa - pos[0, b], length[0], periodic[0])
@@ -236,6 +208,7 @@ def separation(xa, ya, za, pos, b, length, periodic):
     return dx, dy, dz, dx * dx + dy * dy + dz * dz
 
 
+@inline
 def flip(img, nax, dx, dy, dz):
     """Separation from a query point to b -> separation x_a - R x_b (normal component reversed)."""
     if img == IMG_NONE:
@@ -247,6 +220,7 @@ def flip(img, nax, dx, dy, dz):
     return dx, dy, -dz
 
 
+@inline
 def image_query(img, xa, ya, za, nax, par, reach):
     """The point whose ordinary neighbours are a's wall images (physics.boundary): a reflected
     through the wall plane; ok = False when there is no wall or it is out of reach."""
@@ -322,6 +296,7 @@ def density_particle(
     return density_result(sums)
 
 
+@inline
 def density_add(sums, t):
     """A pair's terms (density_pair) added to the density sums (rho, rho~, d rho/dh, zeta, pairs),
     each range's only when the pair is in it (most pairs are in the long range only: adding their
@@ -336,12 +311,14 @@ def density_add(sums, t):
     return s, sl, sh, sz, cnt + 1
 
 
+@inline
 def density_result(sums):
     """density_particle's sums -> (rho, rho~, d rho/dh, zeta, pairs): the self term is not a pair."""
     s, sl, sh, sz, cnt = sums
     return s, sl, sh, sz, cnt - 1
 
 
+@inline
 def image_weight(img, par):
     """The share of a wall image's cohesion (the wall-attraction factor w; 1 for a real pair)."""
     return par[P_WALL_W] if img == IMG_WALL else 1.0
@@ -388,6 +365,7 @@ def image_pair_factor(pat, xq, yq, zq, dx, dy, dz, length, periodic):
     return w, 0.0, 0.0, 0.0
 
 
+@inline
 def density_pair(a, b, bs, src, xq, yq, zq, ha, cf, pat, length, periodic, mode, lfac, llen, dim):
     """Neighbour b of a: its terms of the density sums of density_particle, (rho, rho~, d rho/dh,
     zeta, in the short range, in the long range); (xq, yq, zq): a or its wall image, cf the image's
@@ -573,6 +551,7 @@ def virial_particle(a, fields, out, grid, bodies, par, dim, hmax_all, l1, l2, e0
     out[5, a] = s * wyz
 
 
+@inline
 def rates_constants(par):
     """The parameters the rates pairs read, once per particle; the viscosities and conductivities
     times the pair sums' normalisation P_LAP_NORM (cases.lattice.laplacian_norm)."""
@@ -597,6 +576,7 @@ def rates_constants(par):
     )
 
 
+@inline
 def rates_own(a, fields, par, korteweg, grad_h):
     """Particle a's own data in its rates pairs: (v, h, rho, T, kappa, S, chi, C, kind)."""
     pos, vel, h, m, kind, rho, T, chi, S, C = fields
@@ -616,6 +596,7 @@ def rates_own(a, fields, par, korteweg, grad_h):
     )
 
 
+@inline
 def rates_range(a, b, bs, pos, h, q, ha, cst, length, periodic):
     """Whether neighbour b takes part in a's rates (rates_particle) and the pair's geometry:
     (ok, dx, dy, dz, r2, h_a + h_b, H_ab, in the short range, in the long range), the separation
@@ -637,6 +618,7 @@ def rates_range(a, b, bs, pos, h, q, ha, cst, length, periodic):
     return in_short or in_long, dx, dy, dz, r2, sup, Hab, in_short, in_long
 
 
+@inline
 def rates_pair(
     a,
     b,
@@ -841,6 +823,7 @@ RATES_TERMS = (
 )
 
 
+@inline
 def rates_add(sums, t, geo):
     """A pair's terms (rates_pair) added to the sums (ax, ay, az, de, dc, qw, pw, pt, ps, cnt):
     the short range's when the pair is in it (geo[7]), then the long range's (geo[8])."""
@@ -902,6 +885,7 @@ def rates_finish(a, sums, fields, out, par):
 
 
 # ---- per-particle stages without neighbours ------------------------------------------------
+@inline
 def state_update_particle(a, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, update_h):
     """T from the thermal energy e = c_v T (or held, isothermal), u = e - alpha rho~ (the cohesive
     energy is -alpha rho~, with rho~ what the long-range kernel sees), and h from rho (a Newton
@@ -918,6 +902,7 @@ def state_update_particle(a, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_
         h[a] = smoothing_length_newton(h[a], m[a], rho[a], drho_dh[a], eps_k, dim)
 
 
+@inline
 def kick_particle(a, vel, acc, e, dedt, dt, dim, with_e):
     """v += dt a (and e += dt de/dt): half a kick of the velocity Verlet step."""
     for d in range(dim):
@@ -926,6 +911,7 @@ def kick_particle(a, vel, acc, e, dedt, dt, dim, with_e):
         e[a] += dt * dedt[a]
 
 
+@inline
 def predict_particle(a, vel, acc, e, dedt, dt, dim, vel_out, e_out):
     """The predicted v*, e* at the end of the step, for the velocity-dependent rates."""
     for d in range(3):
@@ -933,6 +919,7 @@ def predict_particle(a, vel, acc, e, dedt, dt, dim, vel_out, e_out):
     e_out[a] = e[a] + dt * dedt[a]
 
 
+@inline
 def drift_particle(a, pos, vel, dt, dim, lo, length, periodic):
     """x += dt v, wrapped on periodic axes."""
     for d in range(dim):
@@ -976,6 +963,7 @@ def step_limit_particle(a, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, th
 
 
 # ---- the stencil as one flat loop (the passes below) ----------------------------------------
+@inline
 def stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg):
     """The three per-axis cell lists of a query point (axis_list); their counts."""
     ncx = axis_list(0, xq, lo[0], csize[0], ncell[0], reach, periodic[0], axt, axg)
@@ -984,6 +972,7 @@ def stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg):
     return ncx, ncy, ncz
 
 
+@inline
 def visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, k1, k2, c0, l1, l2, e0):
     """Cell j of a stencil, j = jx + ncx (jy + ncy jz) (x fastest, then y, then z), or -1 when it
     is empty or out of the pair bound (cell_in_reach).  Every pass loops
@@ -1001,6 +990,7 @@ def visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, k1, k2, c0, l
     return -1
 
 
+@inline
 def tile_stencil(img, c, hc, hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic, axt, axg):
     """The stencil of a whole cell (the GPU's tiles strategy: a block of threads takes cell c's
     particles and stages each neighbour cell once for all of them): the cells within the reach of
@@ -1029,6 +1019,7 @@ def tile_stencil(img, c, hc, hmax_all, l1, l2, e0, par, lo, csize, ncell, period
     return True, ncx, ncy, ncz
 
 
+@inline
 def row_run(row, jx, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, k1, k2, c0, l1, l2, e0):
     """From position jx of stencil row ``row`` (the cells jx = 0..ncx-1 at fixed y and z,
     j = jx + ncx row as visit_cell), the next run of cells adjacent in memory: the first cell
@@ -1082,6 +1073,7 @@ def tile_next(cur, c, hc, hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic,
             return b0, b1, (img, row, jx, ncx, ncy, ncz)
 
 
+@inline
 def cell_of(x, y, z, lo, csize, ncell):
     """The cell holding a point (clamped into the grid: the run's domain check stops a particle
     that has left a non-periodic box before the cells are built)."""
@@ -1167,6 +1159,7 @@ def put_tensor(arr, a, v):
     arr[5, a] = v[5]
 
 
+@inline
 def gradient_own(a, fields, out, par, dim, grad_h):
     """a's pressure stress S (with chi, the grad-h term of the adaptive cohesion)."""
     pos, kind, h, m, rho, T, drho_dh, zeta = fields
@@ -1178,6 +1171,7 @@ def gradient_own(a, fields, out, par, dim, grad_h):
     put_tensor(S, a, stress_pressure(rho[a], T[a], par[P_BETA], par[P_KBAR], chi))
 
 
+@inline
 def gradient_pair(a, b, bs, src, xq, yq, zq, img, ha, rhoa, nax, length, periodic, mode, lfac, llen, eps, dim, sums):
     """Neighbour b of a added to the Korteweg sums (grad rho, lap rho, cnt) of gradient_particle;
     b's data at slot bs of src = (pos, h, m, rho) (as density_pair)."""
@@ -1201,6 +1195,7 @@ def gradient_pair(a, b, bs, src, xq, yq, zq, img, ha, rhoa, nax, length, periodi
     return gr0, gr1, gr2, lap, cnt
 
 
+@inline
 def gradient_finish(a, sums, rhoa, out, par):
     """grad rho, lap rho and the long stress C = M_H / rho^2 of a written."""
     chi_out, S, C, grad_rho, lap_rho, pairs = out
@@ -1290,6 +1285,7 @@ def top_select(kind, y, top, edge, which):
     return not (buf and y >= edge)
 
 
+@inline
 def freeze_buffer_particle(a, kind, acc, dedt, q_wall, p_wall, p_top):
     """A buffer particle above the open top has no rates of its own (its state is the plane's)."""
     if kind[a] == KIND_BUFFER:
@@ -1617,6 +1613,7 @@ def points_update_particle(p, pts, g, dt, t0, dim, geom, capture, noise):
 
 
 # ---- rigid bodies' children ------------------------------------------------------------------
+@inline
 def child_offset(c, body, ref, Q):
     """A child's offset from its body's centre in the lab frame, Q_B r0_c."""
     B = body[c]

@@ -18,6 +18,13 @@ import inspect
 import types
 
 
+def inline(f):
+    """Mark a pass helper for numba IR inlining on the CPU (``compile_physics``'s ``inline_jit``):
+    the small helpers of the innermost loops.  Returns ``f`` itself, still a plain function."""
+    f._coffeering_inline = True
+    return f
+
+
 def physics_functions(extra=()) -> dict:
     """name -> plain function, over every physics module and the ``extra`` modules (the pass
     bodies of coffeering.backends.passes); names must be unique."""
@@ -35,7 +42,7 @@ def physics_functions(extra=()) -> dict:
 
 def compile_physics(jit, name: str = "compiled", extra=(), inline_jit=None) -> types.ModuleType:
     """The physics (and the ``extra`` modules written under the same rules) compiled with ``jit``,
-    as one namespace.  Functions a module names in ``INLINE`` are compiled with ``inline_jit``
+    as one namespace.  Functions marked with :func:`inline` are compiled with ``inline_jit``
     when given (the CPU: numba IR inlining of the neighbour-search helpers in the innermost
     loops, measured 10-20 % on the density pass; inlining everything doubled the start-up
     compile time)."""
@@ -46,15 +53,14 @@ def compile_physics(jit, name: str = "compiled", extra=(), inline_jit=None) -> t
         shared.update({k: v for k, v in vars(mod).items() if not k.startswith("__")})
     shared["__builtins__"] = __builtins__
     module = types.ModuleType(f"coffeering.physics.{name}")
-    inline = set()
-    for mod in (*PHYSICS_MODULES, *extra):
-        inline |= set(getattr(mod, "INLINE", ()))
-    for fname, f in physics_functions(extra).items():
+    functions = physics_functions(extra)
+    inline_names = {n for n, f in functions.items() if getattr(f, "_coffeering_inline", False)}
+    for fname, f in functions.items():
         g = types.FunctionType(f.__code__, shared, fname, f.__defaults__, f.__closure__)
         g.__doc__ = f.__doc__
         g.__module__ = f.__module__
         g.__qualname__ = f.__qualname__
-        compiled = (inline_jit if (inline_jit is not None and fname in inline) else jit)(g)
+        compiled = (inline_jit if (inline_jit is not None and fname in inline_names) else jit)(g)
         shared[fname] = compiled
         setattr(module, fname, compiled)
     for k, v in shared.items():  # constants too, so shells can read e.g. phys.LR_FIXED
