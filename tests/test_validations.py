@@ -21,9 +21,27 @@ GROUPS = [("pinned_evaporation", "evaporation_flux", "deposition_pattern")]
 MUST_PASS = {"conservation", "drop_stability", "contact_angle", "droplet_flow", "brownian"}
 
 
+#: about how long each runs, quick, on 2 cores (s): the order the test workers take them in
+COST = {
+    "surface_tension": 270,
+    "coexistence": 250,
+    "pinned_evaporation": 160,
+    "contact_angle": 60,
+    "drop_stability": 50,
+    "conservation": 45,
+    "flow_past_sphere": 25,
+    "sessile_evaporation": 20,
+}
+
+
 def _batches() -> list[tuple[str, ...]]:
     grouped = {n for g in GROUPS for n in g}
     return list(GROUPS) + [(n,) for n in REGISTRY if n not in grouped]
+
+
+def _param(batch):
+    cost = sum(COST.get(n, 0) for n in batch)
+    return pytest.param(batch, marks=[pytest.mark.heavy(cost)] if cost >= 20 else [], id="+".join(batch))
 
 
 def test_every_case_is_in_one_batch():
@@ -58,7 +76,7 @@ def _check(name: str, data: dict) -> None:
         assert data["passed"], name
 
 
-@pytest.mark.parametrize("batch", _batches(), ids=lambda b: "+".join(b))
+@pytest.mark.parametrize("batch", [_param(b) for b in _batches()])
 def test_quick_validation(tmp_path, batch):
     r = runner.invoke(app, ["validate", *batch, "--quick", "--out", str(tmp_path)])
     report = (tmp_path / "report.md").read_text()
