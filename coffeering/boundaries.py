@@ -29,8 +29,8 @@ import numpy as np
 
 from types import SimpleNamespace
 
-from .backends.passes import TOP_BUFFERED, TOP_CROSSING
 from .physics import params as P
+from .physics.params import TOP_BUFFERED, TOP_CROSSING
 from .physics.boundary import removal_energy
 from .physics.kernels import kernel_hyperbolic_w
 from .physics.pairs import long_range_pair

@@ -17,7 +17,10 @@ import numpy as np
 
 from .errors import ConfigError
 
-SUSPENDED, DEPOSITED, ESCAPED = 0, 1, 2
+from .physics.params import POINT_DEPOSITED as DEPOSITED
+from .physics.params import POINT_ESCAPED as ESCAPED
+from .physics.params import POINT_SUSPENDED as SUSPENDED
+
 STATE_NAMES = {SUSPENDED: "suspended", DEPOSITED: "deposited", ESCAPED: "escaped"}
 
 

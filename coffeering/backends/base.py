@@ -1,6 +1,6 @@
 """What every backend shares: the parameters it runs with, the stage timers and pair counters,
 the reach check and the sizing of the cell grid.  Host-side and backend-neutral; the passes
-themselves are the backends' (cpu.py, cuda.py) over the shared pass bodies (passes.py)."""
+themselves are the backends' (cpu.py, cuda.py) over the shared pass bodies (passes/)."""
 
 from __future__ import annotations
 

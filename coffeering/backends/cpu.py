@@ -33,18 +33,22 @@ import numpy as np
 from numba import njit, prange
 
 from ..physics import params as P
+from ..physics.params import TOP_KEPT
 from ..physics.compile import compile_physics
 from . import passes
 from . import jitcache
 from .base import Backend, point_capture, point_noise
 
-# the physics and the pass bodies (backends/passes.py), compiled for the CPU, in one namespace.
+# the physics and the pass bodies (backends/passes/), compiled for the CPU, in one namespace.
 # Without the NRT (numba's reference counting): the bodies never allocate (their rule), and with
 # it every array handed to an inlined pair function, or taken from a tuple, cost an atomic
 # incref/decref per pair on counters both threads share (the rates pass ran 2.7x slower than
 # with the pair written inline; without the NRT it is faster than that was: the commit's numbers)
 phys = compile_physics(
-    njit(cache=False, _nrt=False), "cpu", extra=(passes,), inline_jit=njit(cache=False, inline="always", _nrt=False)
+    njit(cache=False, _nrt=False),
+    "cpu",
+    extra=passes.MODULES,
+    inline_jit=njit(cache=False, inline="always", _nrt=False),
 )
 
 
@@ -870,7 +874,7 @@ class CPUBackend(Backend):
         state.kind[idx] = np.where(kind == P.KIND_BUFFER, P.KIND_FLUID, P.KIND_BUFFER)
 
     def top_delete(self, state, top, edge) -> int:
-        keep = self._top_mask(state, passes.TOP_KEPT, top, edge)
+        keep = self._top_mask(state, TOP_KEPT, top, edge)
         gone = int(state.n - np.count_nonzero(keep))
         if gone:
             state.keep(keep)

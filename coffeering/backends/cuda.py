@@ -1,5 +1,5 @@
 """CUDA backend: the loop shells of every stage as ``numba.cuda`` kernels, over the same pass
-bodies (backends/passes.py) and physics as the CPU, compiled with
+bodies (backends/passes/) and physics as the CPU, compiled with
 ``numba.cuda.jit(device=True, inline=True)``.  Nothing physical is written here.
 
 The particle state lives on the device for the whole run (:class:`CUDABackend`): the host
@@ -35,6 +35,7 @@ import numpy as np
 from numba import cuda
 
 from ..physics import params as P
+from ..physics.params import TOP_CROSSING, TOP_KEPT
 from ..physics.compile import compile_physics
 from ..state import PERSISTENT, WORK
 from . import passes
@@ -59,7 +60,7 @@ SCAN_CHUNKS = 1024  # threads of the prefix sum over the cells
 #: the physics and the pass bodies compiled as CUDA device functions.  Kernels below are plain
 #: module-level functions (the simulator swaps the module globals they name) wrapped by cuda.jit
 #: on first use, or compiled to PTX by the compile check.
-dev = compile_physics(cuda.jit(device=True, inline=True), "cuda", extra=(passes,))
+dev = compile_physics(cuda.jit(device=True, inline=True), "cuda", extra=passes.MODULES)
 _kernels: dict = {}
 
 
@@ -1006,7 +1007,7 @@ def top_flags_kernel(a0, a1, pos, vel, kind, nax, top, edge, inflow, out):
         y = pos[nax, a]
         k = kind[a]
         f = 0
-        if dev.top_select(k, y, top, edge, passes.TOP_CROSSING) or not dev.top_select(k, y, top, edge, passes.TOP_KEPT):
+        if dev.top_select(k, y, top, edge, TOP_CROSSING) or not dev.top_select(k, y, top, edge, TOP_KEPT):
             f = 2
         elif inflow and k == P.KIND_BUFFER and vel[nax, a] < 0.0:
             f = 1
@@ -1859,7 +1860,7 @@ class CUDABackend(Backend):
     def top_delete(self, state, top, edge) -> int:
         """Compaction: the kept particles' rows gathered into the spare arrays, which become the state's."""
         n = state.n
-        k = self._top_select(state, passes.TOP_KEPT, top, edge)
+        k = self._top_select(state, TOP_KEPT, top, edge)
         if k == n:
             return 0
         self._reorder(PERSISTENT + WORK, k)

@@ -3,7 +3,7 @@
 Compiling the CPU path takes 15-40 s per process (every stage's loop shell, with the physics
 inlined); with the cache a second process loads it in under a second.  Numba checks a cached
 function against its own file only, not against the functions it calls: the shells of
-``backends/cpu.py`` inline the physics of ``coffeering/physics/`` and ``backends/passes.py``,
+``backends/cpu.py`` inline the physics of ``coffeering/physics/`` and ``backends/passes/``,
 so an edit there would load stale code.  The cache therefore lives in a folder named by a hash
 of every source file of the package and of what else shapes the machine code (numba's,
 llvmlite's and numpy's versions, numba's optimisation level and bounds checking): any edit, or

@@ -62,3 +62,9 @@ IMG_WALL = 1
 KIND_FLUID = 0
 KIND_RIGID = 1  # a child particle of a rigid body (coffeering.rigid)
 KIND_BUFFER = 2
+
+#: the open top's selections of the exchange (backends.passes.top.top_select; coffeering.boundaries)
+TOP_CROSSING, TOP_BUFFERED, TOP_KEPT = 0, 1, 2
+
+#: point particles' states (particles.points: the host's names for them, coffeering.particles)
+POINT_SUSPENDED, POINT_DEPOSITED, POINT_ESCAPED = 0, 1, 2

@@ -1,0 +1,36 @@
+"""The pinned contact line's hold on the wall layer's liquid (wall.contact_line: hysteresis)."""
+
+from __future__ import annotations
+
+from ...physics.params import KIND_FLUID
+
+
+def pin_particle(a, pos, vel, acc, rho, kind, m, out_ke, pin, dim):
+    """A pinned contact line (wall.contact_line: hysteresis): a fluid particle of the wall layer
+    (height below ``layer``) that is liquid (rho > rho_mid) and lies at least ``r_in`` from the pin
+    axis along the wall (the ring of the line's liquid and anything beyond it) is held at rest by
+    the wall's static friction: its velocity and acceleration are set to zero.  A held particle
+    then does no work and none is done on it; out_ke[a] is the kinetic energy the hold took from
+    it now (nonzero when it was caught moving), which the run books as wall work.
+    pin = (cx, cy, cz, r_in, layer, rho_mid, wall_pos, normal axis)."""
+    cx, cy, cz, r_in, layer, rho_mid, wall_pos, nax = pin
+    out_ke[a] = 0.0
+    if kind[a] != KIND_FLUID or rho[a] <= rho_mid:
+        return
+    if nax == 1:
+        hgt = pos[1, a] - wall_pos
+        lat2 = (pos[0, a] - cx) ** 2
+    elif nax == 2:
+        hgt = pos[2, a] - wall_pos
+        lat2 = (pos[0, a] - cx) ** 2 + (pos[1, a] - cy) ** 2
+    else:
+        hgt = pos[0, a] - wall_pos
+        lat2 = (pos[1, a] - cy) ** 2 + (pos[2, a] - cz) ** 2
+    if hgt >= layer or lat2 < r_in * r_in:
+        return
+    ke = 0.0
+    for d in range(dim):
+        ke += vel[d, a] * vel[d, a]
+        vel[d, a] = 0.0
+        acc[d, a] = 0.0
+    out_ke[a] = 0.5 * m[a] * ke

@@ -1,0 +1,189 @@
+"""The density pass: each particle's sums of rho, the long-range rho~, d rho/dh and zeta over its
+neighbours and its wall image, with the wall factor of the image (uniform or a wettability patch)."""
+
+from __future__ import annotations
+
+import math
+
+from ...physics.boundary import wall_factor_patch
+from ...physics.compile import inline
+from ...physics.kernels import kernel_hyperbolic_dwdh, kernel_hyperbolic_w
+from ...physics.pairs import long_range_pair
+from ...physics.params import (
+    IMG_WALL,
+    KIND_BUFFER,
+    P_LR_FACTOR,
+    P_LR_LENGTH,
+    P_LR_MODE,
+    P_NORMAL_AXIS,
+    P_PATTERN,
+    P_PAT_C0,
+    P_PAT_C1,
+    P_PAT_C2,
+    P_PAT_IN,
+    P_PAT_OUT,
+    P_PAT_RADIUS,
+    P_PAT_WIDTH,
+    P_WALL_W,
+)
+from .neighbours import image_query, min_image, pair_bound, stencil_lists, visit_cell
+
+
+def density_particle(
+    a,
+    pos,
+    h,
+    m,
+    kind,
+    par,
+    dim,
+    lo,
+    length,
+    periodic,
+    csize,
+    ncell,
+    cell_start,
+    hmax,
+    hmax_all,
+    lb0,
+    lb1,
+    lb2,
+    axt,
+    axg,
+):
+    """rho_a = sum_b m_b W(r_ab, h_ab) (self included), the long-range density
+    rho~_a = sum_b m_b W(r_ab, H_ab) of the cohesion, d rho_a / d h_a (h_ab = (h_a + h_b)/2)
+    and zeta_a = sum_b m_b dW/dH (r_ab, H_ab); the number of pairs met (self excluded).
+    The wall's images count like any neighbour (their cohesive share scaled by the
+    wall-attraction factor w).  rho~ counts the box only: buffer particles above the open top
+    are outside, and their cohesion on the fluid is booked as work (the rates pass)."""
+    mode = int(par[P_LR_MODE])
+    lfac = par[P_LR_FACTOR]
+    llen = par[P_LR_LENGTH]
+    nax = int(par[P_NORMAL_AXIS])
+    ha = h[a]
+    reach = pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, lb0, lb1, lb2)
+    src = (pos, h, m, kind)
+    sums = (0.0, 0.0, 0.0, 0.0, 0)
+    for img in range(2):
+        ok, xq, yq, zq = image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
+        if not ok:
+            continue
+        cf = image_weight(img, par)
+        pat = image_pattern(img, par)
+        ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
+        for j in range(ncx * ncy * ncz):
+            cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, 1.0, 1.0, 0.0, lb0, lb1, lb2)
+            if cell < 0:
+                continue
+            for b in range(cell_start[cell], cell_start[cell + 1]):
+                t = density_pair(a, b, b, src, xq, yq, zq, ha, cf, pat, length, periodic, mode, lfac, llen, dim)
+                if t[4] or t[5]:
+                    sums = density_add(sums, t)
+    return density_result(sums)
+
+
+@inline
+def density_add(sums, t):
+    """A pair's terms (density_pair) added to the density sums (rho, rho~, d rho/dh, zeta, pairs),
+    each range's only when the pair is in it (most pairs are in the long range only: adding their
+    zeros cost 10 % of the 3D density pass)."""
+    s, sl, sh, sz, cnt = sums
+    if t[4]:
+        s += t[0]
+        sh += t[2]
+    if t[5]:
+        sl += t[1]
+        sz += t[3]
+    return s, sl, sh, sz, cnt + 1
+
+
+@inline
+def density_result(sums):
+    """density_particle's sums -> (rho, rho~, d rho/dh, zeta, pairs): the self term is not a pair."""
+    s, sl, sh, sz, cnt = sums
+    return s, sl, sh, sz, cnt - 1
+
+
+@inline
+def image_weight(img, par):
+    """The share of a wall image's cohesion (the wall-attraction factor w; 1 for a real pair)."""
+    return par[P_WALL_W] if img == IMG_WALL else 1.0
+
+
+def image_pattern(img, par):
+    """The wettability patch as the pair functions take it: (on, radius, w_in, w_out, width, c0,
+    c1, c2, normal axis); on only for the wall's images of a patterned wall (wall.pattern)."""
+    return (
+        img == IMG_WALL and par[P_PATTERN] > 0.5,
+        par[P_PAT_RADIUS],
+        par[P_PAT_IN],
+        par[P_PAT_OUT],
+        par[P_PAT_WIDTH],
+        par[P_PAT_C0],
+        par[P_PAT_C1],
+        par[P_PAT_C2],
+        int(par[P_NORMAL_AXIS]),
+    )
+
+
+def image_pair_factor(pat, xq, yq, zq, dx, dy, dz, length, periodic):
+    """The wall factor of an image pair on a patterned wall and its gradient with respect to the
+    real particle's position: w_ab = w(xi) at the pair's midpoint in the wall plane (the query
+    point a' or a less half the separation; a particle and the mirror image of its neighbour
+    share their lateral coordinates, so the midpoint, and w_ab, is the same for (a, b') and
+    (b, a'): the image cohesion stays a symmetric pair potential); d w_ab / d x_a = grad w / 2,
+    lateral.  Returns (w, gx, gy, gz) with g = grad w (the caller halves it where it needs)."""
+    on, radius, w_in, w_out, width, c0, c1, c2, nax = pat
+    ex = 0.0
+    ey = 0.0
+    ez = 0.0
+    if nax != 0:
+        ex = min_image(xq - 0.5 * dx - c0, length[0], periodic[0])
+    if nax != 1:
+        ey = min_image(yq - 0.5 * dy - c1, length[1], periodic[1])
+    if nax != 2:
+        ez = min_image(zq - 0.5 * dz - c2, length[2], periodic[2])
+    xi = math.sqrt(ex * ex + ey * ey + ez * ez)
+    w, dw = wall_factor_patch(xi, radius, w_in, w_out, width)
+    if xi > 0.0:
+        s = dw / xi
+        return w, s * ex, s * ey, s * ez
+    return w, 0.0, 0.0, 0.0
+
+
+@inline
+def density_pair(a, b, bs, src, xq, yq, zq, ha, cf, pat, length, periodic, mode, lfac, llen, dim):
+    """Neighbour b of a: its terms of the density sums of density_particle, (rho, rho~, d rho/dh,
+    zeta, in the short range, in the long range); (xq, yq, zq): a or its wall image, cf the image's
+    cohesive weight (or, on a patterned wall, pat: image_pattern, the pair's own, image_pair_factor).
+    b's data are read at slot bs of src = (pos, h, m, kind): the particle arrays themselves (bs = b),
+    or a tile of them staged in the GPU's shared memory (numerics.gpu_strategy: tiles)."""
+    pos, h, m, kind = src
+    dx = min_image(xq - pos[0, bs], length[0], periodic[0])
+    dy = min_image(yq - pos[1, bs], length[1], periodic[1])
+    dz = min_image(zq - pos[2, bs], length[2], periodic[2])
+    r2 = dx * dx + dy * dy + dz * dz
+    hb = h[bs]
+    sup = ha + hb
+    Hab = long_range_pair(ha, hb, mode, lfac, llen)
+    in_short = r2 < sup * sup
+    in_long = r2 < 4.0 * Hab * Hab
+    s = 0.0
+    sl = 0.0
+    sh = 0.0
+    sz = 0.0
+    if in_short or in_long:
+        r = math.sqrt(r2)
+        mb = m[bs]
+        if in_short:
+            s = mb * kernel_hyperbolic_w(r, 0.5 * sup, dim)
+            sh = 0.5 * mb * kernel_hyperbolic_dwdh(r, 0.5 * sup, dim)
+        if in_long:
+            w = cf
+            if pat[0]:
+                w, gwx, gwy, gwz = image_pair_factor(pat, xq, yq, zq, dx, dy, dz, length, periodic)
+            if kind[bs] != KIND_BUFFER or b == a:
+                sl = w * mb * kernel_hyperbolic_w(r, Hab, dim)
+            sz = w * mb * kernel_hyperbolic_dwdh(r, Hab, dim)
+    return s, sl, sh, sz, in_short, in_long

@@ -1,0 +1,107 @@
+"""Per-particle stages without neighbours: the state update (T, u, h from the density), kick,
+predict, drift and the step-size limits."""
+
+from __future__ import annotations
+
+import math
+
+from ...physics.compile import inline
+from ...physics.eos import vdw_internal_energy, vdw_sound_speed_bound
+from ...physics.pairs import smoothing_length_newton, step_limit
+from ...physics.params import (
+    P_ALPHA,
+    P_BETA,
+    P_CV,
+    P_ETA_L,
+    P_ETA_V,
+    P_ISOTHERMAL,
+    P_KAPPA_L,
+    P_KAPPA_V,
+    P_KBAR,
+    P_LAP_NORM,
+    P_NORMAL_AXIS,
+    P_RHO_L_REF,
+    P_RHO_V_REF,
+    P_T_HOLD,
+    P_WALL,
+    P_WALL_POS,
+    P_WALL_R0,
+)
+from ...physics.transport import blend_phase
+
+
+@inline
+def state_update_particle(a, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, update_h):
+    """T from the thermal energy e = c_v T (or held, isothermal), u = e - alpha rho~ (the cohesive
+    energy is -alpha rho~, with rho~ what the long-range kernel sees), and h from rho (a Newton
+    step, smoothing_length_newton).  The integrated variable is the thermal part e, changed only
+    by the short-range work and conduction: T never moves with the bookkeeping of rho~."""
+    cv = par[P_CV]
+    if par[P_ISOTHERMAL] > 0.5:
+        T[a] = par[P_T_HOLD]
+        e[a] = cv * T[a]
+    else:
+        T[a] = e[a] / cv
+    u[a] = vdw_internal_energy(T[a], rho_lr[a], par[P_ALPHA], cv)
+    if update_h:
+        h[a] = smoothing_length_newton(h[a], m[a], rho[a], drho_dh[a], eps_k, dim)
+
+
+@inline
+def kick_particle(a, vel, acc, e, dedt, dt, dim, with_e):
+    """v += dt a (and e += dt de/dt): half a kick of the velocity Verlet step."""
+    for d in range(dim):
+        vel[d, a] += dt * acc[d, a]
+    if with_e:
+        e[a] += dt * dedt[a]
+
+
+@inline
+def predict_particle(a, vel, acc, e, dedt, dt, dim, vel_out, e_out):
+    """The predicted v*, e* at the end of the step, for the velocity-dependent rates."""
+    for d in range(3):
+        vel_out[d, a] = vel[d, a] + dt * acc[d, a] if d < dim else 0.0
+    e_out[a] = e[a] + dt * dedt[a]
+
+
+@inline
+def drift_particle(a, pos, vel, dt, dim, lo, length, periodic):
+    """x += dt v, wrapped on periodic axes."""
+    for d in range(dim):
+        x = pos[d, a] + dt * vel[d, a]
+        if periodic[d]:
+            y = x - lo[d]
+            y -= length[d] * math.floor(y / length[d])
+            if y >= length[d]:  # round-off at the upper edge
+                y -= length[d]
+            x = lo[d] + y
+        pos[d, a] = x
+
+
+def step_limit_particle(a, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, therm, force, cool):
+    """The largest step particle a allows (physics.pairs.step_limit), with the wall's two
+    guards: inside the wall's short repulsion the length that matters is its range r0, not h (a
+    vapour particle's h is many times r0); and a particle approaching the wall never covers more
+    than a quarter of its gap in one step, so the repulsion is always felt before the plane is
+    reached (fast hot vapour)."""
+    c = vdw_sound_speed_bound(rho[a], T[a], par[P_BETA], par[P_KBAR], par[P_CV])
+    vmag = math.sqrt(vel[0, a] ** 2 + vel[1, a] ** 2 + vel[2, a] ** 2)
+    # the coefficients the rates pass acts with (its normalisation included)
+    eta = par[P_LAP_NORM] * blend_phase(rho[a], par[P_ETA_V], par[P_ETA_L], par[P_RHO_V_REF], par[P_RHO_L_REF])
+    kap = par[P_LAP_NORM] * blend_phase(rho[a], par[P_KAPPA_V], par[P_KAPPA_L], par[P_RHO_V_REF], par[P_RHO_L_REF])
+    amag = math.sqrt(acc[0, a] ** 2 + acc[1, a] ** 2 + acc[2, a] ** 2)
+    dt = step_limit(h[a], rho[a], c + vmag, eta, kap, par[P_CV], amag, cfl, visc, therm, force, e[a], dedt[a], cool)
+    if par[P_WALL] > 0.5:
+        nax = int(par[P_NORMAL_AXIS])
+        r0 = par[P_WALL_R0]
+        y = pos[nax, a] - par[P_WALL_POS]
+        if y < r0 and amag > 0.0:
+            df = force * math.sqrt(r0 / amag)
+            if df < dt:
+                dt = df
+        vn = vel[nax, a]
+        if y < 2.0 * r0 and vn < 0.0 and y > 0.0:
+            dg = 0.25 * y / (-vn)
+            if dg < dt:
+                dt = dg
+    return dt

@@ -1,0 +1,450 @@
+"""The rates pass: each particle's acceleration, d e/dt and d u/dt from its pairs (pressure, cohesion,
+viscosity, conduction, the wall's images and repulsion, the open top's work and heat, the children's
+pressure work)."""
+
+from __future__ import annotations
+
+import math
+
+from ...physics.boundary import image_stress, mirror_tensor, noslip_factor, wall_image_temperature, wall_repulsion
+from ...physics.compile import inline
+from ...physics.eos import vdw_pressure_repulsive
+from ...physics.kernels import kernel_hyperbolic_dwdr, kernel_hyperbolic_w
+from ...physics.pairs import heat_flux_cleary, long_range_pair, pair_cohesion_rate, pair_stress_rate, viscous_pair
+from ...physics.params import (
+    IMG_NONE,
+    IMG_WALL,
+    KIND_BUFFER,
+    KIND_RIGID,
+    P_ALPHA,
+    P_BETA,
+    P_COND_EPS,
+    P_ETA_L,
+    P_ETA_V,
+    P_GX,
+    P_GY,
+    P_GZ,
+    P_KAPPA_L,
+    P_KAPPA_V,
+    P_KBAR,
+    P_LAP_NORM,
+    P_LR_FACTOR,
+    P_LR_LENGTH,
+    P_LR_MODE,
+    P_NORMAL_AXIS,
+    P_NOSLIP_BETA,
+    P_RHO_L_REF,
+    P_RHO_V_REF,
+    P_WALL,
+    P_WALL_D,
+    P_WALL_POS,
+    P_WALL_R0,
+    P_WALL_T,
+)
+from ...physics.transport import blend_phase
+from .density import image_pair_factor, image_pattern, image_weight
+from .neighbours import flip, image_query, min_image, pair_bound, separation, stencil_lists, visit_cell
+
+
+def rates_particle(
+    a, fields, out, grid, bodies, par, dim, hmax_all, l1, l2, e0, korteweg, conduction, grad_h, axt, axg
+):
+    """Accelerations and energy rates: short-range stress and conduction (h_ab), long-range
+    cohesion (H_ab), body force; the wall's images as in physics.boundary.
+
+    Per particle it also reports what crosses the boundaries (energy per unit time): q_wall, the
+    conduction from the wall images (the heat through the wall); p_wall, the work of the wall
+    images and of the wall's repulsion (zero but for viscous friction and the repulsion);
+    p_top, the work (short and long range) and conduction of the buffer particles above the open
+    top on this particle (the outside's flow work on the box); p_solid, the work of the rigid
+    children's pressure on this fluid particle, which no energy equation carries
+    (a child is not compressed): the scheme's energy error at body surfaces, booked to be seen."""
+    # the arrays come as tuples: CPython passes a call of more than 30 arguments as *args, which
+    # numba's CUDA inliner cannot take
+    pos, vel, h, m, kind, rho, T, chi, S, C = fields
+    body, bX, bR, ref = bodies
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
+    cst = rates_constants(par)
+    ad = rates_own(a, fields, par, korteweg, grad_h)
+    nax = cst[13]
+    reach = pair_bound(ad[3], hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
+    sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0)
+    for img in range(2):
+        ok, xq, yq, zq = image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
+        if not ok:
+            continue
+        q = (xq, yq, zq, img, image_weight(img, par), image_pattern(img, par))
+        ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
+        for j in range(ncx * ncy * ncz):
+            cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ad[3], 1.0, 1.0, 0.0, l1, l2, e0)
+            if cell < 0:
+                continue
+            for b in range(cell_start[cell], cell_start[cell + 1]):
+                geo = rates_range(a, b, b, pos, h, q, ad[3], cst, length, periodic)
+                if geo[0]:
+                    sums = rates_add(
+                        sums,
+                        rates_pair(
+                            a,
+                            b,
+                            b,
+                            geo,
+                            vel,
+                            m,
+                            kind,
+                            rho,
+                            T,
+                            chi,
+                            S,
+                            C,
+                            pos,
+                            body,
+                            bX,
+                            bR,
+                            ref,
+                            q,
+                            ad,
+                            cst,
+                            length,
+                            periodic,
+                            dim,
+                            korteweg,
+                            conduction,
+                            grad_h,
+                        ),
+                        geo,
+                    )
+    rates_finish(a, sums, fields, out, par)
+
+
+@inline
+def rates_constants(par):
+    """The parameters the rates pairs read, once per particle; the viscosities and conductivities
+    times the pair sums' normalisation P_LAP_NORM (cases.lattice.laplacian_norm)."""
+    ln = par[P_LAP_NORM]
+    return (
+        par[P_ALPHA],
+        par[P_BETA],
+        par[P_KBAR],
+        par[P_COND_EPS],
+        int(par[P_LR_MODE]),
+        par[P_LR_FACTOR],
+        par[P_LR_LENGTH],
+        ln * par[P_KAPPA_V],
+        ln * par[P_KAPPA_L],
+        par[P_RHO_V_REF],
+        par[P_RHO_L_REF],
+        ln * par[P_ETA_V],
+        ln * par[P_ETA_L],
+        int(par[P_NORMAL_AXIS]),
+        par[P_WALL_T],
+        par[P_NOSLIP_BETA],
+    )
+
+
+@inline
+def rates_own(a, fields, par, korteweg, grad_h):
+    """Particle a's own data in its rates pairs: (v, h, rho, T, kappa, S, chi, C, kind)."""
+    pos, vel, h, m, kind, rho, T, chi, S, C = fields
+    kappa_a = par[P_LAP_NORM] * blend_phase(rho[a], par[P_KAPPA_V], par[P_KAPPA_L], par[P_RHO_V_REF], par[P_RHO_L_REF])
+    return (
+        vel[0, a],
+        vel[1, a],
+        vel[2, a],
+        h[a],
+        rho[a],
+        T[a],
+        kappa_a,
+        (S[0, a], S[1, a], S[2, a], S[3, a], S[4, a], S[5, a]),
+        chi[a] if grad_h else 0.0,
+        (C[0, a], C[1, a], C[2, a], C[3, a], C[4, a], C[5, a]) if korteweg else (0.0,) * 6,
+        kind[a],
+    )
+
+
+@inline
+def rates_range(a, b, bs, pos, h, q, ha, cst, length, periodic):
+    """Whether neighbour b takes part in a's rates (rates_particle) and the pair's geometry:
+    (ok, dx, dy, dz, r2, h_a + h_b, H_ab, in the short range, in the long range), the separation
+    from a's query point (q: rates_pair) with the wall image's normal reversed.  b's data at slot
+    bs of pos and h (the particle arrays, bs = b, or a tile staged in the GPU's shared memory)."""
+    xq, yq, zq, img, cf, pat = q
+    mode, lfac, llen, nax = cst[4], cst[5], cst[6], cst[13]
+    if img == IMG_NONE and b == a:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, False
+    dx, dy, dz, r2 = separation(xq, yq, zq, pos, bs, length, periodic)
+    if r2 == 0.0:  # coincident particles exert no central force (direction undefined)
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, False
+    dx, dy, dz = flip(img, nax, dx, dy, dz)
+    hb = h[bs]
+    sup = ha + hb
+    Hab = long_range_pair(ha, hb, mode, lfac, llen)
+    in_short = r2 < sup * sup
+    in_long = r2 < 4.0 * Hab * Hab
+    return in_short or in_long, dx, dy, dz, r2, sup, Hab, in_short, in_long
+
+
+@inline
+def rates_pair(
+    a,
+    b,
+    bs,
+    geo,
+    vel,
+    m,
+    kind,
+    rho,
+    T,
+    chi,
+    S,
+    C,
+    gpos,
+    body,
+    bX,
+    bR,
+    ref,
+    q,
+    ad,
+    cst,
+    length,
+    periodic,
+    dim,
+    korteweg,
+    conduction,
+    grad_h,
+):
+    """Neighbour b of a in range (geo: rates_range): its terms of the rates sums of
+    rates_particle, one entry per addition (RATES_TERMS; rates_add adds them in the order they
+    arise, so a sum is the same to the last bit as if the terms were added where they are made).
+    q = (xq, yq, zq, img, cf, pat): a or its wall image, the image's cohesive weight and, on a
+    patterned wall, the patch (image_pattern: each image pair then has its own weight, and the
+    weight's gradient adds the force alpha m_b W(r, H) grad w of the patch's edge); ad:
+    rates_own(a); cst: rates_constants.  b's data are read at slot bs of vel ... C (the particle
+    arrays, bs = b, or a tile staged in the GPU's shared memory); the rare reads of a fluid-child
+    pair go to the particle positions gpos at a and b and to the bodies (body, bX, bR, ref).
+    Written with one exit and the arrays one by one, not in tuples: on the CPU, an array taken
+    from a tuple, or one held across many exits of an inlined function, is counted in and out of
+    use at every pair (rates pass 4x, then 2.7x slower)."""
+    axs = ays = azs = dew = dcs = pw = ptw = ps = deq = qw = ptq = axl = ayl = azl = dcl = ptl = 0.0
+    xq, yq, zq, img, cf, pat = q
+    vxa, vya, vza, ha, rhoa, Ta, kappa_a, Sa, chia, Ca, kinda = ad
+    alpha, beta, kbar, eps, mode, lfac, llen, kv, kl, rv, rl, etav, etal, nax, T_wall, nbeta = cst
+    ok, dx, dy, dz, r2, sup, Hab, in_short, in_long = geo
+    r = math.sqrt(r2)
+    mb = m[bs]
+    kindb = kind[bs]
+    # relative velocity in the work terms: the rate at which x_a - x_b' changes
+    # (the geometric image velocity R v_b for a wall image, physics.boundary)
+    vbx, vby, vbz = flip(img, nax, vel[0, bs], vel[1, bs], vel[2, bs])
+    vx = vxa - vbx
+    vy = vya - vby
+    vz = vza - vbz
+    outside = kindb == KIND_BUFFER and kinda != KIND_BUFFER
+    if in_short:
+        hab = 0.5 * sup
+        fr = kernel_hyperbolic_dwdr(r, hab, dim) / r
+        gx = fr * dx
+        gy = fr * dy
+        gz = fr * dz
+        Sb = (S[0, bs], S[1, bs], S[2, bs], S[3, bs], S[4, bs], S[5, bs])
+        if img == IMG_WALL:
+            rb = rho[bs]
+            s_iso = -vdw_pressure_repulsive(rb, T[bs], beta, kbar) / (rb * rb)
+            if grad_h:
+                s_iso -= chi[bs]
+            Sb = image_stress(Sb, s_iso, nax, img)
+        f = pair_stress_rate(Sa, Sb, mb, vx, vy, vz, gx, gy, gz)
+        if img == IMG_NONE and kindb == KIND_RIGID and kinda != KIND_RIGID:
+            ps = mb * (
+                vx * (Sb[0] * gx + Sb[3] * gy + Sb[4] * gz)
+                + vy * (Sb[3] * gx + Sb[1] * gy + Sb[5] * gz)
+                + vz * (Sb[4] * gx + Sb[5] * gy + Sb[2] * gz)
+            )
+        if kinda != KIND_RIGID or kindb != KIND_RIGID:
+            # viscous friction, pairwise (none inside or between rigid bodies)
+            if img == IMG_WALL:  # no-slip image velocity -v_b
+                wx = vxa + vel[0, bs]
+                wy = vya + vel[1, bs]
+                wz = vza + vel[2, bs]
+            else:
+                wx = vx
+                wy = vy
+                wz = vz
+            rhob = rho[bs]
+            fv = viscous_pair(
+                mb,
+                blend_phase(rhoa, etav, etal, rv, rl),
+                blend_phase(rhob, etav, etal, rv, rl),
+                rhoa,
+                rhob,
+                fr * r2,
+                r2,
+                hab,
+                eps,
+                dx,
+                dy,
+                dz,
+                wx,
+                wy,
+                wz,
+                dim,
+            )
+            bf = 1.0
+            share = 0.5  # each particle of a pair takes half its dissipation
+            if img == IMG_NONE and (kinda == KIND_RIGID or kindb == KIND_RIGID):
+                # fluid-child: no-slip extrapolation into the body; the fluid
+                # particle takes all the heat (a child's e changes by conduction only)
+                fi = a if kindb == KIND_RIGID else b
+                ci = b if fi == a else a
+                B = body[ci]
+                cx = min_image(gpos[0, fi] - bX[0, B], length[0], periodic[0])
+                cy = min_image(gpos[1, fi] - bX[1, B], length[1], periodic[1])
+                cz = min_image(gpos[2, fi] - bX[2, B], length[2], periodic[2])
+                # the child's depth below its body's surface, R_B - |r0_c|
+                depth = bR[B] - math.sqrt(ref[0, ci] ** 2 + ref[1, ci] ** 2 + ref[2, ci] ** 2)
+                bf = noslip_factor(math.sqrt(cx * cx + cy * cy + cz * cz) - bR[B], depth, nbeta)
+                share = 1.0
+            f = (f[0] + bf * fv[0], f[1] + bf * fv[1], f[2] + bf * fv[2], f[3] + share * bf * fv[3])
+        axs = f[0]
+        ays = f[1]
+        azs = f[2]
+        # the grad-h part (chi) of S_a is cohesive work: it changes -alpha rho~
+        # through dH/dt, not the thermal energy
+        gv = mb * chia * (vx * gx + vy * gy + vz * gz)
+        if kinda != KIND_RIGID:
+            # a rigid child is not compressed: the work on it goes to its body's
+            # motion, its thermal energy changes by conduction alone
+            dew = f[3] - gv
+            dcs = gv
+        if img == IMG_WALL:
+            pw = vxa * f[0] + vya * f[1] + vza * f[2] + f[3] - gv
+        elif outside:
+            ptw = vxa * f[0] + vya * f[1] + vza * f[2] + f[3] - gv
+        if conduction:
+            rhob = rho[bs]
+            kappa_b = blend_phase(rhob, kv, kl, rv, rl)
+            Tb = T[bs]
+            if img == IMG_WALL:
+                Tb = wall_image_temperature(T_wall, Tb)
+            qh = heat_flux_cleary(kappa_a, kappa_b, mb, rhoa, rhob, Ta, Tb, fr * r2, r2, hab, eps)
+            deq = qh
+            if img == IMG_WALL:
+                qw = qh
+            elif outside:
+                ptq = qh
+    if in_long:
+        fr = kernel_hyperbolic_dwdr(r, Hab, dim) / r
+        gx = fr * dx
+        gy = fr * dy
+        gz = fr * dz
+        if korteweg:
+            Cb = (C[0, bs], C[1, bs], C[2, bs], C[3, bs], C[4, bs], C[5, bs])
+            if img == IMG_WALL:
+                Cb = mirror_tensor(Cb, nax)
+            f = pair_stress_rate(Ca, Cb, mb, vx, vy, vz, gx, gy, gz)
+        else:
+            f = pair_cohesion_rate(alpha, mb, vx, vy, vz, gx, gy, gz)
+        w = cf
+        if pat[0]:
+            # U = -alpha m_a m_b w_ab W(|x_a - R x_b|, H) for (a, b') and again for (b, a'): the
+            # force on a has, beside w_ab 2 alpha m_b grad W, the part 2 alpha m_b W d w_ab / d x_a
+            # = alpha m_b W grad w; the cohesive energy rate -alpha d rho~_a/dt gets its share
+            # through the midpoint's motion, (v_a + v_b) / 2 along the wall
+            w, gwx, gwy, gwz = image_pair_factor(pat, xq, yq, zq, dx, dy, dz, length, periodic)
+            sw = alpha * mb * kernel_hyperbolic_w(r, Hab, dim)
+            axl = sw * gwx
+            ayl = sw * gwy
+            azl = sw * gwz
+            dcl = -0.5 * (axl * (vxa + vbx) + ayl * (vya + vby) + azl * (vza + vbz))
+        axl += w * f[0]
+        ayl += w * f[1]
+        azl += w * f[2]
+        dcl += w * f[3]
+        if outside:
+            # rho~ of the box leaves the buffer out: this force is external
+            ptl = w * (vxa * f[0] + vya * f[1] + vza * f[2])
+    return axs, ays, azs, dew, dcs, pw, ptw, ps, deq, qw, ptq, axl, ayl, azl, dcl, ptl
+
+
+#: rates_pair's entries: the short-range force, work (thermal, cohesive grad-h, wall, top) and the
+#: children's pressure work; the conduction (thermal, wall, top); the long-range force, work and
+#: top work
+RATES_TERMS = (
+    "ax_s",
+    "ay_s",
+    "az_s",
+    "de_work",
+    "dc_gradh",
+    "p_wall",
+    "p_top_work",
+    "p_solid",
+    "de_heat",
+    "q_wall",
+    "p_top_heat",
+    "ax_l",
+    "ay_l",
+    "az_l",
+    "dc_long",
+    "p_top_long",
+)
+
+
+@inline
+def rates_add(sums, t, geo):
+    """A pair's terms (rates_pair) added to the sums (ax, ay, az, de, dc, qw, pw, pt, ps, cnt):
+    the short range's when the pair is in it (geo[7]), then the long range's (geo[8])."""
+    ax, ay, az, de, dc, qw, pw, pt, ps, cnt = sums
+    if geo[7]:
+        ax += t[0]
+        ay += t[1]
+        az += t[2]
+        de += t[3]
+        dc += t[4]
+        pw += t[5]
+        pt += t[6]
+        ps += t[7]
+        de += t[8]
+        qw += t[9]
+        pt += t[10]
+    if geo[8]:
+        ax += t[11]
+        ay += t[12]
+        az += t[13]
+        dc += t[14]
+        pt += t[15]
+    return ax, ay, az, de, dc, qw, pw, pt, ps, cnt + 1
+
+
+def rates_finish(a, sums, fields, out, par):
+    """The wall's repulsion and the body force added to a's rates sums, and the rates written."""
+    pos, vel = fields[0], fields[1]
+    m = fields[3]
+    acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs = out
+    ax, ay, az, de, dc, qw, pw, pt, ps, cnt = sums
+    nax = int(par[P_NORMAL_AXIS])
+    vxa = vel[0, a]
+    vya = vel[1, a]
+    vza = vel[2, a]
+    if par[P_WALL] > 0.5:
+        aw = wall_repulsion(pos[nax, a] - par[P_WALL_POS], par[P_WALL_R0], par[P_WALL_D])
+        if aw != 0.0:
+            if nax == 0:
+                ax += aw
+                pw += vxa * aw
+            elif nax == 1:
+                ay += aw
+                pw += vya * aw
+            else:
+                az += aw
+                pw += vza * aw
+    acc[0, a] = ax + par[P_GX]
+    acc[1, a] = ay + par[P_GY]
+    acc[2, a] = az + par[P_GZ]
+    dedt[a] = de
+    dudt[a] = de + dc
+    ma = m[a]
+    q_wall[a] = ma * qw
+    p_wall[a] = ma * pw
+    p_top[a] = ma * pt
+    p_solid[a] = ma * ps
+    pairs[a] = cnt

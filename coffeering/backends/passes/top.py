@@ -1,0 +1,110 @@
+"""The open top's buffer: its particles' state from the vapour below, the selections of the exchange
+(coffeering.boundaries) and the frozen buffer."""
+
+from __future__ import annotations
+
+import math
+
+from ...physics.compile import inline
+from ...physics.eos import vdw_vapour_density
+from ...physics.kernels import kernel_hyperbolic_w
+from ...physics.pairs import smoothing_length_from_density
+from ...physics.params import (
+    TOP_BUFFERED,
+    TOP_CROSSING,
+    KIND_BUFFER,
+    KIND_FLUID,
+    P_ALPHA,
+    P_BETA,
+    P_CV,
+    P_KBAR,
+    P_NORMAL_AXIS,
+    P_TOP_POS,
+    P_TOP_PRESSURE,
+)
+from .neighbours import pair_bound, separation, stencil_lists, visit_cell
+
+
+def buffer_particle(a, fields, grid, par, dim, hmax_all, eps_k, axt, axg):
+    """Open top (physics.boundary): a buffer particle takes the fluid's density, temperature and
+    velocity at the plane below it (zero normal gradient): a Shepard average over the fluid
+    particles around the point of the plane under it, each with its pair's kernel
+    W(r, (h_q + h_b)/2); then its h from that density, and no rates of its own.  With a pressure
+    outlet (P_TOP_PRESSURE > 0) the density is instead the vapour density of that pressure at the
+    interpolated temperature.  Only fluid particles are read and only buffer particles written,
+    so the particles of a pass can run in any order."""
+    pos, vel, h, m, kind, rho, T, e, acc, dedt = fields
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
+    if kind[a] != KIND_BUFFER:
+        return
+    nax = int(par[P_NORMAL_AXIS])
+    top = par[P_TOP_POS]
+    xq = top if nax == 0 else pos[0, a]
+    yq = top if nax == 1 else pos[1, a]
+    zq = top if nax == 2 else pos[2, a]
+    hq = h[a]
+    reach = pair_bound(hq, hmax_all, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0)
+    ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
+    sw = 0.0
+    s_rho = 0.0
+    s_T = 0.0
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    for j in range(ncx * ncy * ncz):
+        cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, hq, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0)
+        if cell < 0:
+            continue
+        for b in range(cell_start[cell], cell_start[cell + 1]):
+            if kind[b] != KIND_FLUID:
+                continue
+            dx, dy, dz, r2 = separation(xq, yq, zq, pos, b, length, periodic)
+            sup = hq + h[b]
+            if r2 < sup * sup:
+                w = m[b] / rho[b] * kernel_hyperbolic_w(math.sqrt(r2), 0.5 * sup, dim)
+                sw += w
+                s_rho += w * rho[b]
+                s_T += w * T[b]
+                s0 += w * vel[0, b]
+                s1 += w * vel[1, b]
+                s2 += w * vel[2, b]
+    if sw > 0.0:
+        rho[a] = s_rho / sw
+        T[a] = s_T / sw
+        if par[P_TOP_PRESSURE] > 0.0:  # pressure outlet: the density that gives p_out at this temperature
+            rho[a] = vdw_vapour_density(par[P_TOP_PRESSURE], T[a], par[P_ALPHA], par[P_BETA], par[P_KBAR])
+        e[a] = par[P_CV] * T[a]
+        vel[0, a] = s0 / sw
+        vel[1, a] = s1 / sw
+        vel[2, a] = s2 / sw
+        h[a] = smoothing_length_from_density(m[a], rho[a], eps_k, dim)
+    acc[0, a] = 0.0
+    acc[1, a] = 0.0
+    acc[2, a] = 0.0
+    dedt[a] = 0.0
+
+
+def top_select(kind, y, top, edge, which):
+    """Whether a particle of ``kind`` at height y belongs to the open top's selection ``which``:
+    TOP_CROSSING, crossing the plane at ``top`` (a non-buffer particle at or above it leaves the
+    box, a buffer particle below it enters); TOP_BUFFERED, a buffer particle; TOP_KEPT, not a
+    buffer particle at or beyond the buffer layer's outer edge (those are deleted)."""
+    buf = kind == KIND_BUFFER
+    if which == TOP_CROSSING:
+        return (buf and y < top) or ((not buf) and y >= top)
+    if which == TOP_BUFFERED:
+        return buf
+    return not (buf and y >= edge)
+
+
+@inline
+def freeze_buffer_particle(a, kind, acc, dedt, q_wall, p_wall, p_top):
+    """A buffer particle above the open top has no rates of its own (its state is the plane's)."""
+    if kind[a] == KIND_BUFFER:
+        acc[0, a] = 0.0
+        acc[1, a] = 0.0
+        acc[2, a] = 0.0
+        dedt[a] = 0.0
+        q_wall[a] = 0.0
+        p_wall[a] = 0.0
+        p_top[a] = 0.0
