@@ -15,8 +15,6 @@ cell tiles through shared memory (numerics.gpu_strategy: tiles), stage by stage.
 cases with an open top, its exchange with work of every kind (particles leaving, entering,
 deleted and added), from the same state on both."""
 
-import pytest
-
 from .helpers import run_under_cudasim
 
 SCRIPT = r"""
@@ -228,7 +226,6 @@ sys.exit(0 if all(e <= 1e-12 and same for e, same in results) else 1)
 """
 
 
-@pytest.mark.heavy(180)
 def test_cuda_backend_matches_the_cpu_stage_by_stage_and_over_steps():
     # two processes, one per strategy (the simulator runs on one core): the gather's three cases in
     # one, so the CPU path compiles once, and the tiles' case beside it

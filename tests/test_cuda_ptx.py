@@ -8,7 +8,6 @@ import os
 import subprocess
 import sys
 
-import pytest
 
 SCRIPT = r"""
 import re, sys
@@ -34,7 +33,6 @@ print("OK")
 """
 
 
-@pytest.mark.heavy(110)
 def test_every_kernel_compiles_to_ptx():
     # NVVM compiles on one core: a process per core shares out the kernels
     m = max(1, min(4, os.cpu_count() or 1))

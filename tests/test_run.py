@@ -1,7 +1,6 @@
 """Whole runs, small enough for CI: conservation in an isolated periodic box, isothermal mode."""
 
 import numpy as np
-import pytest
 
 from coffeering.config import Case
 from coffeering.sim import Simulation
@@ -82,7 +81,6 @@ def test_isothermal_mode_holds_temperature():
     np.testing.assert_allclose(sim.state.u, sim.case.cv() * 0.65 - f.alpha * sim.state.rho_lr, rtol=1e-12)
 
 
-@pytest.mark.heavy(50)
 def test_float32_precision_stores_float32_and_follows_the_float64_run():
     """numerics.precision float32: the particle arrays are float32, and over 40 steps of an
     isolated drop the run stays with the float64 one (total energy within 1e-5 relative, the

@@ -1,6 +1,5 @@
 """`coffeering validate NAME --quick` for every registered case (CI-sized runs), one test per
-case so that the suite's workers share them out: each case writes its JSON, figure and report
-row with its verdict; the cases that pass on this code do (conservation to its formula-free
+case: each case writes its JSON, figure and report row with its verdict; the cases that pass on this code do (conservation to its formula-free
 limits: momentum 1e-10, energy 0.5 %, mass exact; the T = 0.6 film at the binodal), and the exit
 code says whether all that ran passed.  `--all` itself, and the report's assembly, are tested
 on two stand-in cases (the physics is tested here, case by case)."""
@@ -21,32 +20,9 @@ GROUPS = [("pinned_evaporation", "evaporation_flux", "deposition_pattern")]
 MUST_PASS = {"conservation", "drop_stability", "contact_angle", "droplet_flow", "brownian"}
 
 
-#: about how long each runs, quick, on 2 cores (s): the order the test workers take them in
-COST = {
-    "surface_tension": 270,
-    "coexistence": 250,
-    "pinned_evaporation": 160,
-    "contact_angle": 60,
-    "drop_stability": 50,
-    "conservation": 45,
-    "flow_past_sphere": 25,
-    "sessile_evaporation": 20,
-}
-
-
 def _batches() -> list[tuple[str, ...]]:
     grouped = {n for g in GROUPS for n in g}
     return list(GROUPS) + [(n,) for n in REGISTRY if n not in grouped]
-
-
-def _param(batch):
-    cost = sum(COST.get(n, 0) for n in batch)
-    return pytest.param(batch, marks=[pytest.mark.heavy(cost)] if cost >= 20 else [], id="+".join(batch))
-
-
-def test_every_case_is_in_one_batch():
-    names = [n for b in _batches() for n in b]
-    assert sorted(names) == sorted(REGISTRY) and len(names) == len(set(names))
 
 
 def _check(name: str, data: dict) -> None:
@@ -76,7 +52,7 @@ def _check(name: str, data: dict) -> None:
         assert data["passed"], name
 
 
-@pytest.mark.parametrize("batch", [_param(b) for b in _batches()])
+@pytest.mark.parametrize("batch", _batches(), ids=lambda b: "+".join(b))
 def test_quick_validation(tmp_path, batch):
     r = runner.invoke(app, ["validate", *batch, "--quick", "--out", str(tmp_path)])
     report = (tmp_path / "report.md").read_text()
