@@ -21,7 +21,7 @@ Recomputing the entries inside the loops instead (no scratch at all) was measure
 per step on the CPU (2D drop of 23,324 and 3D drop of 49,744 particles).
 """
 
-from . import children, contact_line, density, gradients, integration, neighbours, points, rates, top, virial
+from . import children, contact_line, density, gradients, integration, neighbours, points, rates, sample, top, virial
 
 #: every module of pass bodies, in the order physics.compile.compile_physics takes them
-MODULES = (neighbours, density, gradients, rates, virial, integration, top, contact_line, points, children)
+MODULES = (neighbours, sample, density, gradients, rates, virial, integration, top, contact_line, points, children)

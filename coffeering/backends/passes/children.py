@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import math
 
 from ...physics.compile import inline
+from .neighbours import wrap_coordinate
 
 
 @inline
@@ -41,11 +41,7 @@ def child_place_particle(c, pos, vel, body, ref, Q, X, V, omega, dim, lo, length
     for d in range(3):
         x = X[d, B] + r[d]
         if d < dim and periodic[d]:
-            y = x - lo[d]
-            y -= length[d] * math.floor(y / length[d])
-            if y >= length[d]:
-                y -= length[d]
-            x = lo[d] + y
+            x = wrap_coordinate(x, lo[d], length[d])
         pos[d, c] = x
     child_velocity_particle(c, vel, body, ref, Q, V, omega)
 

@@ -28,6 +28,7 @@ from ...physics.params import (
     P_WALL_R0,
 )
 from ...physics.transport import blend_phase
+from .neighbours import wrap_coordinate
 
 
 @inline
@@ -70,11 +71,7 @@ def drift_particle(a, pos, vel, dt, dim, lo, length, periodic):
     for d in range(dim):
         x = pos[d, a] + dt * vel[d, a]
         if periodic[d]:
-            y = x - lo[d]
-            y -= length[d] * math.floor(y / length[d])
-            if y >= length[d]:  # round-off at the upper edge
-                y -= length[d]
-            x = lo[d] + y
+            x = wrap_coordinate(x, lo[d], length[d])
         pos[d, a] = x
 
 

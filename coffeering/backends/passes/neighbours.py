@@ -86,6 +86,17 @@ def cell_in_reach(cell, cell_start, hmax, ha, k1, k2, c0, l1, l2, e0, gap2):
 
 
 @inline
+def wrap_coordinate(x, lo, length):
+    """x brought into the periodic box [lo, lo + length) along one axis (the drift, the point
+    particles' move and the rigid children's placement)."""
+    y = x - lo
+    y -= length * math.floor(y / length)
+    if y >= length:  # round-off at the upper edge
+        y -= length
+    return lo + y
+
+
+@inline
 def min_image(d, length, periodic):
     if periodic:
         half = 0.5 * length

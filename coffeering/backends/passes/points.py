@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from ...physics.kernels import kernel_hyperbolic_w, kernel_hyperbolic_w_dwdr
+from ...physics.kernels import kernel_hyperbolic_w_dwdr
 from ...physics.pairs import smoothing_length_from_density
 from ...physics.params import (
     POINT_DEPOSITED,
@@ -27,7 +27,8 @@ from ...physics.particles import (
     thermal_velocity_variance,
 )
 from ...physics.transport import blend_phase
-from .neighbours import flip, image_query, separation, stencil_lists, visit_cell
+from .neighbours import flip, image_query, separation, stencil_lists, visit_cell, wrap_coordinate
+from .sample import shepard_gather
 
 
 def points_sample_particle(p, pts, fluid, grid, par, dim, hmax_all, eps_k, axt, axg):
@@ -53,32 +54,7 @@ def points_sample_particle(p, pts, fluid, grid, par, dim, hmax_all, eps_k, axt, 
     s2 = 0.0
     mm = 0.0
     for _attempt in range(8):
-        reach = 2.0 * hp
-        ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
-        sw = 0.0
-        sr = 0.0
-        st = 0.0
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        mm = 0.0
-        for j in range(ncx * ncy * ncz):
-            cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, hp, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-            if cell < 0:
-                continue
-            for b in range(cell_start[cell], cell_start[cell + 1]):
-                if kind[b] == KIND_BUFFER:
-                    continue
-                dx, dy, dz, r2 = separation(xq, yq, zq, pos, b, length, periodic)
-                if r2 < 4.0 * hp * hp:
-                    w = m[b] / rho[b] * kernel_hyperbolic_w(math.sqrt(r2), hp, dim)
-                    sw += w
-                    sr += w * rho[b]
-                    st += w * T[b]
-                    s0 += w * vel[0, b]
-                    s1 += w * vel[1, b]
-                    s2 += w * vel[2, b]
-                    mm = m[b]
+        sw, sr, st, s0, s1, s2, mm = shepard_gather(xq, yq, zq, hp, False, False, fluid, grid, hmax_all, dim, axt, axg)
         if sw > 0.0:
             break
         hp *= 2.0
@@ -295,11 +271,7 @@ def points_update_particle(p, pts, g, dt, t0, dim, geom, capture, noise):
     for d in range(dim):
         x = ppos[d, p] + frac * (d0 if d == 0 else (d1 if d == 1 else d2))
         if periodic[d]:
-            y = x - lo[d]
-            y -= length[d] * math.floor(y / length[d])
-            if y >= length[d]:
-                y -= length[d]
-            x = lo[d] + y
+            x = wrap_coordinate(x, lo[d], length[d])
         ppos[d, p] = x
     if event == 1:
         ppos[nax, p] = wall_pos + r_p

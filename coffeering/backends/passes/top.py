@@ -3,17 +3,14 @@
 
 from __future__ import annotations
 
-import math
 
 from ...physics.compile import inline
 from ...physics.eos import vdw_vapour_density
-from ...physics.kernels import kernel_hyperbolic_w
 from ...physics.pairs import smoothing_length_from_density
 from ...physics.params import (
     TOP_BUFFERED,
     TOP_CROSSING,
     KIND_BUFFER,
-    KIND_FLUID,
     P_ALPHA,
     P_BETA,
     P_CV,
@@ -22,7 +19,7 @@ from ...physics.params import (
     P_TOP_POS,
     P_TOP_PRESSURE,
 )
-from .neighbours import pair_bound, separation, stencil_lists, visit_cell
+from .sample import shepard_gather
 
 
 def buffer_particle(a, fields, grid, par, dim, hmax_all, eps_k, axt, axg):
@@ -43,31 +40,9 @@ def buffer_particle(a, fields, grid, par, dim, hmax_all, eps_k, axt, axg):
     yq = top if nax == 1 else pos[1, a]
     zq = top if nax == 2 else pos[2, a]
     hq = h[a]
-    reach = pair_bound(hq, hmax_all, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0)
-    ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
-    sw = 0.0
-    s_rho = 0.0
-    s_T = 0.0
-    s0 = 0.0
-    s1 = 0.0
-    s2 = 0.0
-    for j in range(ncx * ncy * ncz):
-        cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, hq, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0)
-        if cell < 0:
-            continue
-        for b in range(cell_start[cell], cell_start[cell + 1]):
-            if kind[b] != KIND_FLUID:
-                continue
-            dx, dy, dz, r2 = separation(xq, yq, zq, pos, b, length, periodic)
-            sup = hq + h[b]
-            if r2 < sup * sup:
-                w = m[b] / rho[b] * kernel_hyperbolic_w(math.sqrt(r2), 0.5 * sup, dim)
-                sw += w
-                s_rho += w * rho[b]
-                s_T += w * T[b]
-                s0 += w * vel[0, b]
-                s1 += w * vel[1, b]
-                s2 += w * vel[2, b]
+    sw, s_rho, s_T, s0, s1, s2, _ = shepard_gather(
+        xq, yq, zq, hq, True, True, (pos, vel, h, m, kind, rho, T), grid, hmax_all, dim, axt, axg
+    )
     if sw > 0.0:
         rho[a] = s_rho / sw
         T[a] = s_T / sw
