@@ -25,16 +25,15 @@ the books and the refill scan read (those crossing the plane, the buffer layer's
 
 from __future__ import annotations
 
-import numpy as np
-
 from types import SimpleNamespace
 
+import numpy as np
+
 from .physics import params as P
-from .physics.params import TOP_BUFFERED, TOP_CROSSING
 from .physics.boundary import removal_energy
 from .physics.kernels import kernel_hyperbolic_w
 from .physics.pairs import long_range_pair
-
+from .physics.params import TOP_BUFFERED, TOP_CROSSING
 
 #: the arrays of a crossing particle the books read (exchange_energies)
 CROSSING_READS = ("kind", "pos", "vel", "h", "m", "e", "rho_lr")

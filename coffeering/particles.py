@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import ConfigError
-
 from .physics.params import POINT_DEPOSITED as DEPOSITED
 from .physics.params import POINT_ESCAPED as ESCAPED
 from .physics.params import POINT_SUSPENDED as SUSPENDED

@@ -19,7 +19,6 @@ Using the predicted v*, e* in step 6 keeps the energy error of the velocity-depe
 from __future__ import annotations
 
 import math
-
 import time
 from dataclasses import dataclass, field
 

@@ -66,9 +66,7 @@ def _assignment(key: str, value) -> str:
 def load_sweep(path) -> tuple[SweepSpec, list[tuple[str, object]]]:
     """The sweep file and its cases as (name, validated Case), in order; every problem (the file,
     the base case, an override that does not validate) is a one-line ConfigError."""
-    from .config import load_case
-
-    from .config import read_yaml_file
+    from .config import load_case, read_yaml_file
 
     path = Path(path)
     data = read_yaml_file(path, "sweep file")

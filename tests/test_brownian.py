@@ -3,8 +3,8 @@ counter-based random numbers, and the particles' diffusion in a still liquid."""
 
 import math
 
-import numpy as np
 import numba
+import numpy as np
 import pytest
 
 from coffeering.physics.compile import compile_physics

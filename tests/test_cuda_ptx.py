@@ -8,7 +8,6 @@ import os
 import subprocess
 import sys
 
-
 SCRIPT = r"""
 import re, sys
 from numba import cuda

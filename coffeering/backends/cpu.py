@@ -33,10 +33,9 @@ import numpy as np
 from numba import njit, prange
 
 from ..physics import params as P
-from ..physics.params import TOP_KEPT
 from ..physics.compile import compile_physics
-from . import passes
-from . import jitcache
+from ..physics.params import TOP_KEPT
+from . import jitcache, passes
 from .base import Backend, point_capture, point_noise
 
 # the physics and the pass bodies (backends/passes/), compiled for the CPU, in one namespace.

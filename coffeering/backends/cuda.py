@@ -29,21 +29,19 @@ passes (the open top's buffer, point particles, children) are per-item gathers i
 
 from __future__ import annotations
 
+import os as _os
 import time
 
 import numpy as np
+from numba import config as _numba_config
 from numba import cuda
 
 from ..physics import params as P
-from ..physics.params import TOP_CROSSING, TOP_KEPT
 from ..physics.compile import compile_physics
+from ..physics.params import TOP_CROSSING, TOP_KEPT
 from ..state import PERSISTENT, WORK
 from . import passes
 from .base import Backend, point_capture, point_noise
-
-import os as _os
-
-from numba import config as _numba_config
 
 #: threads per block of the per-particle kernels.  The Numba CUDA simulator runs each thread as a
 #: Python thread and takes a lock around every device-function call: 128 threads contend for it

@@ -164,7 +164,8 @@ def write_report(results: list[dict], out: Path, quick: bool) -> Path:
     return path
 
 
-from . import fluid  # noqa: E402,F401  (registers coexistence, conservation and drop_stability)
-from . import wall  # noqa: E402,F401  (registers contact_angle, sessile_evaporation and droplet_flow)
-from . import particles  # noqa: E402,F401  (registers flow_past_sphere, deposition_pattern, brownian)
-from . import surface  # noqa: E402,F401  (registers surface_tension)
+# each module registers its cases (at the end: they import this module's register): fluid
+# (coexistence, conservation, drop_stability), particles (flow_past_sphere, deposition_pattern,
+# brownian), surface (surface_tension), wall (contact_angle, sessile_evaporation, droplet_flow,
+# pinned_evaporation, evaporation_flux)
+from . import fluid, particles, surface, wall  # noqa: E402, F401

@@ -274,9 +274,7 @@ def deposition_pattern(quick: bool, out: Path) -> dict:
     within 15 % of the pinned contact radius and a ring-to-centre density ratio of at least 2;
     with the free line not both (no ring)."""
     from ..analyze import analyze
-    from .wall import pinned_run, pinned_series, pinning_phases
-
-    from .wall import pinned_setup
+    from .wall import pinned_run, pinned_series, pinned_setup, pinning_phases
 
     su = pinned_setup(quick)
     dx, D, dT, th_r, t_end = su["dx"], su["D"], su["dT"], su["recedings"][0], su["t_end"]

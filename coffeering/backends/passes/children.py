@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 from ...physics.compile import inline
 from .neighbours import wrap_coordinate
 

@@ -16,7 +16,6 @@ from ...physics.params import (
     P_LR_LENGTH,
     P_LR_MODE,
     P_NORMAL_AXIS,
-    P_PATTERN,
     P_PAT_C0,
     P_PAT_C1,
     P_PAT_C2,
@@ -24,6 +23,7 @@ from ...physics.params import (
     P_PAT_OUT,
     P_PAT_RADIUS,
     P_PAT_WIDTH,
+    P_PATTERN,
     P_WALL_W,
 )
 from .neighbours import image_query, min_image, pair_bound, stencil_lists, visit_cell

@@ -8,8 +8,6 @@ import math
 from ...physics.kernels import kernel_hyperbolic_w_dwdr
 from ...physics.pairs import smoothing_length_from_density
 from ...physics.params import (
-    POINT_DEPOSITED,
-    POINT_SUSPENDED,
     KIND_BUFFER,
     P_ETA_L,
     P_ETA_V,
@@ -17,6 +15,8 @@ from ...physics.params import (
     P_RHO_L_REF,
     P_RHO_V_REF,
     P_WALL_POS,
+    POINT_DEPOSITED,
+    POINT_SUSPENDED,
 )
 from ...physics.particles import (
     counter_normal_pair,

@@ -3,13 +3,10 @@
 
 from __future__ import annotations
 
-
 from ...physics.compile import inline
 from ...physics.eos import vdw_vapour_density
 from ...physics.pairs import smoothing_length_from_density
 from ...physics.params import (
-    TOP_BUFFERED,
-    TOP_CROSSING,
     KIND_BUFFER,
     P_ALPHA,
     P_BETA,
@@ -18,6 +15,8 @@ from ...physics.params import (
     P_NORMAL_AXIS,
     P_TOP_POS,
     P_TOP_PRESSURE,
+    TOP_BUFFERED,
+    TOP_CROSSING,
 )
 from .sample import shepard_gather
 
