@@ -323,7 +323,7 @@ def analyze(
     """Analyse run files: deposition histograms, ring measures, deposit maps, droplet series.
 
     Writes radial deposition histograms, deposits per time window, deposit maps, ring measures,
-    droplet series and morphology figures, and DIR/analysis.json (keys in the README)."""
+    droplet series and morphology figures, and DIR/analysis.json (keys in docs/user-guide.md)."""
     from .analyze import analyze as _analyze
 
     res = _analyze(runs, out, bins=bins, windows=windows, times=times)

@@ -1,4 +1,4 @@
-"""Case files: YAML checked by pydantic models (the only schema; docs/design.md).
+"""Case files: YAML checked by pydantic models (the only schema; docs/architecture.md).
 
 Every field has a description, a unit and a default.  Units are the dimensionless units of
 docs/model.md §2 (length 2.81 nm, time 1 ns, mass 1.247e-23 kg, temperature 562 K); "1" marks a
@@ -156,7 +156,7 @@ class LongRange(Model):
         "adaptive: H_ab = factor·h_ab (the study's H = 2h); fixed: H = length (a molecular range, "
         "the default: an exact pair potential, so energy is conserved and the free drop is stable); "
         "hybrid: H_ab = max(length, h_ab) (closer coexistence, but a free drop's vapour goes unstable). "
-        "See `coffeering validate coexistence` and the README",
+        "See `coffeering validate coexistence` and docs/validation.md",
         "1",
     )
     factor: float = F(
@@ -178,14 +178,14 @@ class LongRange(Model):
 
 
 #: wall-attraction factors of the named wettability presets: chosen from the contact-angle curve
-#: of `coffeering validate contact_angle` (README, "Wettability"); w = 1 is a neutral wall (90 degrees)
+#: of `coffeering validate contact_angle` (docs/user-guide.md, "Wettability"); w = 1 is a neutral wall (90 degrees)
 WETTABILITY_PRESETS = {"hydrophilic": 1.5, "neutral": 1.0, "hydrophobic": 0.6}
 
 
 class ContactLine(Model):
     """How the drop's contact line moves on the wall.  ``free``: as the fluid's forces move it (no
     hysteresis).  ``hysteresis``: contact-angle hysteresis as a kinematic condition on the line
-    (coffeering's model; the README's "Contact line"): every ``check_every`` steps the drop's
+    (coffeering's model; docs/user-guide.md, "Contact line"): every ``check_every`` steps the drop's
     contact angle is measured (the droplet measures' circle/sphere fit).  At or above the
     receding angle the line is held: the liquid particles of the two lowest rows (height below
     2 dx) within ``band`` spacings inside the held radius, and any beyond it, are kept at rest

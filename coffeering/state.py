@@ -1,4 +1,4 @@
-"""Particle state: one struct of flat arrays, the same layout on host and device (docs/design.md).
+"""Particle state: one struct of flat arrays, the same layout on host and device (docs/architecture.md).
 
 Vectors are stored as (3, N) arrays (component-major, so each component is contiguous, as
 coalesced GPU access wants); symmetric tensors as (6, N) in the order xx, yy, zz, xy, xz, yz.

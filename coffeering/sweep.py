@@ -20,7 +20,7 @@ was stopped) resumes from its checkpoint.  At the end: ``OUT/summary.json`` (one
 Dask is optional (``pip install 'coffeering[sweep]'``).  Without ``--scheduler`` a local cluster
 of ``--workers`` processes (one thread each for Dask; each run gets cores / workers numba
 threads) is started; with it the cases go to that scheduler's workers, which must have coffeering
-installed (an HPC cluster: dask-jobqueue, see the README).
+installed (an HPC cluster: dask-jobqueue, see docs/user-guide.md).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 # inside it, run to the end of evaporation (liquid under 5 % of its initial volume).
 # At dx = 0.25 (the 3D cases' resolution; at 0.5 the drop held ~100 liquid particles, too coarse
 # for a contact line).  The cohesive range is the study's adaptive H = 2 h: with the default fixed range a drop does not
-# evaporate at superheat 0.1 (README, "Evaporation in this model").  Adaptive reaches 4 h of the
+# evaporate at superheat 0.1 (docs/user-guide.md, "Evaporation in this model").  Adaptive reaches 4 h of the
 # vapour (~40 here), so the box is 16 D wide.
 name: hydrophobic_0.1_2d
 dim: 2
@@ -22,7 +22,7 @@ initial:
 wall:
   superheat: 0.1
   wettability: hydrophobic
-  contact_line:               # contact-angle hysteresis (README, "Contact line")
+  contact_line:               # contact-angle hysteresis (docs/user-guide.md, "Contact line")
     model: hysteresis
     # receding angle: water on a fluoropolymer (PTFE-like) surface recedes at about 90-100
     # degrees (Extrand & Kumagai 1997, J Colloid Interface Sci 191:378, water on polymers); 95

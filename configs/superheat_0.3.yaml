@@ -4,7 +4,7 @@
 # 1, 7 of 0.5) of polystyrene, placed at random inside the drop.  ~130,000 particles at dx = 0.25:
 # a GPU case (issue 5); on a CPU use it to check a setup (--steps 10).
 # The cohesive range is the study's adaptive H = 2 h (with the fixed one a drop does not evaporate at
-# superheat 0.1; README, "Evaporation in this model").
+# superheat 0.1; docs/user-guide.md, "Evaporation in this model").
 name: superheat_0.3
 dim: 3
 case:
@@ -22,7 +22,7 @@ initial:
 wall:
   superheat: 0.3
   wettability: hydrophilic
-  contact_line:               # contact-angle hysteresis (README, "Contact line")
+  contact_line:               # contact-angle hysteresis (docs/user-guide.md, "Contact line")
     model: hysteresis
     # receding angle: water on clean glass or oxidised silicon recedes at low angles, typically
     # 5-20 degrees (Deegan et al. 1997, Nature 389:827: on glass the line stays pinned almost to

@@ -4,7 +4,7 @@ one-line message and the last good snapshot, and bad outputs fail before the run
 
 The kill and interrupt tests run ``coffeering run`` in a subprocess (a signal must reach a real
 process); every run here uses the same thread count, so the bit-identity claim is the one the
-README makes (CPU, same threads)."""
+docs/user-guide.md makes (CPU, same threads)."""
 
 from __future__ import annotations
 

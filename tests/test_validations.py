@@ -35,7 +35,7 @@ def _check(name: str, data: dict) -> None:
         assert cons["mass_change"] == 0.0
     elif name == "deposition_pattern":
         # every particle in one state in both runs (the ring criterion itself fails at CI size:
-        # README, "Validation")
+        # docs/validation.md)
         for run in data["metrics"]["runs"].values():
             assert run["one_state"]
     elif name == "contact_angle":
@@ -45,7 +45,7 @@ def _check(name: str, data: dict) -> None:
     elif name == "coexistence":
         # at T = 0.6, the study's temperature, the default (fixed-range) film reaches the Maxwell
         # binodal within the targets, 2 % for the liquid and 10 % for the vapour; at 0.7 and 0.8
-        # the vapour does not yet (the sparse vapour lacks its own mean-field cohesion: README)
+        # the vapour does not yet (the sparse vapour lacks its own mean-field cohesion: docs/validation.md)
         (film,) = [p for p in data["points"] if p["T"] == 0.6 and p["dim"] == 2]
         assert film["mode"] == "fixed" and film["steps"] == 3000
         assert abs(film["err_l"]) < 0.02 and abs(film["err_v"]) < 0.10

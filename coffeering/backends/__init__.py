@@ -1,4 +1,4 @@
-"""Backends, chosen in one place (docs/design.md).  Every backend offers the same entry points
+"""Backends, chosen in one place (docs/architecture.md).  Every backend offers the same entry points
 (backends.base.Backend): ``cpu`` (numba ``njit(parallel=True)``) and ``cuda`` (numba.cuda, the
 state resident on the GPU)."""
 

@@ -860,7 +860,7 @@ def child_velocity_kernel(a0, a1, out, body, ref, Q, V, omega):
 
 
 def child_reduce_kernel(a0, a1, body, ref, Q, m, acc, gx, gy, gz, force, torque):
-    """Each child's force and torque added to its body's (atomics: a true scatter, docs/design.md)."""
+    """Each child's force and torque added to its body's (atomics: a true scatter, docs/architecture.md)."""
     a = a0 + cuda.grid(1)
     if a < a1 and body[a] >= 0:
         B = body[a]

@@ -1,4 +1,4 @@
-"""Case builders, registered by name (docs/design.md): each turns a validated Case into an initial
+"""Case builders, registered by name (docs/architecture.md): each turns a validated Case into an initial
 State, its Domain and a dictionary of derived facts (actual densities, spacings, counts)."""
 
 from . import (

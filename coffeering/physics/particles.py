@@ -88,7 +88,7 @@ def surface_return(rho, rho_mid, gx, gy, gz, reach):
 
 # ---- Brownian motion -------------------------------------------------------------------------
 #: Boltzmann's constant in the model's units (length 2.81 nm, time 1 ns, mass 1.247e-23 kg,
-#: temperature 562 K, so energy m* L*^2 / t*^2 = 9.85e-23 J; README, "Case files"): about 78.8
+#: temperature 562 K, so energy m* L*^2 / t*^2 = 9.85e-23 J; docs/user-guide.md, "Case files"): about 78.8
 K_BOLTZMANN = 1.380649e-23 * 562.0 / (1.247e-23 * (2.81e-9) ** 2 / (1e-9) ** 2)
 
 

@@ -476,7 +476,7 @@ def droplet_flow(quick: bool, out: Path) -> dict:
             "centre_line": line,
             "final_volume_fraction": rec["volume"][-1] / rec["v0"],
         },
-        "reference": "figure and centre-line profile written (the flow is described in the README)",
+        "reference": "figure and centre-line profile written (the flow is described in docs/validation.md)",
         "tolerance": "none: a qualitative case",
         "table": {
             "time-averaged samples": {"value": acc.samples, "reference": 1, "tolerance": ">= 1"},

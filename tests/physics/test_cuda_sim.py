@@ -1,4 +1,4 @@
-"""The physics functions compile as CUDA device functions, unchanged (docs/design.md: physics written
+"""The physics functions compile as CUDA device functions, unchanged (docs/architecture.md: physics written
 once).  Runs under the Numba CUDA simulator in a subprocess (NUMBA_ENABLE_CUDASIM must be set
 before numba is imported) and compares a kernel's results with the plain functions."""
 

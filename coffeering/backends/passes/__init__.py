@@ -1,5 +1,5 @@
 """What one particle does in a pass: the bodies of the loop shells, written once for every
-backend, one module per subject (docs/design.md: only the loop shells differ).
+backend, one module per subject (docs/architecture.md: only the loop shells differ).
 
 The CPU backend runs ``for a in prange(n): X_particle(a, ...)``; the CUDA backend runs one thread
 per particle, ``a = cuda.grid(1); X_particle(a, ...)``.  Both compile these plain functions with
