@@ -136,7 +136,10 @@ def run_case(
             steps, t_end = runner_saved["steps_target"], runner_saved["t_end_target"]
         else:
             steps, t_end = case.run.steps, case.run.t_end
-    sim = Simulation(case, backend_name=backend, threads=threads, restore_from=saved)
+    if saved:
+        sim = Simulation.from_checkpoint(case, saved, backend_name=backend, threads=threads)
+    else:
+        sim = Simulation(case, backend_name=backend, threads=threads)
     if not resume:
         check_free_disk(out, sim.state.n, case.dim)
     writer = RunWriter(
@@ -175,7 +178,7 @@ def run_case(
 
     def checkpoint():
         write_checkpoint(
-            sim,
+            sim.checkpoint_data(),
             out,
             {
                 "steps_target": steps,

@@ -18,6 +18,7 @@ Using the predicted v*, e* in step 6 keeps the energy error of the velocity-depe
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -27,8 +28,9 @@ import numpy as np
 from .backends import select_backend
 from .cases import build_case
 from .cases.lattice import laplacian_norm
-from .errors import SimulationError
+from .errors import ConfigError, SimulationError
 from .physics import params as P
+from .state import PERSISTENT, WORK
 
 
 def build_params(case, info: dict, domain=None) -> np.ndarray:
@@ -124,6 +126,23 @@ class Budget:
         return dict(self.__dict__)
 
 
+#: the State's per-particle arrays a checkpoint holds (all of them: the work arrays of the last
+#: evaluation too, which the first half kick and the books of the next step read)
+CHECKPOINT_ARRAYS = PERSISTENT + WORK + ("pairs",)
+
+
+def _fields(obj) -> tuple[dict, dict]:
+    """The ndarray and the plain scalar fields of a dataclass instance (bodies, points)."""
+    arrays, scalars = {}, {}
+    for f in dataclasses.fields(obj):
+        v = getattr(obj, f.name)
+        if isinstance(v, np.ndarray):
+            arrays[f.name] = v
+        elif isinstance(v, (bool, int, float, np.integer, np.floating, np.bool_)):
+            scalars[f.name] = v.item() if hasattr(v, "item") else v
+    return arrays, scalars
+
+
 @dataclass
 class StepInfo:
     step: int
@@ -171,6 +190,82 @@ class Simulation:
         if self._points is not None:
             self.backend.points_upload(self.points)
 
+    @classmethod
+    def from_checkpoint(cls, case, data: dict, **kwargs) -> "Simulation":
+        """The simulation a checkpoint continues (``data`` from io.checkpoint.read_checkpoint, of
+        the same ``case``): built as a new one (lattice, bodies, points, backend), then every saved
+        array and scalar put back, so the run goes on bit for bit."""
+        return cls(case, restore_from=data, **kwargs)
+
+    def checkpoint_data(self) -> dict:
+        """What a checkpoint holds, as plain data (io.checkpoint.write_checkpoint writes it): the
+        case, the live part of every state array (in the order of the last sort: the pair sums
+        run in memory order), the bodies' and points' arrays, the parameter vector and the scalars."""
+        from .config import case_to_yaml
+
+        st = self.state
+        n = st.n
+        meta = {
+            "t": self.t,
+            "step": self.step,
+            "dt": self.dt,
+            "next_pid": self.next_pid,
+            "n": n,
+            "capacity": st.capacity,
+            "budget": self.budget.as_dict(),
+            "contact_line": self.contact_line,
+            "e0": {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.e0.items()},
+            "conduction": bool(self.backend.conduction),
+            "stage_seconds": dict(self.backend.stage_seconds),
+            "pair_counts": dict(self.backend.pair_counts),
+        }
+        data = {"case_yaml": case_to_yaml(self.case), "meta": meta, "par": self.backend.par}
+        data["state"] = {
+            name: getattr(st, name)[..., :n] for name in CHECKPOINT_ARRAYS if getattr(st, name) is not None
+        }
+        for label, obj in (("bodies", self.bodies), ("points", self.points)):
+            if obj is None:
+                data[label] = None
+                continue
+            arrays, scalars = _fields(obj)
+            data[label] = arrays
+            meta[label] = scalars
+        return data
+
+    def _restore(self, data: dict) -> None:
+        """Put a checkpoint's data into this freshly built simulation of the same case."""
+        meta = data["meta"]
+        st = self.state
+        st.reserve(int(meta["capacity"]))
+        n = int(meta["n"])
+        for name, arr in data["state"].items():
+            getattr(st, name)[..., :n] = arr
+        st.n = n
+        for label in ("bodies", "points"):
+            obj = getattr(self, label)
+            saved = data[label]
+            if (obj is None) != (saved is None):
+                raise ConfigError(f"the checkpoint's {label} do not match the case")
+            if obj is None:
+                continue
+            for k, v in saved.items():
+                setattr(obj, k, v.copy())
+            for k, v in meta.get(label, {}).items():
+                setattr(obj, k, v)
+        self.par[:] = data["par"]
+        self.backend.par[:] = data["par"]
+        self.backend.conduction = bool(meta["conduction"])
+        self.t = float(meta["t"])
+        self.step = int(meta["step"])
+        self.dt = float(meta["dt"])
+        self.next_pid = int(meta["next_pid"])
+        self.budget = Budget(**meta["budget"])
+        self.contact_line.update(meta.get("contact_line", {}))
+        self.e0 = {k: (np.asarray(v) if isinstance(v, list) else v) for k, v in meta["e0"].items()}
+        self.backend.stage_seconds.update(meta.get("stage_seconds", {}))
+        self.backend.pair_counts.update(meta.get("pair_counts", {}))
+        self.new_events = []
+
     def __post_init__(self):
         case = self.case
         self._host_stale = False
@@ -213,11 +308,10 @@ class Simulation:
             st.cast(np.float32)
         self.backend.bodies = self.bodies
         if self.restore_from is not None:
-            from .io.checkpoint import restore
             from .particles import build_points
 
             self._points = build_points(case, self.info, self.domain, self.bodies)
-            restore(self, self.restore_from)
+            self._restore(self.restore_from)
             self.restore_from = None
             self.push()
             return

@@ -20,23 +20,15 @@ exactly as the uninterrupted one does.
 
 from __future__ import annotations
 
-import dataclasses
 import datetime
 import json
 import os
 from pathlib import Path
 
 import h5py
-import numpy as np
 
 from .. import __version__
 from ..errors import ConfigError
-
-#: the State's per-particle arrays a checkpoint holds (all of them: the work arrays of the last
-#: evaluation too, which the first half kick and the books of the next step read)
-from ..state import PERSISTENT, WORK
-
-STATE_ARRAYS = PERSISTENT + WORK + ("pairs",)
 
 
 def checkpoint_path(run_path) -> Path:
@@ -45,61 +37,30 @@ def checkpoint_path(run_path) -> Path:
     return RunPaths.of(run_path).checkpoint
 
 
-def _arrays(obj) -> dict:
-    """The ndarray and plain scalar fields of a dataclass instance."""
-    arrays, scalars = {}, {}
-    for f in dataclasses.fields(obj):
-        v = getattr(obj, f.name)
-        if isinstance(v, np.ndarray):
-            arrays[f.name] = v
-        elif isinstance(v, (bool, int, float, np.integer, np.floating, np.bool_)):
-            scalars[f.name] = v.item() if hasattr(v, "item") else v
-    return arrays, scalars
-
-
-def write_checkpoint(sim, run_path, runner: dict) -> Path:
-    """Write the checkpoint of ``sim`` (and the runner's own state ``runner``, JSON-able)."""
-    from ..config import case_to_yaml
-
+def write_checkpoint(data: dict, run_path, runner: dict) -> Path:
+    """Write a simulation's checkpoint data (``Simulation.checkpoint_data``: the case, the live
+    state arrays, the bodies' and points' arrays, the parameter vector and the JSON-able
+    metadata) and the runner's own state ``runner`` (JSON-able) as the checkpoint of
+    ``run_path``."""
     out = checkpoint_path(run_path)
     tmp = out.with_name(out.name + ".tmp")
-    st = sim.state
-    n = st.n
-    meta = {
-        "t": sim.t,
-        "step": sim.step,
-        "dt": sim.dt,
-        "next_pid": sim.next_pid,
-        "n": n,
-        "capacity": st.capacity,
-        "budget": sim.budget.as_dict(),
-        "contact_line": sim.contact_line,
-        "e0": {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in sim.e0.items()},
-        "conduction": bool(sim.backend.conduction),
-        "stage_seconds": dict(sim.backend.stage_seconds),
-        "pair_counts": dict(sim.backend.pair_counts),
-        "runner": runner,
-    }
+    meta = {**data["meta"], "runner": runner}
     with h5py.File(tmp, "w") as f:
         f.attrs["coffeering_version"] = __version__
-        f.attrs["case"] = case_to_yaml(sim.case)
-        f.attrs["step"] = sim.step
-        f.attrs["time"] = sim.t
+        f.attrs["case"] = data["case_yaml"]
+        f.attrs["step"] = meta["step"]
+        f.attrs["time"] = meta["t"]
         f.attrs["created"] = datetime.datetime.now(datetime.timezone.utc).isoformat()
         g = f.create_group("state")
-        for name in STATE_ARRAYS:
-            arr = getattr(st, name)
-            if arr is not None:
-                g.create_dataset(name, data=arr[..., :n])
-        for label, obj in (("bodies", sim.bodies), ("points", sim.points)):
-            if obj is None:
+        for name, arr in data["state"].items():
+            g.create_dataset(name, data=arr)
+        for label in ("bodies", "points"):
+            if data[label] is None:
                 continue
-            arrays, scalars = _arrays(obj)
             g = f.create_group(label)
-            for k, v in arrays.items():
+            for k, v in data[label].items():
                 g.create_dataset(k, data=v)
-            meta[label] = scalars
-        f.create_dataset("par", data=sim.backend.par)
+        f.create_dataset("par", data=data["par"])
         f.attrs["json"] = json.dumps(meta, default=float)
         f.flush()
         os.fsync(f.id.get_vfd_handle())
@@ -136,40 +97,3 @@ def read_checkpoint(run_path, arrays: bool = True) -> dict:
     except (OSError, KeyError, ValueError, TypeError, AttributeError) as exc:
         raise ConfigError(f"{bad} cannot be read ({type(exc).__name__}: {exc})") from None
     return data
-
-
-def restore(sim, data: dict) -> None:
-    """Put a checkpoint's state into a freshly built ``sim`` of the same case."""
-    from ..sim import Budget
-
-    meta = data["meta"]
-    st = sim.state
-    st.reserve(int(meta["capacity"]))
-    n = int(meta["n"])
-    for name, arr in data["state"].items():
-        getattr(st, name)[..., :n] = arr
-    st.n = n
-    for label in ("bodies", "points"):
-        obj = getattr(sim, label)
-        saved = data[label]
-        if (obj is None) != (saved is None):
-            raise ConfigError(f"the checkpoint's {label} do not match the case")
-        if obj is None:
-            continue
-        for k, v in saved.items():
-            setattr(obj, k, v.copy())
-        for k, v in meta.get(label, {}).items():
-            setattr(obj, k, v)
-    sim.par[:] = data["par"]
-    sim.backend.par[:] = data["par"]
-    sim.backend.conduction = bool(meta["conduction"])
-    sim.t = float(meta["t"])
-    sim.step = int(meta["step"])
-    sim.dt = float(meta["dt"])
-    sim.next_pid = int(meta["next_pid"])
-    sim.budget = Budget(**meta["budget"])
-    sim.contact_line.update(meta.get("contact_line", {}))
-    sim.e0 = {k: (np.asarray(v) if isinstance(v, list) else v) for k, v in meta["e0"].items()}
-    sim.backend.stage_seconds.update(meta.get("stage_seconds", {}))
-    sim.backend.pair_counts.update(meta.get("pair_counts", {}))
-    sim.new_events = []
