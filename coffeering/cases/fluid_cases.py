@@ -16,41 +16,8 @@ import numpy as np
 from ..errors import ConfigError
 from ..state import State
 from .base import Built, Domain, register_case
-from .lattice import lattice_kernel_sum, lattice_points
-
-
-def resolve_densities(case) -> dict:
-    """Initial liquid and vapour densities and the temperature, from the case's choices."""
-    f = case.vdw()
-    T = case.initial.temperature
-    try:
-        b = f.binodal(T)
-    except (ArithmeticError, ValueError) as exc:  # numbers so extreme the Maxwell construction fails
-        raise ConfigError(
-            f"initial.temperature {T:g}: no liquid-vapour coexistence can be computed with this fluid "
-            f"(fluid.alpha {case.fluid.alpha:g}, fluid.beta {case.fluid.beta:g}, fluid.kbar "
-            f"{case.fluid.kbar:g}: {exc})"
-        ) from None
-    rl = b.rho_l if case.initial.rho_liquid == "binodal" else float(case.initial.rho_liquid)
-    vd = case.initial.vapour_density
-    if vd == "binodal":
-        rv = b.rho_v
-    elif isinstance(vd, float):
-        rv = vd
-    else:
-        rv = vd.ratio * rl
-    if not rv < rl:
-        raise ConfigError(f"initial.vapour_density: {rv:g} is not below the liquid density {rl:g}")
-    return {"T": T, "rho_l": rl, "rho_v": rv, "binodal": b}
-
-
-def particle_mass(case, rho_l: float) -> float:
-    dx = case.case.dx
-    return rho_l * dx**case.dim / lattice_kernel_sum(case.dim, case.numerics.smoothing_factor)
-
-
-def _vapour_spacing(case, m: float, rho_v: float) -> float:
-    return (m * lattice_kernel_sum(case.dim, case.numerics.smoothing_factor) / rho_v) ** (1.0 / case.dim)
+from .geometry import particle_mass, resolve_densities, vapour_spacing
+from .lattice import lattice_points
 
 
 def _finish(
@@ -109,7 +76,7 @@ def build_slab(case) -> Built:
     hi = box.copy()
     lo[-1], hi[-1] = z0, z0 + w
     liquid = lattice_points(lo, hi, counts[:-1] + [nw])
-    s_v = _vapour_spacing(case, m, dens["rho_v"])
+    s_v = vapour_spacing(case, m, dens["rho_v"])
     gap = Ln - w
     vcounts = [max(1, round(L / s_v)) for L in box[:-1]] + [max(1, round(gap / s_v))]
     vlo = np.zeros(dim)
@@ -151,7 +118,7 @@ def build_drop(case) -> Built:
     k = i1 - i0
     cube = lattice_points(np.full(dim, i0 * dx), np.full(dim, i1 * dx), [k] * dim)
     liquid = cube[np.sum((cube - centre) ** 2, axis=1) < R * R]
-    s_v = _vapour_spacing(case, m, dens["rho_v"])
+    s_v = vapour_spacing(case, m, dens["rho_v"])
     nv = max(1, round(Lb / s_v))
     sv = Lb / nv
     vap = lattice_points(np.zeros(dim), box, [nv] * dim)

@@ -38,15 +38,14 @@ def estimate(case) -> dict:
 
 
 def _estimate(case) -> dict:
-    from .fluid_cases import _vapour_spacing, particle_mass, resolve_densities
-    from .wall_cases import cap_geometry
+    from .geometry import cap_geometry, particle_mass, resolve_densities, vapour_spacing
 
     c = case.case
     dim = case.dim
     dx = c.dx
     dens = resolve_densities(case)
     m = particle_mass(case, dens["rho_l"])
-    s_v = _vapour_spacing(case, m, dens["rho_v"]) if dens["rho_v"] > 0 else math.inf
+    s_v = vapour_spacing(case, m, dens["rho_v"]) if dens["rho_v"] > 0 else math.inf
     kind = c.kind
     if kind == "periodic_box":
         liquid, vapour, drivers = math.prod(c.box) / dx**dim, 0.0, "case.box, case.dx"
@@ -128,7 +127,7 @@ def check_size(case, available: float | None = None) -> dict:
 def preflight(case) -> dict:
     """What can be refused before anything is built: the memory (check_size) and an impossible
     point-particle count in the initial drop (check_point_fraction).  Returns the size estimate."""
-    from .wall_cases import cap_geometry
+    from .geometry import cap_geometry
 
     est = check_size(case)  # resolves the phases' densities too: a vapour denser than the liquid is refused
     pts = case.particles.points

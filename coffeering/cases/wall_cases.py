@@ -17,15 +17,9 @@ import numpy as np
 from ..errors import ConfigError
 from ..physics.params import KIND_BUFFER
 from .base import Domain, register_case
-from .fluid_cases import _finish, _vapour_spacing, particle_mass, resolve_densities
+from .fluid_cases import _finish
+from .geometry import cap_geometry, particle_mass, resolve_densities, vapour_spacing
 from .lattice import lattice_points
-
-
-def cap_geometry(diameter: float, angle_deg: float) -> tuple[float, float]:
-    """Radius R and centre height y_c of the cap cut by the wall at contact angle theta:
-    y_c = -R cos(theta) (theta = 90: the centre on the wall)."""
-    R = 0.5 * diameter
-    return R, -R * math.cos(math.radians(angle_deg))
 
 
 @register_case("droplet_on_wall")
@@ -50,7 +44,7 @@ def build_droplet_on_wall(case):
     liquid = pts[np.sum((pts - centre) ** 2, axis=1) < R * R]
     if len(liquid) < 4:
         raise ConfigError("case.diameter: the drop holds fewer than 4 liquid particles at this dx")
-    s_v = _vapour_spacing(case, m, dens["rho_v"])
+    s_v = vapour_spacing(case, m, dens["rho_v"])
     nvb = max(1, round(Lb / s_v))
     nvh = max(1, round(Lh / s_v))
     sv = float(np.prod(box / np.array([nvb] * (dim - 1) + [nvh])) ** (1.0 / dim))
