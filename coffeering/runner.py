@@ -115,10 +115,8 @@ def run_case(
     and a checkpoint (then :class:`Interrupted`); a SimulationError (non-finite values, a particle
     out of the domain, a step below its floor) stops it with the last good snapshot as the last
     one and the message in the file's ``failure`` attribute."""
-    import signal
-
     from .errors import SimulationError
-    from .io.checkpoint import read_checkpoint, write_checkpoint
+    from .io.checkpoint import read_checkpoint
 
     out = Path(out)
     t_wall = time.perf_counter()
@@ -152,54 +150,184 @@ def run_case(
         xdmf=case.output.xdmf,
         resume=runner_saved.get("rows") if saved else None,
     )
-    sched = Schedule.snapshots(case.output, steps, t_end)
+    snaps = Snapshots(writer, Schedule.snapshots(case.output, steps, t_end))
     ck = case.output
-    ckpt = Schedule(ck.checkpoint_every_steps, ck.checkpoint_every_time, steps, t_end, default=False)
+    ckpt = Checkpoints(
+        out,
+        writer,
+        snaps,
+        Schedule(ck.checkpoint_every_steps, ck.checkpoint_every_time, steps, t_end, default=False),
+        steps,
+        t_end,
+    )
     every_tot = case.output.totals_every
-
-    def snapshot():
-        nonlocal last_snap
-        writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim), sim.points, sim.bodies)
-        last_snap = sim.step
-
-    last_snap = 0
     if saved:
-        sched.next_time = runner_saved["snapshot_next_time"]
-        ckpt.next_time = runner_saved["checkpoint_next_time"]
-        last_snap = runner_saved["last_snapshot_step"]
+        snaps.schedule.next_time = runner_saved["snapshot_next_time"]
+        ckpt.schedule.next_time = runner_saved["checkpoint_next_time"]
+        snaps.last_step = runner_saved["last_snapshot_step"]
         v0 = runner_saved["v0"]
     else:
-        snapshot()
+        snaps(sim)
         writer.totals(sim.t, sim.step, sim.record(), sim.droplet())
         v0 = None
     stop_frac = case.run.stop_liquid_fraction if sim.domain.wall else None
     if stop_frac is not None and v0 is None:
         v0 = sim.droplet()["volume"]
-
-    def checkpoint():
-        write_checkpoint(
-            sim.checkpoint_data(),
-            out,
-            {
-                "steps_target": steps,
-                "t_end_target": t_end,
-                "snapshot_next_time": sched.next_time,
-                "checkpoint_next_time": ckpt.next_time,
-                "last_snapshot_step": last_snap,
-                "v0": v0,
-                "rows": writer.counts(sim.step),
-            },
-        )
-
+    ckpt.v0 = v0
     if not saved:
-        checkpoint()
+        ckpt(sim)
 
-    bar = None
-    task = None
-    if progress:
+    signals = SignalStop()
+    # after every step, in this order; the first that returns a reason stops the run there
+    callbacks = [PointEvents(writer), Totals(writer, every_tot, stop_frac, v0), snaps, ckpt]
+    bar = ProgressBar(console, sim, steps, t_end) if progress else None
+    if bar is not None:
+        callbacks.append(bar)
+    if progress_file is not None:
+        callbacks.append(ProgressFile(progress_file, steps, t_end))
+    callbacks.append(signals)
+    stopped: list[str] = []
+
+    def after_step(s, info) -> bool:
+        for cb in callbacks:
+            if cb.due(s):
+                reason = cb(s)
+                if reason:
+                    stopped.append(reason)
+                    return True
+        return False
+
+    failed = None
+    signals.install()
+    try:
+        # steps count from the start of the run: a resumed run goes on to the same total
+        remaining = None if steps is None else max(0, steps - sim.step)
+        sim.run(steps=remaining, t_end=t_end, callback=after_step)
+    except SimulationError as exc:
+        failed = exc
+    except BaseException:
+        # not the physics: the file is left as an unfinished run (no summary), resumable from its
+        # last checkpoint
+        writer.close(None)
+        raise
+    finally:
+        signals.restore()
+        if bar is not None:
+            bar.stop()
+    interrupted = stopped == [SignalStop.reason]
+    if failed is not None:
+        # the state is bad: no snapshot or checkpoint of it; the last good ones stay the last
+        writer.fail(str(failed))
+        writer.close(summarize(sim, time.perf_counter() - t_wall, failed=str(failed)))
+        from .errors import RunFailed
+
+        raise RunFailed(str(failed)) from None
+    if stopped == [Totals.reason]:
+        dried = sim.dry_out()  # the liquid's remnant dries where it is: its particles deposit
+        if dried:
+            writer.point_events(sim.points, dried)
+    if snaps.last_step != sim.step:
+        snaps(sim)
+    if sim.step % every_tot != 0:
+        writer.totals(sim.t, sim.step, sim.record(), sim.droplet())
+    ckpt(sim)
+    summary = summarize(sim, time.perf_counter() - t_wall)
+    writer.close(None if interrupted else summary)
+    if interrupted:
+        raise Interrupted(sim.step, sim.t, out)
+    return summary
+
+
+# ---- what the run does after a step: each has due(sim) and __call__(sim) -> a stop reason or None
+
+
+class PointEvents:
+    """The point particles' new events (deposits, escapes) appended to the run file."""
+
+    def __init__(self, writer):
+        self.writer = writer
+
+    def due(self, sim) -> bool:
+        return bool(sim.new_events)
+
+    def __call__(self, sim):
+        self.writer.point_events(sim.points, sim.new_events)
+
+
+class Totals:
+    """A row of /totals and /droplet every ``every`` steps; with ``stop_fraction`` the run is
+    complete (reason "evaporated") once the drop's liquid volume falls below that fraction of
+    ``v0``."""
+
+    reason = "evaporated"
+
+    def __init__(self, writer, every: int, stop_fraction: float | None, v0: float | None):
+        self.writer, self.every, self.stop_fraction, self.v0 = writer, every, stop_fraction, v0
+
+    def due(self, sim) -> bool:
+        return sim.step % self.every == 0
+
+    def __call__(self, sim):
+        drop = sim.droplet()
+        self.writer.totals(sim.t, sim.step, sim.record(), drop)
+        if self.stop_fraction is not None and drop["volume"] < self.stop_fraction * self.v0:
+            return self.reason
+        return None
+
+
+class Snapshots:
+    """A snapshot when its schedule says (``last_step``: the step of the last one written)."""
+
+    def __init__(self, writer, schedule: Schedule):
+        self.writer, self.schedule = writer, schedule
+        self.last_step = 0
+
+    def due(self, sim) -> bool:
+        return self.schedule.due(sim.step, sim.t)
+
+    def __call__(self, sim):
+        self.writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim), sim.points, sim.bodies)
+        self.last_step = sim.step
+
+
+class Checkpoints:
+    """A checkpoint when its own schedule says, or (no schedule of its own) with every snapshot;
+    it keeps the runner's state too (targets, both schedules, the last snapshot, v0, the run
+    file's row counts), so a resumed run goes on as this one would have."""
+
+    def __init__(self, out: Path, writer, snapshots: Snapshots, schedule: Schedule, steps, t_end):
+        self.out, self.writer, self.snapshots, self.schedule = out, writer, snapshots, schedule
+        self.steps, self.t_end = steps, t_end
+        self.v0 = None
+
+    def due(self, sim) -> bool:
+        if self.schedule.active:
+            return self.schedule.due(sim.step, sim.t)
+        return self.snapshots.last_step == sim.step
+
+    def __call__(self, sim):
+        from .io.checkpoint import write_checkpoint
+
+        runner = {
+            "steps_target": self.steps,
+            "t_end_target": self.t_end,
+            "snapshot_next_time": self.snapshots.schedule.next_time,
+            "checkpoint_next_time": self.schedule.next_time,
+            "last_snapshot_step": self.snapshots.last_step,
+            "v0": self.v0,
+            "rows": self.writer.counts(sim.step),
+        }
+        write_checkpoint(sim.checkpoint_data(), self.out, runner)
+
+
+class ProgressBar:
+    """The console's progress bar (step, t, dt, ETA), updated every 10 steps."""
+
+    def __init__(self, console, sim, steps, t_end):
         from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-        bar = Progress(
+        self.by_time = t_end is not None
+        self.bar = Progress(
             TextColumn("step {task.fields[step]}"),
             BarColumn(),
             TextColumn("t = {task.fields[t]:.4g}"),
@@ -210,80 +338,63 @@ def run_case(
             console=console,
             transient=False,
         )
-        total = t_end if t_end is not None else steps
-        task = bar.add_task("run", total=total, step=sim.step, t=sim.t, dt=sim.dt)
-        bar.start()
+        self.task = self.bar.add_task("run", total=t_end if self.by_time else steps, step=sim.step, t=sim.t, dt=sim.dt)
+        self.bar.start()
 
-    stop_signal = []
+    def due(self, sim) -> bool:
+        return sim.step % 10 == 0
 
-    def on_signal(signum, frame):
-        stop_signal.append(signum)
+    def __call__(self, sim):
+        done = sim.t if self.by_time else sim.step
+        self.bar.update(self.task, completed=done, step=sim.step, t=sim.t, dt=sim.dt)
 
-    def callback(s, info):
-        if s.new_events:
-            writer.point_events(s.points, s.new_events)
-        if s.step % every_tot == 0:
-            drop = s.droplet()
-            writer.totals(s.t, s.step, s.record(), drop)
-            if stop_frac is not None and drop["volume"] < stop_frac * v0:
-                raise _Evaporated
-        snap = sched.due(s.step, s.t)
-        if snap:
-            snapshot()
-        if ckpt.due(s.step, s.t) if ckpt.active else snap:
-            checkpoint()
-        if bar is not None and (s.step % 10 == 0):
-            done = s.t if t_end is not None else s.step
-            bar.update(task, completed=done, step=s.step, t=s.t, dt=info.dt)
-        if progress_file is not None and s.step % 10 == 0:
-            _write_progress(progress_file, s, steps, t_end)
-        if stop_signal:
-            raise _Stop
+    def stop(self) -> None:
+        self.bar.stop()
 
-    handlers = {}
-    import threading
 
-    if threading.current_thread() is threading.main_thread():
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            handlers[sig] = signal.signal(sig, on_signal)
-    failed = None
-    interrupted = False
-    try:
-        # steps count from the start of the run: a resumed run goes on to the same total
-        remaining = None if steps is None else max(0, steps - sim.step)
-        sim.run(steps=remaining, t_end=t_end, callback=callback)
-    except _Evaporated:
-        dried = sim.dry_out()  # the liquid's remnant dries where it is: its particles deposit
-        if dried:
-            writer.point_events(sim.points, dried)
-    except _Stop:
-        interrupted = True
-    except SimulationError as exc:
-        failed = exc
-    finally:
-        for sig, h in handlers.items():
+class ProgressFile:
+    """A small JSON (step, time, fraction done) replaced every 10 steps, for a watcher in another
+    process (coffeering sweep)."""
+
+    def __init__(self, path: Path, steps, t_end):
+        self.path, self.steps, self.t_end = path, steps, t_end
+
+    def due(self, sim) -> bool:
+        return sim.step % 10 == 0
+
+    def __call__(self, sim):
+        _write_progress(self.path, sim, self.steps, self.t_end)
+
+
+class SignalStop:
+    """SIGINT / SIGTERM ask the run to stop after the step in progress (reason "signal")."""
+
+    reason = "signal"
+
+    def __init__(self):
+        self.received: list[int] = []
+        self.handlers: dict = {}
+
+    def install(self) -> None:
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():  # signals reach the main thread only
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self.handlers[sig] = signal.signal(sig, lambda signum, frame: self.received.append(signum))
+
+    def restore(self) -> None:
+        import signal
+
+        for sig, h in self.handlers.items():
             signal.signal(sig, h)
-        if bar is not None:
-            bar.stop()
-        if failed is not None:
-            # the state is bad: no snapshot or checkpoint of it; the last good ones stay the last
-            writer.fail(str(failed))
-            writer.close(summarize(sim, time.perf_counter() - t_wall, failed=str(failed)))
-        else:
-            if last_snap != sim.step:
-                snapshot()
-            if sim.step % every_tot != 0:
-                writer.totals(sim.t, sim.step, sim.record(), sim.droplet())
-            checkpoint()
-            summary = summarize(sim, time.perf_counter() - t_wall)
-            writer.close(None if interrupted else summary)
-    if failed is not None:
-        from .errors import RunFailed
+        self.handlers = {}
 
-        raise RunFailed(str(failed)) from None
-    if interrupted:
-        raise Interrupted(sim.step, sim.t, out)
-    return summary
+    def due(self, sim) -> bool:
+        return bool(self.received)
+
+    def __call__(self, sim):
+        return self.reason
 
 
 def _write_progress(path: Path, sim: Simulation, steps: int | None, t_end: float | None) -> None:
@@ -296,14 +407,6 @@ def _write_progress(path: Path, sim: Simulation, steps: int | None, t_end: float
     tmp = Path(str(path) + ".tmp")
     tmp.write_text(json.dumps({"step": sim.step, "time": sim.t, "fraction": min(1.0, max(frac)) if frac else 0.0}))
     os.replace(tmp, path)
-
-
-class _Evaporated(Exception):
-    """The drop's liquid fell below run.stop_liquid_fraction: the run is complete."""
-
-
-class _Stop(Exception):
-    """A signal asked the run to stop after this step."""
 
 
 def summarize(sim: Simulation, wall: float, failed: str | None = None) -> dict:

@@ -695,7 +695,8 @@ class Simulation:
         return idx.tolist()
 
     def run(self, steps: int | None = None, t_end: float | None = None, callback=None) -> None:
-        """Advance until ``steps`` steps or time ``t_end``, whichever comes first."""
+        """Advance until ``steps`` steps or time ``t_end``, whichever comes first; after each step
+        ``callback(sim, step_info)``, and a true return value stops the run there."""
         if steps is None and t_end is None:
             raise ValueError("give steps or t_end")
         s0 = self.step
@@ -707,8 +708,8 @@ class Simulation:
             if t_end is not None and self.t + self.dt > t_end:
                 self.dt = max(t_end - self.t, 1e-300)
             info = self.advance()
-            if callback is not None:
-                callback(self, info)
+            if callback is not None and callback(self, info):
+                break
 
     # ------------------------------------------------------------------------------
     def record(self) -> dict:

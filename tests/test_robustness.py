@@ -226,3 +226,41 @@ def test_particle_outside_the_domain_and_step_floor_are_named():
     data["numerics"]["dt_min"] = 1.0  # far above any step this case takes
     with pytest.raises(SimulationError, match=r"step 1: time step .* fell below numerics.dt_min .* set by particle id"):
         Simulation(Case.model_validate(data))
+
+
+def test_the_end_of_evaporation_stops_the_run_and_dries_the_remnant(tmp_path):
+    """run.stop_liquid_fraction (the runner's totals callback): the run stops at the first totals
+    row whose liquid volume is below that fraction of the initial one, the point particles the
+    remnant still holds deposit there (at that time, on the wall), and the file is a finished run
+    whose last snapshot, totals row and checkpoint are of that step."""
+    import h5py
+
+    from coffeering.config import load_case
+    from coffeering.runner import run_case
+
+    case = load_case(
+        CONFIGS / "droplet_2d.yaml",
+        [
+            "initial.relax_steps=20",
+            "run.stop_liquid_fraction=0.9999",
+            "particles.points.count=6",
+            "output.totals_every=5",
+            "output.every_steps=50",
+        ],
+    )
+    out = tmp_path / "dry.h5"
+    summary = run_case(case, out, steps=400, progress=False)
+    assert summary["steps"] < 400 and summary["steps"] % 5 == 0
+    with h5py.File(out, "r") as f:
+        assert "summary" in f.attrs
+        tot, drop = f["totals"], f["droplet"]
+        assert tot["step"][-1] == summary["steps"]
+        v = drop["volume"][()]
+        assert v[-1] < 0.9999 * v[0] and np.all(v[:-1] >= 0.9999 * v[0])  # the first row below it
+        last = sorted(f["snapshots"])[-1]
+        assert f["snapshots"][last].attrs["step"] == summary["steps"]
+        dep_t = f["deposits"]["time"][()] if "deposits" in f else np.array([])
+    counts = summary["points"]
+    assert sum(counts.values()) == 6 and counts["deposited"] == dep_t.size
+    # the particles the remnant held (all still suspended so early) deposited at the stop: the dry-out
+    assert counts["suspended"] == 0 and np.sum(dep_t == summary["time"]) >= 1
