@@ -307,6 +307,13 @@ class Simulation:
         if case.numerics.precision == "float32":
             st.cast(np.float32)
         self.backend.bodies = self.bodies
+        from .coupling import NoBodies, RigidCoupling
+
+        self.coupling = (
+            NoBodies()
+            if self.bodies is None
+            else RigidCoupling(self.bodies, self.backend, self.domain, self.info["dx"])
+        )
         if self.restore_from is not None:
             from .particles import build_points
 
@@ -441,20 +448,13 @@ class Simulation:
 
     def totals(self) -> dict:
         """The box's totals with the rigid bodies' momentum and kinetic energy."""
-        out = self.state.totals()
-        if self.bodies is not None:
-            ke = self.bodies.kinetic_energy()
-            out["momentum"] = out["momentum"] + self.bodies.momentum()
-            out["kinetic_energy"] += ke
-            out["total_energy"] += ke
-        return out
+        return self.coupling.add_totals(self.state.totals())
 
     def _rates(self, vel=None) -> None:
         """The backend's rates at velocities ``vel`` (the state's, or "predicted"), then the force
         and torque they put on each rigid body (its children's accelerations, reduced)."""
         self.backend.rates(self._state, vel)
-        if self.bodies is not None:
-            self.backend.bodies_reduce(self._state, self.bodies, self.par[P.P_GX : P.P_GX + 3])
+        self.coupling.after_rates(self._state, self.par[P.P_GX : P.P_GX + 3])
 
     def _hysteresis(self) -> bool:
         return (
@@ -545,14 +545,8 @@ class Simulation:
         if self.domain.top:
             b.top_work += dt_half * p_top
         if g.any():
-            # the children's share is their body's: M g . V with the material mass M
-            b.body_work += dt_half * gv
-            if self.bodies is not None:
-                bd = self.bodies
-                move = ~bd.frozen()
-                b.body_work += dt_half * float(np.sum((bd.mass * (g @ bd.V))[move]))
-        if self.bodies is not None:
-            b.solid_work += dt_half * p_solid
+            b.body_work += dt_half * gv  # the children's share is their body's (coupling.book)
+        self.coupling.book(b, dt_half, g, p_solid)
 
     def _check_bounds(self) -> None:
         """Impermeability: a particle below the wall plane stops the run (never moved silently);
@@ -622,30 +616,20 @@ class Simulation:
         if self.domain.top:
             self._open_top()
         dt = self.dt
-        bodies = self.bodies
+        bodies = self.coupling
+        relaxing = self._relaxing
         g = self.par[P.P_GX : P.P_GX + 3]
         self._book_rates(0.5 * dt)
         be.kick(st, 0.5 * dt)
-        if bodies is not None:
-            if not self._relaxing:
-                bodies.kick(0.5 * dt, g)
-            be.bodies_velocity(st, bodies)
+        bodies.after_kick(st, 0.5 * dt, g, relaxing)
         be.drift(st, dt)
-        if bodies is not None:
-            if not self._relaxing:
-                bodies.drift(dt, self.domain)
-            be.bodies_place(st, bodies)
+        bodies.after_drift(st, dt, relaxing)
         self._check_bounds()
         be.sort(st)
         be.density(st, update_h=True, iterations=num.h_iterations)
         be.buffer(st)
         be.predict(st, 0.5 * dt)
-        if bodies is not None:
-            if self._relaxing:
-                be.bodies_velocity(st, bodies, "predicted")
-            else:
-                Vp, Wp = bodies.predicted(0.5 * dt, g)
-                be.bodies_velocity(st, bodies, "predicted", Vp, Wp)
+        bodies.after_predict(st, 0.5 * dt, g, relaxing)
         be.temperature(st, "predicted")
         # checked before the rates too: a bad value in the state is named at its particle, before
         # the pair sums spread it to the neighbours (a few sums over n: nothing beside the passes)
@@ -654,11 +638,7 @@ class Simulation:
         if self._hysteresis():
             self._contact_line(st)
         be.kick(st, 0.5 * dt)
-        if bodies is not None:
-            if not self._relaxing:
-                bodies.kick(0.5 * dt, g)
-                bodies.contacts(self.domain, self.info["dx"])
-            be.bodies_velocity(st, bodies)
+        bodies.after_kick(st, 0.5 * dt, g, relaxing, final=True)
         self._book_rates(0.5 * dt)
         be.temperature(st)
         self._check_finite()
