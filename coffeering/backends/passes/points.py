@@ -38,8 +38,6 @@ def points_sample_particle(p, pts, fluid, grid, par, dim, hmax_all, eps_k, axt, 
     particle in the liquid searches a liquid neighbourhood, not the vapour's reach); h_p doubles
     until the kernel holds a fluid particle.  Normalised, so no images are needed at the wall."""
     ppos, pstate, ph, out_u, out_rho, out_mu, out_T = pts
-    pos, vel, h, m, kind, rho, T = fluid
-    lo, length, periodic, csize, ncell, cell_start, hmax = grid
     if pstate[p] != POINT_SUSPENDED:
         return
     xq = ppos[0, p]

@@ -30,7 +30,6 @@ def buffer_particle(a, fields, grid, par, dim, hmax_all, eps_k, axt, axg):
     interpolated temperature.  Only fluid particles are read and only buffer particles written,
     so the particles of a pass can run in any order."""
     pos, vel, h, m, kind, rho, T, e, acc, dedt = fields
-    lo, length, periodic, csize, ncell, cell_start, hmax = grid
     if kind[a] != KIND_BUFFER:
         return
     nax = int(par[P_NORMAL_AXIS])
