@@ -47,7 +47,7 @@ def _pair_K(sim, st, i: int, j: int) -> float:
     par = sim.par
     dim = dom.dim
     nax = dom.normal_axis
-    H = long_range_pair(float(st.h[i]), float(st.h[j]), int(par[P.P_LR_MODE]), par[P.P_LR_FACTOR], par[P.P_LR_LENGTH])
+    H = long_range_pair(float(st.h[i]), float(st.h[j]), par.lr_mode, par.lr_factor, par.lr_length)
     d = st.pos[:dim, i] - st.pos[:dim, j]
     for k in range(dim):
         if dom.periodic[k]:
@@ -55,7 +55,7 @@ def _pair_K(sim, st, i: int, j: int) -> float:
     K = kernel_hyperbolic_w(float(np.sqrt(d @ d)), H, dim)
     if dom.wall:
         d[nax] = (st.pos[nax, i] - dom.wall_pos) + (st.pos[nax, j] - dom.wall_pos)
-        K += par[P.P_WALL_W] * kernel_hyperbolic_w(float(np.sqrt(d @ d)), H, dim)
+        K += par.wall_w * kernel_hyperbolic_w(float(np.sqrt(d @ d)), H, dim)
     return K
 
 
@@ -74,7 +74,7 @@ def _single(sim, st, i: int) -> float:
         float(np.sum(st.vel[:, i] ** 2)),
         float(st.rho_lr[i]),
         float(st.m[i]) * _pair_K(sim, st, i, i),
-        sim.par[P.P_ALPHA],
+        sim.par.alpha,
     )
 
 
@@ -89,7 +89,7 @@ def exchange_energies(sim, leaving: np.ndarray, entering: np.ndarray, rows=None)
         out = sum_L E_c + alpha P(L, L),   in = sum_A E_k - alpha P(A, A) + 2 alpha P(A, L),
     with P the pair sums m_i m_j K_ij over distinct pairs (ordered)."""
     st = sim.state if rows is None else rows
-    alpha = sim.par[P.P_ALPHA]
+    alpha = sim.par.alpha
     out = sum(_single(sim, st, c) for c in leaving) + alpha * _set_sum(sim, st, leaving, leaving, distinct=True)
     inn = (
         sum(_single(sim, st, k) for k in entering)

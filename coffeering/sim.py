@@ -33,70 +33,69 @@ from .physics import params as P
 from .state import PERSISTENT, WORK
 
 
-def build_params(case, info: dict, domain=None) -> np.ndarray:
-    """The parameter vector ``par`` of the loop shells (layout in physics/params.py)."""
+def build_params(case, info: dict, domain=None) -> P.Params:
+    """The parameter record the loop shells read (physics/params.py)."""
     f = case.fluid
-    par = np.zeros(P.N_PAR)
-    par[P.P_ALPHA] = f.alpha
-    par[P.P_BETA] = f.beta
-    par[P.P_KBAR] = f.kbar
-    par[P.P_CV] = case.cv()
-    par[P.P_ETA_L] = f.eta_liquid
-    par[P.P_ETA_V] = f.eta_vapour
-    par[P.P_KAPPA_L] = f.kappa_liquid
-    par[P.P_KAPPA_V] = f.kappa_vapour
-    par[P.P_RHO_L_REF] = f.transport_rho_liquid or info["rho_l_binodal"]
-    par[P.P_RHO_V_REF] = f.transport_rho_vapour or info["rho_v_binodal"]
-    par[P.P_KORTEWEG] = f.korteweg
-    par[P.P_COND_EPS] = case.numerics.conduction_eps
-    par[P.P_NOSLIP_BETA] = case.numerics.noslip_beta_max
-    par[P.P_LAP_NORM] = (
-        laplacian_norm(case.dim, case.numerics.smoothing_factor, case.numerics.conduction_eps)
-        if case.numerics.laplacian_norm
-        else 1.0
+    num = case.numerics
+    lr = num.long_range
+    fields = dict(
+        alpha=f.alpha,
+        beta=f.beta,
+        kbar=f.kbar,
+        cv=case.cv(),
+        eta_l=f.eta_liquid,
+        eta_v=f.eta_vapour,
+        kappa_l=f.kappa_liquid,
+        kappa_v=f.kappa_vapour,
+        rho_l_ref=f.transport_rho_liquid or info["rho_l_binodal"],
+        rho_v_ref=f.transport_rho_vapour or info["rho_v_binodal"],
+        korteweg=f.korteweg,
+        cond_eps=num.conduction_eps,
+        noslip_beta=num.noslip_beta_max,
+        lap_norm=laplacian_norm(case.dim, num.smoothing_factor, num.conduction_eps) if num.laplacian_norm else 1.0,
+        lr_mode={"adaptive": P.LR_ADAPTIVE, "fixed": P.LR_FIXED, "hybrid": P.LR_HYBRID}[lr.mode],
+        lr_factor=lr.factor,
+        lr_length=lr.length if lr.length is not None else lr.factor * num.smoothing_factor * info["dx"],
+        grad_h=lr.grad_h,
+        isothermal=case.thermal.isothermal,
+        t_hold=case.thermal.temperature or case.initial.temperature,
+        normal_axis=case.dim - 1,
+        wall_w=1.0,
     )
-    lr = case.numerics.long_range
-    par[P.P_LR_MODE] = {"adaptive": P.LR_ADAPTIVE, "fixed": P.LR_FIXED, "hybrid": P.LR_HYBRID}[lr.mode]
-    par[P.P_LR_FACTOR] = lr.factor
-    par[P.P_LR_LENGTH] = lr.length if lr.length is not None else lr.factor * case.numerics.smoothing_factor * info["dx"]
-    par[P.P_GRAD_H] = 1.0 if lr.grad_h else 0.0
-    par[P.P_ISOTHERMAL] = 1.0 if case.thermal.isothermal else 0.0
-    par[P.P_T_HOLD] = case.thermal.temperature or case.initial.temperature
-    g = case.body.value()
-    par[P.P_GX + case.dim - 1] = -g
+    g = np.zeros(3)
+    g[case.dim - 1] = -case.body.value()
     if case.body.acceleration is not None:
-        par[P.P_GX : P.P_GX + 3] = 0.0
-        par[P.P_GX : P.P_GX + case.dim] = case.body.acceleration
-    par[P.P_NORMAL_AXIS] = case.dim - 1
-    par[P.P_WALL_W] = 1.0
+        g[:] = 0.0
+        g[: case.dim] = case.body.acceleration
+    fields.update(gx=g[0], gy=g[1], gz=g[2])
     if domain is not None and domain.wall:
-        par[P.P_WALL] = 1.0
-        par[P.P_WALL_POS] = domain.wall_pos
-        par[P.P_WALL_T] = case.initial.temperature + case.wall.superheat
-        par[P.P_WALL_W] = case.wall.factor()
+        fields.update(
+            wall_on=True,
+            wall_pos=domain.wall_pos,
+            wall_t=case.initial.temperature + case.wall.superheat,
+            wall_w=case.wall.factor(),
+        )
         pat = case.wall.pattern
         if pat is not None:
-            par[P.P_PATTERN] = 1.0
-            par[P.P_PAT_RADIUS] = pat.radius
-            par[P.P_PAT_IN], par[P.P_PAT_OUT] = pat.factors()
-            par[P.P_PAT_WIDTH] = pat.width if pat.width is not None else 0.5 * info["dx"]
+            fields["pattern"] = True
+            fields["pat_radius"] = pat.radius
+            fields["pat_in"], fields["pat_out"] = pat.factors()
+            fields["pat_width"] = pat.width if pat.width is not None else 0.5 * info["dx"]
             centre = info.get("centre", 0.5 * (domain.lo + domain.length)[: case.dim])
-            par[P.P_PAT_C0 : P.P_PAT_C0 + case.dim] = centre[: case.dim]
-        par[P.P_WALL_R0] = 0.5 * info["dx"]
+            for d in range(case.dim):
+                fields[f"pat_c{d}"] = centre[d]
+        fields["wall_r0"] = 0.5 * info["dx"]
         vdw = case.vdw()
-        par[P.P_WALL_D] = case.wall.repulsion * vdw.sound_speed_isothermal(info["rho_l"], case.initial.temperature) ** 2
+        fields["wall_d"] = case.wall.repulsion * vdw.sound_speed_isothermal(info["rho_l"], case.initial.temperature) ** 2
     if domain is not None and domain.top:
-        par[P.P_TOP] = 1.0
-        par[P.P_TOP_POS] = domain.top_pos
-        par[P.P_TOP_BUFFER] = domain.buffer
+        fields.update(top_on=True, top_pos=domain.top_pos, top_buffer=domain.buffer)
         if case.top.pressure == "fixed":
             from .physics.eos import vdw_pressure
 
-            f = case.fluid
-            par[P.P_TOP_PRESSURE] = case.top.target_pressure or vdw_pressure(
+            fields["top_pressure"] = case.top.target_pressure or vdw_pressure(
                 info["rho_v"], case.initial.temperature, f.alpha, f.beta, f.kbar
             )
-    return par
+    return P.make_params(**fields)
 
 
 #: rows of the liquid (from the wall) that a held contact line keeps at rest (Simulation._contact_line)
@@ -184,6 +183,16 @@ class Simulation:
             self._points_stale = False
         return self._points
 
+    @property
+    def par(self) -> P.Params:
+        """The parameter record the backend runs with (a change is a new record: ``sim.par =
+        P.replace(sim.par, gx=1.0)``)."""
+        return self.backend.par
+
+    @par.setter
+    def par(self, value: P.Params) -> None:
+        self.backend.par = value
+
     def push(self) -> None:
         """Changes made on the host copies (``state``, ``points``) become the backend's."""
         self.backend.upload(self.state)
@@ -200,7 +209,7 @@ class Simulation:
     def checkpoint_data(self) -> dict:
         """What a checkpoint holds, as plain data (io.checkpoint.write_checkpoint writes it): the
         case, the live part of every state array (in the order of the last sort: the pair sums
-        run in memory order), the bodies' and points' arrays, the parameter vector and the scalars."""
+        run in memory order), the bodies' and points' arrays, the parameter record and the scalars."""
         from .config import case_to_yaml
 
         st = self.state
@@ -219,7 +228,7 @@ class Simulation:
             "stage_seconds": dict(self.backend.stage_seconds),
             "pair_counts": dict(self.backend.pair_counts),
         }
-        data = {"case_yaml": case_to_yaml(self.case), "meta": meta, "par": self.backend.par}
+        data = {"case_yaml": case_to_yaml(self.case), "meta": meta, "params": P.as_sections(self.backend.par)}
         data["state"] = {
             name: getattr(st, name)[..., :n] for name in CHECKPOINT_ARRAYS if getattr(st, name) is not None
         }
@@ -252,8 +261,7 @@ class Simulation:
                 setattr(obj, k, v.copy())
             for k, v in meta.get(label, {}).items():
                 setattr(obj, k, v)
-        self.par[:] = data["par"]
-        self.backend.par[:] = data["par"]
+        self.par = P.from_sections(data["params"])
         self.backend.conduction = bool(meta["conduction"])
         self.t = float(meta["t"])
         self.step = int(meta["step"])
@@ -291,11 +299,10 @@ class Simulation:
 
         built.state, self.bodies = build_bodies(case, built, self.info)
         self._state = built.state
-        self.par = build_params(case, self.info, self.domain)
         self.backend = select_backend(
             self.backend_name or case.numerics.backend,
             self.domain,
-            self.par,
+            build_params(case, self.info, self.domain),
             case.dim,
             case.numerics.smoothing_factor,
             threads=self.threads if self.threads is not None else case.numerics.threads,
@@ -357,10 +364,8 @@ class Simulation:
         """Isothermal, damped steps before t = 0; then T back to its initial value, u from it,
         and the clock at zero (Initial.relax_steps)."""
         be = self.backend
-        par = be.par  # the vector the loop shells read
-        held = (par[P.P_ISOTHERMAL], par[P.P_T_HOLD])
-        par[P.P_ISOTHERMAL] = 1.0
-        par[P.P_T_HOLD] = self.case.initial.temperature
+        held = (be.par.isothermal, be.par.t_hold)
+        be.par = P.replace(be.par, isothermal=True, t_hold=self.case.initial.temperature)
         be.conduction = False
         self._relaxing = True
         try:
@@ -369,10 +374,10 @@ class Simulation:
                 be.damp(self._state, 1.0 - damping)
         finally:
             self._relaxing = False
-            par[P.P_ISOTHERMAL], par[P.P_T_HOLD] = held
-            be.conduction = not (held[0] > 0.5)
+            be.par = P.replace(be.par, isothermal=held[0], t_hold=held[1])
+            be.conduction = not held[0]
         T_start = self.case.initial.temperature
-        if held[0] > 0.5 and self.case.thermal.temperature is not None:
+        if held[0] and self.case.thermal.temperature is not None:
             T_start = self.case.thermal.temperature
         st = self.state
         st.e[: st.n] = self.case.cv() * T_start
@@ -454,7 +459,7 @@ class Simulation:
         """The backend's rates at velocities ``vel`` (the state's, or "predicted"), then the force
         and torque they put on each rigid body (its children's accelerations, reduced)."""
         self.backend.rates(self._state, vel)
-        self.coupling.after_rates(self._state, self.par[P.P_GX : P.P_GX + 3])
+        self.coupling.after_rates(self._state, P.gravity(self.par))
 
     def _hysteresis(self) -> bool:
         return (
@@ -537,7 +542,7 @@ class Simulation:
         """Add half a step of the boundary fluxes of the current rates to the budget (the kicks
         apply the rates half a step at a time, so this trapezoid is what the kicks integrate)."""
         b = self.budget
-        g = self.par[P.P_GX : P.P_GX + 3]
+        g = P.gravity(self.par)
         q_wall, p_wall, p_top, gv, p_solid = self.backend.book_sums(self._state, g)
         if self.domain.wall:
             b.wall_heat += dt_half * q_wall
@@ -618,7 +623,7 @@ class Simulation:
         dt = self.dt
         bodies = self.coupling
         relaxing = self._relaxing
-        g = self.par[P.P_GX : P.P_GX + 3]
+        g = P.gravity(self.par)
         self._book_rates(0.5 * dt)
         be.kick(st, 0.5 * dt)
         bodies.after_kick(st, 0.5 * dt, g, relaxing)

@@ -68,10 +68,9 @@ def test_patch_edge_force_is_the_gradient_of_the_image_cohesion():
     by the pair's own factor w at its midpoint): for particles near the patch's edge the rates'
     acceleration along the wall equals -dU/dx_a / m_a by central differences (to 1e-6), which it
     would not without the edge term alpha m_b W grad w (checked: it differs there by more)."""
-    from coffeering.physics.params import P_ALPHA
 
     st, be, par = _patched()
-    alpha = par[P_ALPHA]
+    alpha = par.alpha
 
     def energy():
         be.sort(st)
@@ -105,7 +104,6 @@ def test_patch_edge_force_is_the_gradient_of_the_image_cohesion():
 
 
 def test_hold_stops_the_lines_liquid_and_returns_its_kinetic_energy():
-    from coffeering.physics.params import P_ALPHA  # noqa: F401
 
     st, be, par = _patched()
     n = st.n

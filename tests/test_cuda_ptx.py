@@ -20,7 +20,7 @@ k, m = int(sys.argv[1]), int(sys.argv[2])
 for name in names[k::m]:
     fn = cb.KERNELS[name]
     for cc in ((9, 0),):
-        ptx, _ = cuda.compile_ptx(fn, sigs[name], cc=cc)
+        ptx, _ = cuda.compile_ptx(fn, cb.signature(name), cc=cc)
         assert ".entry" in ptx and f"sm_{cc[0]}{cc[1]}" in ptx
         # our device functions are inlined: a call left in the PTX to anything but the CUDA
         # maths library (__internal_*, __nv_*) is a device function that was not (slow on the GPU)

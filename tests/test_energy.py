@@ -20,11 +20,9 @@ from .helpers import params_for, random_state
 def rates_of(dim, korteweg=0.0, mode="adaptive", seed=1, isothermal=False, grad_h=False):
     st, dom = random_state(dim=dim, n_side=12 if dim == 2 else 6, seed=seed)
     case, par = params_for(dim, fluid__korteweg=korteweg, thermal__isothermal=isothermal)
-    from coffeering.physics import params as P
 
-    par[P.P_LR_MODE] = {"adaptive": P.LR_ADAPTIVE, "fixed": P.LR_FIXED, "hybrid": P.LR_HYBRID}[mode]
-    par[P.P_GRAD_H] = 1.0 if grad_h else 0.0
-    par[P.P_LR_LENGTH] = 1.8
+    mode = {"adaptive": P.LR_ADAPTIVE, "fixed": P.LR_FIXED, "hybrid": P.LR_HYBRID}[mode]
+    par = P.replace(par, lr_mode=mode, grad_h=grad_h, lr_length=1.8)
     be = CPUBackend(dom, par, dim, 1.8)
     be.reach_check = False  # tiny box: the identities hold for any box, minimum image or not
     be.sort(st)
@@ -90,7 +88,7 @@ def _conduction_ratio(dim, dx, L, norm):
     st = sim.state
     amplitude = 2 * np.mean(st.dedt[:n] * np.sin(k * st.pos[0, :n]))
     kappa = case.fluid.kappa_liquid
-    return amplitude / (-kappa * k * k * dT / (st.m[0] / dx**dim)), sim.par[P.P_LAP_NORM]
+    return amplitude / (-kappa * k * k * dT / (st.m[0] / dx**dim)), sim.par.lap_norm
 
 
 def test_conduction_converges_to_the_continuum_with_the_lattice_norm():

@@ -43,8 +43,7 @@ def test_density_matches_brute_force(dim, n_side, box_scale, mode):
     case, par = params_for(dim)
     from coffeering.physics import params as P
 
-    par[P.P_LR_MODE] = P.LR_ADAPTIVE if mode == "adaptive" else P.LR_HYBRID
-    par[P.P_LR_LENGTH] = 1.8
+    par = P.replace(par, lr_mode=P.LR_ADAPTIVE if mode == "adaptive" else P.LR_HYBRID, lr_length=1.8)
     be = CPUBackend(dom, par, dim, 1.8)
     be.reach_check = False  # small boxes keep brute force cheap; both sides use the minimum image
     pid_before = st.pid.copy()

@@ -264,3 +264,41 @@ def test_the_end_of_evaporation_stops_the_run_and_dries_the_remnant(tmp_path):
     assert sum(counts.values()) == 6 and counts["deposited"] == dep_t.size
     # the particles the remnant held (all still suspended so early) deposited at the stop: the dry-out
     assert counts["suspended"] == 0 and np.sum(dep_t == summary["time"]) >= 1
+
+
+def test_a_checkpoint_from_before_the_parameter_record_resumes_the_same(tmp_path):
+    """Checkpoints written before the named parameter record hold a vector /par: it is read by its
+    old layout into the same record, and the run it continues is the same bit for bit; a vector
+    of another length is a one-line error."""
+    from coffeering.config import load_case
+    from coffeering.errors import ConfigError
+    from coffeering.io.checkpoint import checkpoint_path, read_checkpoint, write_checkpoint
+    from coffeering.physics import params as P
+    from coffeering.sim import Simulation
+
+    case = load_case(tiny_case_file(tmp_path / "tiny.yaml"))
+    sim = Simulation(case, backend_name="cpu")
+    sim.run(steps=5)
+    run = tmp_path / "r.h5"
+    write_checkpoint(sim.checkpoint_data(), run, {})
+    new = read_checkpoint(run)
+    vec = [float(getattr(sim.par, k)) for k in P.LEGACY_VECTOR]
+    with h5py.File(checkpoint_path(run), "a") as f:
+        del f["params"]
+        f.create_dataset("par", data=vec)
+    old = read_checkpoint(run)
+    assert P.from_sections(old["params"]) == P.from_sections(new["params"]) == sim.par
+    a, b = (Simulation.from_checkpoint(case, d, backend_name="cpu") for d in (new, old))
+    for s in (a, b, sim):
+        s.run(steps=3)
+    n = sim.state.n
+    assert a.state.n == b.state.n == n
+    for name in ("pos", "vel", "e", "rho"):
+        assert np.array_equal(getattr(a.state, name)[..., :n], getattr(b.state, name)[..., :n])
+        assert np.array_equal(getattr(a.state, name)[..., :n], getattr(sim.state, name)[..., :n])
+    with h5py.File(checkpoint_path(run), "a") as f:
+        del f["par"]
+        f.create_dataset("par", data=vec[:-1])
+    with pytest.raises(ConfigError, match="layout") as err:
+        read_checkpoint(run)
+    assert "\n" not in str(err.value)

@@ -34,22 +34,23 @@ class Backend:
 
     name = "base"
 
-    def __init__(self, domain, par: np.ndarray, dim: int, eps_k: float, precision: str = "float64"):
+    def __init__(self, domain, par: P.Params, dim: int, eps_k: float, precision: str = "float64"):
         self.dim = dim
         self.eps_k = float(eps_k)
         self.precision = precision
-        self.par = np.ascontiguousarray(par, dtype=np.float64)
+        #: the parameter record every loop shell reads (physics.params.Params; replaced whole)
+        self.par = par
         self.lo = np.ascontiguousarray(domain.lo, dtype=np.float64)
         self.length = np.ascontiguousarray(domain.length, dtype=np.float64)
         self.periodic = np.ascontiguousarray(domain.periodic, dtype=np.bool_)
-        self.korteweg = bool(self.par[P.P_KORTEWEG] != 0.0)
-        self.conduction = not (self.par[P.P_ISOTHERMAL] > 0.5)
-        self.grad_h = bool(self.par[P.P_GRAD_H] > 0.5 and int(self.par[P.P_LR_MODE]) == P.LR_ADAPTIVE)
-        self.open_top = bool(self.par[P.P_TOP] > 0.5)
+        self.korteweg = bool(par.korteweg != 0.0)
+        self.conduction = not par.isothermal
+        self.grad_h = bool(par.grad_h and par.lr_mode == P.LR_ADAPTIVE)
+        self.open_top = bool(par.top_on)
         #: the rigid bodies (set by the sim; None without): their centres and radii place the
         #: fluid-child pairs' no-slip extrapolation
         self.bodies = None
-        self.lb = np.array(long_bound(int(self.par[P.P_LR_MODE]), self.par[P.P_LR_FACTOR], self.par[P.P_LR_LENGTH]))
+        self.lb = np.array(long_bound(par.lr_mode, par.lr_factor, par.lr_length))
         self.stage_seconds: dict[str, float] = {}
         self.pair_counts: dict[str, int] = {}
         #: cell size policy: "smallest" support (default) or "largest" (one cell size set by the

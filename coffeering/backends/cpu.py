@@ -676,7 +676,7 @@ class CPUBackend(Backend):
         """Advance the point particles over dt (drag, gravity, Brownian motion, deposition, escape);
         ``step`` is the run's step, a counter of the Brownian random numbers."""
         tt = time.perf_counter()
-        g = np.ascontiguousarray(self.par[P.P_GX : P.P_GX + 3])
+        g = P.gravity(self.par)
         geom = (
             self.dim - 1,
             bool(domain.wall),

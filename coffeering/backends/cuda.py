@@ -349,9 +349,9 @@ def density_tiles_kernel(
     sm = cuda.shared.array(TILE, np.float64)
     sk = cuda.shared.array(TILE, np.int32)
     src = (sp, sh, sm, sk)
-    mode = int(par[P.P_LR_MODE])
-    lfac = par[P.P_LR_FACTOR]
-    llen = par[P.P_LR_LENGTH]
+    mode = par.lr_mode
+    lfac = par.lr_factor
+    llen = par.lr_length
     for base in range(cell_start[c], cell_start[c + 1], TILE):
         a = base + t
         live = a < cell_start[c + 1]
@@ -398,7 +398,7 @@ def _queries(a, pos, ha, hmax_all, l1, l2, e0, par):
     """Particle a's two query points, (ok, x, y, z, cohesive weight) for itself and its wall
     image (passes.image_query, image_weight), within a's reach."""
     reach = dev.pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
-    nax = int(par[P.P_NORMAL_AXIS])
+    nax = par.normal_axis
     ok0, x0, y0, z0 = dev.image_query(0, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
     ok1, x1, y1, z1 = dev.image_query(1, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
     return (ok0, x0, y0, z0, dev.image_weight(0, par)), (ok1, x1, y1, z1, dev.image_weight(1, par))
@@ -458,11 +458,11 @@ def gradient_tiles_kernel(
     sm = cuda.shared.array(TILE, np.float64)
     sr = cuda.shared.array(TILE, np.float64)
     src = (sp, sh, sm, sr)
-    eps = par[P.P_COND_EPS]
-    mode = int(par[P.P_LR_MODE])
-    lfac = par[P.P_LR_FACTOR]
-    llen = par[P.P_LR_LENGTH]
-    nax = int(par[P.P_NORMAL_AXIS])
+    eps = par.cond_eps
+    mode = par.lr_mode
+    lfac = par.lr_factor
+    llen = par.lr_length
+    nax = par.normal_axis
     for base in range(cell_start[c], cell_start[c + 1], TILE):
         a = base + t
         live = a < cell_start[c + 1]
@@ -1139,6 +1139,21 @@ for _name in ("density", "gradient", "rates"):  # the tiles take the gather's ar
     SIGNATURES[f"{_name}_tiles"] = SIGNATURES[_name]
 
 
+def signature(name: str):
+    """The numba signature of kernel ``name`` (float64): SIGNATURES' text, with the parameter
+    record's type (numba's typeof of a Params) at the argument named ``par``."""
+    import inspect
+
+    from numba import typeof
+    from numba.core import sigutils
+
+    args, ret = sigutils.normalize_signature(SIGNATURES[name])
+    names = list(inspect.signature(KERNELS[name]).parameters)
+    assert len(names) == len(args), (name, len(names), len(args))
+    par = typeof(P.make_params())
+    return ret(*(par if p == "par" else t for p, t in zip(names, args, strict=True)))
+
+
 def check_scratch(ncell, csize, periodic, reach: float) -> None:
     """The per-axis cell lists of every particle fit the kernels' scratch (AXIS_CELLS), or a
     one-line SimulationError (a case whose vapour reach spans more cells than that)."""
@@ -1215,8 +1230,6 @@ class CUDABackend(Backend):
         self._spare: dict = {}  # the gather's second copy of the carried arrays
         self.cap = 0
         self.pd: dict = {}  # the point particles' arrays
-        self._par_host = None
-        self._dpar = None
         self._dlo = cuda.to_device(self.lo)
         self._dlength = cuda.to_device(self.length)
         self._dperiodic = cuda.to_device(self.periodic)
@@ -1237,14 +1250,6 @@ class CUDABackend(Backend):
         if arr.dtype == np.float64:
             return np.ascontiguousarray(arr, self.fdtype)
         return np.ascontiguousarray(arr)
-
-    def _par(self):
-        """The parameter vector on the device (uploaded again when the host's has changed: the
-        relaxation and a restore change it)."""
-        if self._par_host is None or not np.array_equal(self._par_host, self.par):
-            self._par_host = self.par.copy()
-            self._dpar = cuda.to_device(self.par)
-        return self._dpar
 
     def upload(self, state) -> None:
         names = PERSISTENT + WORK + ("pairs",)
@@ -1368,7 +1373,7 @@ class CUDABackend(Backend):
         t0 = time.perf_counter()
         n = state.n
         d = self.d
-        par = self._par()
+        par = self.par
         for _ in range(max(1, iterations)):
             hmax_all = self._refresh_hmax(state)
             self._pairs(
@@ -1426,7 +1431,7 @@ class CUDABackend(Backend):
             d["T"],
             d["h"],
             d["m"],
-            self._par(),
+            self.par,
             self.dim,
             self.eps_k,
             False,
@@ -1443,7 +1448,7 @@ class CUDABackend(Backend):
     def rates(self, state, vel=None) -> None:
         n = state.n
         d = self.d
-        par = self._par()
+        par = self.par
         vel = d["vel"] if vel is None else self.vel_pred  # "predicted"
         hmax_all = self._refresh_hmax(state)
         grid = self._grid_args()
@@ -1539,7 +1544,7 @@ class CUDABackend(Backend):
             d["e"],
             d["acc"],
             d["dedt"],
-            self._par(),
+            self.par,
             self.dim,
             *self._grid_args(),
             hmax_all,
@@ -1550,7 +1555,7 @@ class CUDABackend(Backend):
     def points_sample(self, state, pts) -> None:
         t0 = time.perf_counter()
         d, q = self.d, self.pd
-        par = self._par()
+        par = self.par
         hmax_all = self._refresh_hmax(state)
         grid = self._grid_args()
         _go(
@@ -1605,7 +1610,7 @@ class CUDABackend(Backend):
         and every point array when one of them changed (the run records the event)."""
         tt = time.perf_counter()
         q = self.pd
-        g = cuda.to_device(np.ascontiguousarray(self.par[P.P_GX : P.P_GX + 3]))
+        g = cuda.to_device(P.gravity(self.par))
         _go(
             "points_update",
             0,
@@ -1680,7 +1685,7 @@ class CUDABackend(Backend):
             d["pos"],
             d["e"],
             d["dedt"],
-            self._par(),
+            self.par,
             numerics.cfl,
             numerics.viscous_safety,
             therm,

@@ -11,7 +11,10 @@ Layout::
     /state/         every per-particle array of sim.state (live part [..., :n], the order kept:
                     the cell order of the last sort, so sums run in the same order on resume)
     /bodies/        every array of sim.bodies       /points/  every array of sim.points
-    /par            the parameter vector of the loop shells
+    /params/SECTION attrs: the parameter record's fields (physics.params.Params) by name, grouped
+                    by the case file's section (fluid, numerics, thermal, body, wall, top).
+                    (Checkpoints before the record hold a vector /par instead; it is read by its
+                    old layout, physics.params.LEGACY_VECTOR.)
 
 The particle order matters for bit-identity: the pair sums are taken in memory order, and the
 counting sort is stable, so a resumed run that starts from the saved order sorts and sums
@@ -39,7 +42,7 @@ def checkpoint_path(run_path) -> Path:
 
 def write_checkpoint(data: dict, run_path, runner: dict) -> Path:
     """Write a simulation's checkpoint data (``Simulation.checkpoint_data``: the case, the live
-    state arrays, the bodies' and points' arrays, the parameter vector and the JSON-able
+    state arrays, the bodies' and points' arrays, the parameter record and the JSON-able
     metadata) and the runner's own state ``runner`` (JSON-able) as the checkpoint of
     ``run_path``."""
     out = checkpoint_path(run_path)
@@ -60,7 +63,11 @@ def write_checkpoint(data: dict, run_path, runner: dict) -> Path:
             g = f.create_group(label)
             for k, v in data[label].items():
                 g.create_dataset(k, data=v)
-        f.create_dataset("par", data=data["par"])
+        g = f.create_group("params")
+        for section, fields in data["params"].items():
+            r = g.create_group(section)
+            for k, v in fields.items():
+                r.attrs[k] = v
         f.attrs["json"] = json.dumps(meta, default=float)
         f.flush()
         os.fsync(f.id.get_vfd_handle())
@@ -68,8 +75,19 @@ def write_checkpoint(data: dict, run_path, runner: dict) -> Path:
     return out
 
 
+def _params(f) -> dict:
+    """The parameter record by name, {section: {field: value}}, from /params or, in a checkpoint
+    written before the record, from the vector /par."""
+    from ..physics import params as P
+
+    if "params" not in f:
+        return P.as_sections(P.from_legacy_vector(f["par"][()]))  # a ValueError names the layout it lacks
+    g = f["params"]
+    return {name: {k: v.item() for k, v in g[name].attrs.items()} for name in g}
+
+
 def read_checkpoint(run_path, arrays: bool = True) -> dict:
-    """The checkpoint of ``run_path`` as {"case_yaml", "meta", "state", "bodies", "points", "par"};
+    """The checkpoint of ``run_path`` as {"case_yaml", "meta", "state", "bodies", "points", "params"};
     with ``arrays=False`` only the case and the metadata (what the CLI needs before the run)."""
     p = checkpoint_path(run_path)
     if not p.exists():
@@ -82,7 +100,7 @@ def read_checkpoint(run_path, arrays: bool = True) -> dict:
     try:
         with f:
             missing = [k for k in ("case", "json") if k not in f.attrs]
-            missing += [k for k in ("par", "state") if k not in f]
+            missing += [k for k in ("params", "state") if k not in f and not (k == "params" and "par" in f)]
             if missing:
                 raise ConfigError(f"{bad} is incomplete: it has no {', '.join(missing)}")
             data = {"case_yaml": str(f.attrs["case"]), "meta": json.loads(f.attrs["json"])}
@@ -91,7 +109,7 @@ def read_checkpoint(run_path, arrays: bool = True) -> dict:
             if lost:
                 raise ConfigError(f"{bad} is damaged: its metadata lacks {', '.join(lost)}")
             if arrays:
-                data["par"] = f["par"][()]
+                data["params"] = _params(f)
                 for label in ("state", "bodies", "points"):
                     data[label] = {k: f[label][k][()] for k in f[label]} if label in f else None
     except (OSError, KeyError, ValueError, TypeError, AttributeError) as exc:

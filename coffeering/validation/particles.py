@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..config import Case
-from ..physics.params import P_GX
+from ..physics.params import replace
 from ..sim import Simulation
 from . import register
 from .fluid import _figure
@@ -138,8 +138,7 @@ def run_flow(dim: int, dx: float, L: float, t_end: float, smoothing: float = 1.8
     g, integral = g0, 0.0
     while sim.t < t_end:
         t_before = sim.t
-        sim.par[P_GX] = g
-        sim.backend.par[P_GX] = g
+        sim.par = replace(sim.par, gx=g)
         sim.run(steps=10)
         n = st.n
         fl = st.kind[:n] == 0  # the arrays are reordered by cell every step: a fresh mask

@@ -12,19 +12,6 @@ from ...physics.pairs import long_range_pair
 from ...physics.params import (
     IMG_WALL,
     KIND_BUFFER,
-    P_LR_FACTOR,
-    P_LR_LENGTH,
-    P_LR_MODE,
-    P_NORMAL_AXIS,
-    P_PAT_C0,
-    P_PAT_C1,
-    P_PAT_C2,
-    P_PAT_IN,
-    P_PAT_OUT,
-    P_PAT_RADIUS,
-    P_PAT_WIDTH,
-    P_PATTERN,
-    P_WALL_W,
 )
 from .neighbours import image_query, min_image, pair_bound, stencil_lists, visit_cell
 
@@ -57,10 +44,10 @@ def density_particle(
     The wall's images count like any neighbour (their cohesive share scaled by the
     wall-attraction factor w).  rho~ counts the box only: buffer particles above the open top
     are outside, and their cohesion on the fluid is booked as work (the rates pass)."""
-    mode = int(par[P_LR_MODE])
-    lfac = par[P_LR_FACTOR]
-    llen = par[P_LR_LENGTH]
-    nax = int(par[P_NORMAL_AXIS])
+    mode = par.lr_mode
+    lfac = par.lr_factor
+    llen = par.lr_length
+    nax = par.normal_axis
     ha = h[a]
     reach = pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, lb0, lb1, lb2)
     src = (pos, h, m, kind)
@@ -108,22 +95,22 @@ def density_result(sums):
 @inline
 def image_weight(img, par):
     """The share of a wall image's cohesion (the wall-attraction factor w; 1 for a real pair)."""
-    return par[P_WALL_W] if img == IMG_WALL else 1.0
+    return par.wall_w if img == IMG_WALL else 1.0
 
 
 def image_pattern(img, par):
     """The wettability patch as the pair functions take it: (on, radius, w_in, w_out, width, c0,
     c1, c2, normal axis); on only for the wall's images of a patterned wall (wall.pattern)."""
     return (
-        img == IMG_WALL and par[P_PATTERN] > 0.5,
-        par[P_PAT_RADIUS],
-        par[P_PAT_IN],
-        par[P_PAT_OUT],
-        par[P_PAT_WIDTH],
-        par[P_PAT_C0],
-        par[P_PAT_C1],
-        par[P_PAT_C2],
-        int(par[P_NORMAL_AXIS]),
+        img == IMG_WALL and par.pattern,
+        par.pat_radius,
+        par.pat_in,
+        par.pat_out,
+        par.pat_width,
+        par.pat_c0,
+        par.pat_c1,
+        par.pat_c2,
+        par.normal_axis,
     )
 
 

@@ -17,15 +17,6 @@ from ...physics.pairs import (
 )
 from ...physics.params import (
     IMG_NONE,
-    P_ALPHA,
-    P_BETA,
-    P_COND_EPS,
-    P_KBAR,
-    P_KORTEWEG,
-    P_LR_FACTOR,
-    P_LR_LENGTH,
-    P_LR_MODE,
-    P_NORMAL_AXIS,
 )
 from .neighbours import flip, image_query, pair_bound, separation, stencil_lists, visit_cell
 
@@ -52,13 +43,13 @@ def gradient_particle(a, fields, out, grid, par, dim, hmax_all, l1, l2, e0, kort
     if not korteweg:
         out[5][a] = 0  # pairs
         return
-    lfac = par[P_LR_FACTOR]
+    lfac = par.lr_factor
     ha = h[a]
     rhoa = rho[a]
-    eps = par[P_COND_EPS]
-    mode = int(par[P_LR_MODE])
-    llen = par[P_LR_LENGTH]
-    nax = int(par[P_NORMAL_AXIS])
+    eps = par.cond_eps
+    mode = par.lr_mode
+    llen = par.lr_length
+    nax = par.normal_axis
     reach = pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
     src = (pos, h, m, rho)
     sums = (0.0, 0.0, 0.0, 0.0, 0)
@@ -95,9 +86,9 @@ def gradient_own(a, fields, out, par, dim, grad_h):
     chi_out, S = out[0], out[1]
     chi = 0.0
     if grad_h:
-        chi = cohesion_grad_h(par[P_ALPHA], par[P_LR_FACTOR], zeta[a], h[a], rho[a], drho_dh[a], dim)
+        chi = cohesion_grad_h(par.alpha, par.lr_factor, zeta[a], h[a], rho[a], drho_dh[a], dim)
     chi_out[a] = chi
-    put_tensor(S, a, stress_pressure(rho[a], T[a], par[P_BETA], par[P_KBAR], chi))
+    put_tensor(S, a, stress_pressure(rho[a], T[a], par.beta, par.kbar, chi))
 
 
 @inline
@@ -134,4 +125,4 @@ def gradient_finish(a, sums, rhoa, out, par):
     grad_rho[1, a] = gr1
     grad_rho[2, a] = gr2
     lap_rho[a] = lap
-    put_tensor(C, a, stress_long(rhoa, gr0, gr1, gr2, lap, par[P_KORTEWEG], par[P_ALPHA]))
+    put_tensor(C, a, stress_long(rhoa, gr0, gr1, gr2, lap, par.korteweg, par.alpha))

@@ -8,25 +8,6 @@ import math
 from ...physics.compile import inline
 from ...physics.eos import vdw_internal_energy, vdw_sound_speed_bound
 from ...physics.pairs import smoothing_length_newton, step_limit
-from ...physics.params import (
-    P_ALPHA,
-    P_BETA,
-    P_CV,
-    P_ETA_L,
-    P_ETA_V,
-    P_ISOTHERMAL,
-    P_KAPPA_L,
-    P_KAPPA_V,
-    P_KBAR,
-    P_LAP_NORM,
-    P_NORMAL_AXIS,
-    P_RHO_L_REF,
-    P_RHO_V_REF,
-    P_T_HOLD,
-    P_WALL,
-    P_WALL_POS,
-    P_WALL_R0,
-)
 from ...physics.transport import blend_phase
 from .neighbours import wrap_coordinate
 
@@ -37,13 +18,13 @@ def state_update_particle(a, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_
     energy is -alpha rho~, with rho~ what the long-range kernel sees), and h from rho (a Newton
     step, smoothing_length_newton).  The integrated variable is the thermal part e, changed only
     by the short-range work and conduction: T never moves with the bookkeeping of rho~."""
-    cv = par[P_CV]
-    if par[P_ISOTHERMAL] > 0.5:
-        T[a] = par[P_T_HOLD]
+    cv = par.cv
+    if par.isothermal:
+        T[a] = par.t_hold
         e[a] = cv * T[a]
     else:
         T[a] = e[a] / cv
-    u[a] = vdw_internal_energy(T[a], rho_lr[a], par[P_ALPHA], cv)
+    u[a] = vdw_internal_energy(T[a], rho_lr[a], par.alpha, cv)
     if update_h:
         h[a] = smoothing_length_newton(h[a], m[a], rho[a], drho_dh[a], eps_k, dim)
 
@@ -81,17 +62,17 @@ def step_limit_particle(a, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, th
     vapour particle's h is many times r0); and a particle approaching the wall never covers more
     than a quarter of its gap in one step, so the repulsion is always felt before the plane is
     reached (fast hot vapour)."""
-    c = vdw_sound_speed_bound(rho[a], T[a], par[P_BETA], par[P_KBAR], par[P_CV])
+    c = vdw_sound_speed_bound(rho[a], T[a], par.beta, par.kbar, par.cv)
     vmag = math.sqrt(vel[0, a] ** 2 + vel[1, a] ** 2 + vel[2, a] ** 2)
     # the coefficients the rates pass acts with (its normalisation included)
-    eta = par[P_LAP_NORM] * blend_phase(rho[a], par[P_ETA_V], par[P_ETA_L], par[P_RHO_V_REF], par[P_RHO_L_REF])
-    kap = par[P_LAP_NORM] * blend_phase(rho[a], par[P_KAPPA_V], par[P_KAPPA_L], par[P_RHO_V_REF], par[P_RHO_L_REF])
+    eta = par.lap_norm * blend_phase(rho[a], par.eta_v, par.eta_l, par.rho_v_ref, par.rho_l_ref)
+    kap = par.lap_norm * blend_phase(rho[a], par.kappa_v, par.kappa_l, par.rho_v_ref, par.rho_l_ref)
     amag = math.sqrt(acc[0, a] ** 2 + acc[1, a] ** 2 + acc[2, a] ** 2)
-    dt = step_limit(h[a], rho[a], c + vmag, eta, kap, par[P_CV], amag, cfl, visc, therm, force, e[a], dedt[a], cool)
-    if par[P_WALL] > 0.5:
-        nax = int(par[P_NORMAL_AXIS])
-        r0 = par[P_WALL_R0]
-        y = pos[nax, a] - par[P_WALL_POS]
+    dt = step_limit(h[a], rho[a], c + vmag, eta, kap, par.cv, amag, cfl, visc, therm, force, e[a], dedt[a], cool)
+    if par.wall_on:
+        nax = par.normal_axis
+        r0 = par.wall_r0
+        y = pos[nax, a] - par.wall_pos
         if y < r0 and amag > 0.0:
             df = force * math.sqrt(r0 / amag)
             if df < dt:

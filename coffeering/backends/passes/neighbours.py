@@ -8,7 +8,7 @@ import math
 
 from ...physics.boundary import mirror_coordinate
 from ...physics.compile import inline
-from ...physics.params import IMG_NONE, P_NORMAL_AXIS, P_WALL, P_WALL_POS
+from ...physics.params import IMG_NONE
 
 
 @inline
@@ -134,14 +134,14 @@ def image_query(img, xa, ya, za, nax, par, reach):
     through the wall plane; ok = False when there is no wall or it is out of reach."""
     if img == IMG_NONE:
         return True, xa, ya, za
-    yp = par[P_WALL_POS]
+    yp = par.wall_pos
     if nax == 0:
         dist = abs(xa - yp)
     elif nax == 1:
         dist = abs(ya - yp)
     else:
         dist = abs(za - yp)
-    if par[P_WALL] < 0.5 or dist >= reach:
+    if not par.wall_on or dist >= reach:
         return False, xa, ya, za
     if nax == 0:
         return True, mirror_coordinate(xa, yp), ya, za
@@ -194,7 +194,7 @@ def tile_stencil(img, c, hc, hmax_all, l1, l2, e0, par, lo, csize, ncell, period
     xc = lo[0] + (kx + 0.5) * csize[0]
     yc = lo[1] + (ky + 0.5) * csize[1]
     zc = lo[2] + (kz + 0.5) * csize[2]
-    ok, xq, yq, zq = image_query(img, xc, yc, zc, int(par[P_NORMAL_AXIS]), par, reach)
+    ok, xq, yq, zq = image_query(img, xc, yc, zc, par.normal_axis, par, reach)
     if not ok:
         return False, 0, 0, 0
     ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)

@@ -9,12 +9,6 @@ from ...physics.kernels import kernel_hyperbolic_w_dwdr
 from ...physics.pairs import smoothing_length_from_density
 from ...physics.params import (
     KIND_BUFFER,
-    P_ETA_L,
-    P_ETA_V,
-    P_NORMAL_AXIS,
-    P_RHO_L_REF,
-    P_RHO_V_REF,
-    P_WALL_POS,
     POINT_DEPOSITED,
     POINT_SUSPENDED,
 )
@@ -69,7 +63,7 @@ def points_sample_particle(p, pts, fluid, grid, par, dim, hmax_all, eps_k, axt, 
         out_u[0, p] = 0.0
         out_u[1, p] = 0.0
         out_u[2, p] = 0.0
-    out_mu[p] = blend_phase(out_rho[p], par[P_ETA_V], par[P_ETA_L], par[P_RHO_V_REF], par[P_RHO_L_REF])
+    out_mu[p] = blend_phase(out_rho[p], par.eta_v, par.eta_l, par.rho_v_ref, par.rho_l_ref)
 
 
 def points_surface_particle(p, pts, fluid, grid, par, dim, hs, hmax_all, wedge, axt, axg):
@@ -92,11 +86,11 @@ def points_surface_particle(p, pts, fluid, grid, par, dim, hs, hmax_all, wedge, 
     out_grad[1, p] = g1
     out_grad[2, p] = g2
     if wedge:
-        nax = int(par[P_NORMAL_AXIS])
+        nax = par.normal_axis
         q0 = ppos[0, p]
         q1 = ppos[1, p]
         q2 = ppos[2, p]
-        hw = par[P_WALL_POS] + d_p[p]
+        hw = par.wall_pos + d_p[p]
         if nax == 0:
             q0 = hw
         elif nax == 1:
@@ -112,7 +106,7 @@ def surface_sum(x, y, z, fluid, grid, par, dim, hs, axt, axg):
     gradient: (rho_s, g0, g1, g2)."""
     pos, m, kind = fluid
     lo, length, periodic, csize, ncell, cell_start, hmax = grid
-    nax = int(par[P_NORMAL_AXIS])
+    nax = par.normal_axis
     rs = 0.0
     g0 = 0.0
     g1 = 0.0

@@ -16,30 +16,6 @@ from ...physics.params import (
     IMG_WALL,
     KIND_BUFFER,
     KIND_RIGID,
-    P_ALPHA,
-    P_BETA,
-    P_COND_EPS,
-    P_ETA_L,
-    P_ETA_V,
-    P_GX,
-    P_GY,
-    P_GZ,
-    P_KAPPA_L,
-    P_KAPPA_V,
-    P_KBAR,
-    P_LAP_NORM,
-    P_LR_FACTOR,
-    P_LR_LENGTH,
-    P_LR_MODE,
-    P_NORMAL_AXIS,
-    P_NOSLIP_BETA,
-    P_RHO_L_REF,
-    P_RHO_V_REF,
-    P_WALL,
-    P_WALL_D,
-    P_WALL_POS,
-    P_WALL_R0,
-    P_WALL_T,
 )
 from ...physics.transport import blend_phase
 from .density import image_pair_factor, image_pattern, image_weight
@@ -120,25 +96,25 @@ def rates_particle(
 @inline
 def rates_constants(par):
     """The parameters the rates pairs read, once per particle; the viscosities and conductivities
-    times the pair sums' normalisation P_LAP_NORM (cases.lattice.laplacian_norm)."""
-    ln = par[P_LAP_NORM]
+    times the pair sums' normalisation par.lap_norm (cases.lattice.laplacian_norm)."""
+    ln = par.lap_norm
     return (
-        par[P_ALPHA],
-        par[P_BETA],
-        par[P_KBAR],
-        par[P_COND_EPS],
-        int(par[P_LR_MODE]),
-        par[P_LR_FACTOR],
-        par[P_LR_LENGTH],
-        ln * par[P_KAPPA_V],
-        ln * par[P_KAPPA_L],
-        par[P_RHO_V_REF],
-        par[P_RHO_L_REF],
-        ln * par[P_ETA_V],
-        ln * par[P_ETA_L],
-        int(par[P_NORMAL_AXIS]),
-        par[P_WALL_T],
-        par[P_NOSLIP_BETA],
+        par.alpha,
+        par.beta,
+        par.kbar,
+        par.cond_eps,
+        par.lr_mode,
+        par.lr_factor,
+        par.lr_length,
+        ln * par.kappa_v,
+        ln * par.kappa_l,
+        par.rho_v_ref,
+        par.rho_l_ref,
+        ln * par.eta_v,
+        ln * par.eta_l,
+        par.normal_axis,
+        par.wall_t,
+        par.noslip_beta,
     )
 
 
@@ -146,7 +122,7 @@ def rates_constants(par):
 def rates_own(a, fields, par, korteweg, grad_h):
     """Particle a's own data in its rates pairs: (v, h, rho, T, kappa, S, chi, C, kind)."""
     pos, vel, h, m, kind, rho, T, chi, S, C = fields
-    kappa_a = par[P_LAP_NORM] * blend_phase(rho[a], par[P_KAPPA_V], par[P_KAPPA_L], par[P_RHO_V_REF], par[P_RHO_L_REF])
+    kappa_a = par.lap_norm * blend_phase(rho[a], par.kappa_v, par.kappa_l, par.rho_v_ref, par.rho_l_ref)
     return (
         vel[0, a],
         vel[1, a],
@@ -421,12 +397,12 @@ def rates_finish(a, sums, fields, out, par):
     m = fields[3]
     acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs = out
     ax, ay, az, de, dc, qw, pw, pt, ps, cnt = sums
-    nax = int(par[P_NORMAL_AXIS])
+    nax = par.normal_axis
     vxa = vel[0, a]
     vya = vel[1, a]
     vza = vel[2, a]
-    if par[P_WALL] > 0.5:
-        aw = wall_repulsion(pos[nax, a] - par[P_WALL_POS], par[P_WALL_R0], par[P_WALL_D])
+    if par.wall_on:
+        aw = wall_repulsion(pos[nax, a] - par.wall_pos, par.wall_r0, par.wall_d)
         if aw != 0.0:
             if nax == 0:
                 ax += aw
@@ -437,9 +413,9 @@ def rates_finish(a, sums, fields, out, par):
             else:
                 az += aw
                 pw += vza * aw
-    acc[0, a] = ax + par[P_GX]
-    acc[1, a] = ay + par[P_GY]
-    acc[2, a] = az + par[P_GZ]
+    acc[0, a] = ax + par.gx
+    acc[1, a] = ay + par.gy
+    acc[2, a] = az + par.gz
     dedt[a] = de
     dudt[a] = de + dc
     ma = m[a]

@@ -8,13 +8,6 @@ from ...physics.eos import vdw_vapour_density
 from ...physics.pairs import smoothing_length_from_density
 from ...physics.params import (
     KIND_BUFFER,
-    P_ALPHA,
-    P_BETA,
-    P_CV,
-    P_KBAR,
-    P_NORMAL_AXIS,
-    P_TOP_POS,
-    P_TOP_PRESSURE,
     TOP_BUFFERED,
     TOP_CROSSING,
 )
@@ -32,8 +25,8 @@ def buffer_particle(a, fields, grid, par, dim, hmax_all, eps_k, axt, axg):
     pos, vel, h, m, kind, rho, T, e, acc, dedt = fields
     if kind[a] != KIND_BUFFER:
         return
-    nax = int(par[P_NORMAL_AXIS])
-    top = par[P_TOP_POS]
+    nax = par.normal_axis
+    top = par.top_pos
     xq = top if nax == 0 else pos[0, a]
     yq = top if nax == 1 else pos[1, a]
     zq = top if nax == 2 else pos[2, a]
@@ -44,9 +37,9 @@ def buffer_particle(a, fields, grid, par, dim, hmax_all, eps_k, axt, axg):
     if sw > 0.0:
         rho[a] = s_rho / sw
         T[a] = s_T / sw
-        if par[P_TOP_PRESSURE] > 0.0:  # pressure outlet: the density that gives p_out at this temperature
-            rho[a] = vdw_vapour_density(par[P_TOP_PRESSURE], T[a], par[P_ALPHA], par[P_BETA], par[P_KBAR])
-        e[a] = par[P_CV] * T[a]
+        if par.top_pressure > 0.0:  # pressure outlet: the density that gives p_out at this temperature
+            rho[a] = vdw_vapour_density(par.top_pressure, T[a], par.alpha, par.beta, par.kbar)
+        e[a] = par.cv * T[a]
         vel[0, a] = s0 / sw
         vel[1, a] = s1 / sw
         vel[2, a] = s2 / sw
