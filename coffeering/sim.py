@@ -86,7 +86,9 @@ def build_params(case, info: dict, domain=None) -> P.Params:
                 fields[f"pat_c{d}"] = centre[d]
         fields["wall_r0"] = 0.5 * info["dx"]
         vdw = case.vdw()
-        fields["wall_d"] = case.wall.repulsion * vdw.sound_speed_isothermal(info["rho_l"], case.initial.temperature) ** 2
+        fields["wall_d"] = (
+            case.wall.repulsion * vdw.sound_speed_isothermal(info["rho_l"], case.initial.temperature) ** 2
+        )
     if domain is not None and domain.top:
         fields.update(top_on=True, top_pos=domain.top_pos, top_buffer=domain.buffer)
         if case.top.pressure == "fixed":

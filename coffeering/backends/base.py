@@ -1,14 +1,19 @@
-"""What every backend shares: the parameters it runs with, the stage timers and pair counters,
-the reach check and the sizing of the cell grid.  Host-side and backend-neutral; the passes
-themselves are the backends' (cpu.py, cuda.py) over the shared pass bodies (passes/)."""
+"""What every backend shares: the contract a Simulation relies on (:class:`BackendContract`),
+the parameters it runs with, the stage timers and pair counters, the reach check, the sizing of
+the cell grid, and the stages written once (density, temperature, rates, the open top's buffer,
+the point particles' sampling) over a few primitives each backend provides (:class:`Primitives`:
+its arrays, its grid, a launch).  Host-side and backend-neutral; the kernels are the backends'
+(cpu.py, cuda.py) over the shared pass bodies (passes/)."""
 
 from __future__ import annotations
 
 import time
+from typing import Any, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
 from ..physics import params as P
+from . import bundles as B
 
 
 def long_bound(mode: int, factor: float, length: float) -> tuple[float, float, float]:
@@ -24,13 +29,71 @@ def long_bound(mode: int, factor: float, length: float) -> tuple[float, float, f
 TOP_NONE, TOP_REFILL, TOP_EXCHANGE = 0, 1, 2
 
 
+@runtime_checkable
+class BackendContract(Protocol):
+    """What a Simulation (and boundaries.open_top_exchange) calls on a backend, and reads of it.
+    ``state`` is the host :class:`coffeering.state.State`; a backend may hold the arrays elsewhere
+    (the device) and brings the host's up to date in ``download``."""
+
+    name: str
+    par: P.Params
+    conduction: bool
+    stage_seconds: dict
+    pair_counts: dict
+
+    def sort(self, state) -> None: ...
+    def density(self, state, update_h: bool = True, iterations: int = 1) -> None: ...
+    def temperature(self, state, e=None) -> None: ...
+    def buffer(self, state) -> None: ...
+    def rates(self, state, vel=None) -> None: ...
+    def predict(self, state, dt: float) -> None: ...
+    def kick(self, state, dt: float) -> None: ...
+    def drift(self, state, dt: float) -> None: ...
+    def step_limits(self, state, numerics) -> float: ...
+    def points_sample(self, state, pts) -> None: ...
+    def points_update(self, pts, dt: float, t0: float, domain, step: int = 0) -> None: ...
+    def bodies_place(self, state, bodies) -> None: ...
+    def bodies_velocity(self, state, bodies, target=None, V=None, omega=None) -> None: ...
+    def bodies_reduce(self, state, bodies, g) -> None: ...
+    def book_sums(self, state, g) -> tuple: ...
+    def probe(self, state) -> tuple[float, float]: ...
+    def extent(self, state) -> tuple[np.ndarray, np.ndarray]: ...
+    def pin(self, state, pin: tuple) -> float: ...
+    def damp(self, state, factor: float) -> None: ...
+    def check_reach(self, state, h_max: float | None = None) -> None: ...
+    def upload(self, state) -> None: ...
+    def download(self, state, names=None) -> None: ...
+    def points_upload(self, pts) -> None: ...
+    def points_download(self, pts) -> None: ...
+    def top_pending(self, state, domain, inflow: bool) -> int: ...
+    def top_rows(self, state, which: int, top: float, edge: float, names) -> tuple: ...
+    def top_flip(self, state, idx) -> None: ...
+    def top_delete(self, state, top: float, edge: float) -> int: ...
+    def top_append(self, state, donors, at, pids) -> None: ...
+
+
+@runtime_checkable
+class Primitives(Protocol):
+    """What a backend provides for the stages :class:`Backend` writes once: everything that
+    differs between the CPU and the GPU lives behind these."""
+
+    def _arrays(self, state) -> Mapping[str, Any]: ...
+    def _point_arrays(self, pts) -> Mapping[str, Any]: ...
+    def _predicted(self, state) -> tuple: ...
+    def _grid_tuple(self) -> tuple: ...
+    def _refresh_hmax(self, state) -> float: ...
+    def _bodies_arrays(self) -> tuple: ...
+    def _count(self, stage: str, pairs, n: int) -> None: ...
+    def _launch(self, kernel: str, n: int, *args) -> None: ...
+
+
 class Backend:
-    """The entry points a Simulation calls, identical on every backend: ``sort``, ``density``,
-    ``buffer``, ``predict``, ``temperature``, ``rates``, ``kick``, ``drift``, ``step_limits``,
-    ``points_sample``, ``points_update``, the rigid bodies' ``bodies_place``, ``bodies_velocity``
-    and ``bodies_reduce``, and the run's reductions ``book_sums``, ``probe`` and ``extent``.
-    ``download`` / ``upload`` move the particle state between the backend and the host State
-    (no-ops where the backend's state is the host's)."""
+    """The shared part of every backend (:class:`BackendContract` is what it offers): the stages
+    that read the same on the CPU and the GPU are written here once, over :class:`Primitives`;
+    a backend adds the primitives and the stages whose data movement differs (the sort, the
+    integration, the reductions, the open top's exchange).  ``download`` / ``upload`` move the
+    particle state between the backend and the host State (no-ops where the backend's state is
+    the host's)."""
 
     name = "base"
 
@@ -107,6 +170,145 @@ class Backend:
                 break
             target *= 1.25
         return csize, ncell
+
+    # ---- what each backend provides: its arrays, its grid and a launch --------------------
+    def _arrays(self, state):
+        """The particle arrays the kernels read, by name (the State's on the CPU, the device's)."""
+        raise NotImplementedError
+
+    def _point_arrays(self, pts):
+        """The point particles' arrays, by name."""
+        raise NotImplementedError
+
+    def _predicted(self, state) -> tuple:
+        """(v*, e*): the backend's arrays that :meth:`predict` fills."""
+        raise NotImplementedError
+
+    def _grid_tuple(self) -> tuple:
+        """The cell grid of the last sort as the kernels take it (bundles.GRID_TYPE)."""
+        raise NotImplementedError
+
+    def _refresh_hmax(self, state) -> float:
+        """Each cell's largest h (after h changed); returns the largest of all."""
+        raise NotImplementedError
+
+    def _bodies_arrays(self) -> tuple:
+        """(centres, radii) of the rigid bodies, or placeholders without bodies."""
+        raise NotImplementedError
+
+    def _count(self, stage: str, pairs, n: int) -> None:
+        """Add the pairs the last pass counted (``pairs[:n]``) to the stage's total."""
+        raise NotImplementedError
+
+    def _launch(self, kernel: str, n: int, *args) -> None:
+        """Run kernel ``kernel`` (a name of cuda.KERNELS, or the CPU shell of the same name) over
+        items [0, n) with ``args``."""
+        raise NotImplementedError
+
+    # ---- the stages, written once over those primitives ---------------------------------
+    def _pair_args(self, hmax_all: float, lb=None) -> tuple:
+        lb = self.lb if lb is None else lb
+        return (self._grid_tuple(), self.par, self.dim, hmax_all, (float(lb[0]), float(lb[1]), float(lb[2])))
+
+    def density(self, state, update_h: bool = True, iterations: int = 1) -> None:
+        """Summation density with the current h, then T (from e), u and h (a Newton step from rho)."""
+        t0 = time.perf_counter()
+        n = state.n
+        a = self._arrays(state)
+        for _ in range(max(1, iterations)):
+            hmax_all = self._refresh_hmax(state)
+            self._launch("density", n, B.take(a, B.DENSITY_IN), B.take(a, B.DENSITY_OUT), *self._pair_args(hmax_all))
+            self._count("density", a["pairs"], n)
+            if self.reach_check:
+                self.check_reach(state, hmax_all)  # every pass: the largest h is at hand
+            self._launch("state_update", n, B.take(a, B.STATE), self.par, self.dim, self.eps_k, update_h)
+        self._tick("density", t0)
+
+    def temperature(self, state, e=None) -> None:
+        """T (and u) from a thermal energy: the state's own (``e`` None), the step's predicted one
+        (``e`` = "predicted", from :meth:`predict`) or a given array."""
+        a = self._arrays(state)
+        e = a["e"] if e is None else (self._predicted(state)[1] if isinstance(e, str) else e)
+        self._launch("state_update", state.n, B.take(a, B.STATE, e=e), self.par, self.dim, self.eps_k, False)
+
+    def rates(self, state, vel=None) -> None:
+        """Gradients then rates, with velocities ``vel``: the state's (None), the step's predicted
+        ones ("predicted", from :meth:`predict`) or a given array."""
+        n = state.n
+        a = self._arrays(state)
+        vel = a["vel"] if vel is None else (self._predicted(state)[0] if isinstance(vel, str) else vel)
+        hmax_all = self._refresh_hmax(state)
+        t0 = time.perf_counter()
+        lb = self.lb if self.korteweg else (0.0, 0.0, 0.0)  # the long-range gradient only with Korteweg
+        self._launch(
+            "gradient",
+            n,
+            B.take(a, B.GRADIENT_IN),
+            B.take(a, B.GRADIENT_OUT),
+            *self._pair_args(hmax_all, lb),
+            (self.korteweg, self.grad_h),
+        )
+        self._count("gradients", a["pairs"], n)
+        self._tick("gradients", t0)
+        t0 = time.perf_counter()
+        bX, bR = self._bodies_arrays()
+        grid, par, dim, hmax_all, lb = self._pair_args(hmax_all)
+        self._launch(
+            "rates",
+            n,
+            B.take(a, B.RATES_IN, vel=vel),
+            B.take(a, B.RATES_OUT),
+            grid,
+            (a["body"], bX, bR, a["ref"]),
+            par,
+            dim,
+            hmax_all,
+            lb,
+            (self.korteweg, self.conduction, self.grad_h),
+        )
+        self._count("rates", a["pairs"], n)
+        if self.open_top:
+            self._launch("freeze", n, *B.take(a, B.FREEZE))
+        self._tick("rates", t0)
+
+    def buffer(self, state) -> None:
+        """The open top's buffer particles take the fluid's state at the plane (after the density
+        pass, before the rates)."""
+        if not self.open_top:
+            return
+        t0 = time.perf_counter()
+        hmax_all = self._refresh_hmax(state)
+        a = self._arrays(state)
+        self._launch(
+            "buffer", state.n, B.take(a, B.BUFFER), self._grid_tuple(), self.par, self.dim, hmax_all, self.eps_k
+        )
+        self._tick("boundaries", t0)
+
+    def points_sample(self, state, pts) -> None:
+        """Fluid velocity, density, temperature and viscosity at the suspended point particles
+        (and, with confinement, the fluid's summation density and its gradient there)."""
+        t0 = time.perf_counter()
+        hmax_all = self._refresh_hmax(state)
+        grid = self._grid_tuple()
+        a, q = self._arrays(state), self._point_arrays(pts)
+        fluid = B.take(a, B.SAMPLE_FLUID)
+        self._launch(
+            "points_sample", pts.n, B.take(q, B.POINT_SAMPLE), fluid, grid, self.par, self.dim, hmax_all, self.eps_k
+        )
+        if pts.confine:
+            self._launch(
+                "points_surface",
+                pts.n,
+                B.take(q, B.POINT_SURFACE),
+                B.take(a, B.SURFACE_FLUID),
+                grid,
+                self.par,
+                self.dim,
+                float(pts.h_surface),
+                hmax_all,
+                bool(pts.wedge),
+            )
+        self._tick("particles", t0)
 
     # ---- the host's view of the state ---------------------------------------------------
     def upload(self, state) -> None:

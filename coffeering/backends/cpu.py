@@ -35,6 +35,7 @@ from numba import njit, prange
 from ..physics import params as P
 from ..physics.compile import compile_physics
 from ..physics.params import TOP_KEPT
+from . import bundles as B
 from . import jitcache, passes
 from .base import Backend, point_capture, point_noise
 
@@ -111,9 +112,7 @@ def _density_pass(
     rho_lr,
     drho_dh,
     zeta,
-    par,
     pairs,
-    dim,
     lo,
     length,
     periodic,
@@ -121,10 +120,15 @@ def _density_pass(
     ncell,
     cell_start,
     hmax,
+    par,
+    dim,
     hmax_all,
-    lb,
+    lb0,
+    lb1,
+    lb2,
 ):
-    """The density pass: passes.density_particle for every particle."""
+    """The density pass: passes.density_particle for every particle (the bundles DENSITY_IN,
+    DENSITY_OUT and the grid flattened: see _launch)."""
     per = n // nchunk + 1
     ncells = cell_start.shape[0] - 1
     for ch in prange(nchunk):
@@ -148,9 +152,9 @@ def _density_pass(
                 cell_start,
                 hmax,
                 hmax_all,
-                lb[0],
-                lb[1],
-                lb[2],
+                lb0,
+                lb1,
+                lb2,
                 axt,
                 axg,
             )
@@ -169,11 +173,12 @@ def _state_update(n, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, updat
 
 
 @njit(parallel=True, cache=False)
-def _gradient_pass(n, nchunk, fields, out, grid, par, dim, hmax_all, korteweg, lb, grad_h):
+def _gradient_pass(n, nchunk, fields, out, grid, par, dim, hmax_all, lb, flags):
     """The gradient pass: passes.gradient_particle for every particle."""
     ncells = grid[5].shape[0] - 1
     per = n // nchunk + 1
-    l1, l2, e0 = (lb[0], lb[1], lb[2]) if korteweg else (0.0, 0.0, 0.0)
+    l1, l2, e0 = lb
+    korteweg, grad_h = flags
     for ch in prange(nchunk):
         axt, axg = _scratch(ncells)
         a0 = ch * per
@@ -194,7 +199,6 @@ def _rates_pass(
     rho,
     T,
     chi,
-    par,
     S,
     C,
     acc,
@@ -205,7 +209,6 @@ def _rates_pass(
     p_top,
     p_solid,
     pairs,
-    dim,
     lo,
     length,
     periodic,
@@ -213,17 +216,22 @@ def _rates_pass(
     ncell,
     cell_start,
     hmax,
-    hmax_all,
-    korteweg,
-    lb,
-    conduction,
-    grad_h,
     body,
     bX,
     bR,
     ref,
+    par,
+    dim,
+    hmax_all,
+    l1,
+    l2,
+    e0,
+    korteweg,
+    conduction,
+    grad_h,
 ):
-    """The rates pass: passes.rates_particle for every particle."""
+    """The rates pass: passes.rates_particle for every particle (the bundles RATES_IN, RATES_OUT,
+    the grid and the bodies flattened: see _launch)."""
     per = n // nchunk + 1
     fields = (pos, vel, h, m, kind, rho, T, chi, S, C)
     out = (acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs)
@@ -244,9 +252,9 @@ def _rates_pass(
                 par,
                 dim,
                 hmax_all,
-                lb[0],
-                lb[1],
-                lb[2],
+                l1,
+                l2,
+                e0,
                 korteweg,
                 conduction,
                 grad_h,
@@ -337,7 +345,8 @@ def _top_select(n, kind, pos, nax, top, edge, which, out):
 
 
 @njit(parallel=True, cache=False)
-def _child_place(n, pos, vel, body, ref, Q, X, V, omega, dim, lo, length, periodic):
+def _child_place(n, pos, vel, body, ref, Q, X, V, omega, dim, box):
+    lo, length, periodic = box
     for c in prange(n):
         phys.child_place_particle(c, pos, vel, body, ref, Q, X, V, omega, dim, lo, length, periodic)
 
@@ -385,10 +394,27 @@ def _drift(n, pos, vel, dt, dim, lo, length, periodic):
 
 
 @njit(parallel=True, cache=False)
-def _step_limit(n, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, therm, force, cool, dt_out):
+def _step_limit(n, arrays, par, safety, dt_out):
+    h, rho, T, vel, acc, pos, e, dedt = arrays
+    cfl, visc, therm, force, cool = safety
     for a in prange(n):
         dt_out[a] = phys.step_limit_particle(a, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, therm, force, cool)
 
+
+#: the shells by the kernel names of the shared stages (base.Backend._launch): (shell, takes a
+#: chunk count, positional).  The density, state update and rates shells take the bundles' arrays
+#: one by one: an njit(parallel=True) shell taking them as tuples ran 3-11 % slower (numba 0.68,
+#: the rates pass of the 2D drops, medians; scripts/bench_bundles.py)
+SHELLS = {
+    "density": (_density_pass, True, True),
+    "state_update": (_state_update, False, True),
+    "gradient": (_gradient_pass, True, False),
+    "rates": (_rates_pass, True, True),
+    "freeze": (_freeze_buffer, False, False),
+    "buffer": (_buffer_state, True, False),
+    "points_sample": (_points_sample, True, False),
+    "points_surface": (_points_surface, True, False),
+}
 
 # every shell above is cached on disk, in a folder named by the package's source (jitcache)
 CACHE_FOLDER = jitcache.enable(globals())
@@ -403,7 +429,7 @@ class CPUBackend(Backend):
     name = "cpu"
 
     def __init__(
-        self, domain, par: np.ndarray, dim: int, eps_k: float, threads: int | None = None, precision: str = "float64"
+        self, domain, par: P.Params, dim: int, eps_k: float, threads: int | None = None, precision: str = "float64"
     ):
         if threads is not None:
             numba.set_num_threads(int(threads))
@@ -413,8 +439,27 @@ class CPUBackend(Backend):
         self.vel_pred = np.zeros((3, 0))
         self.e_pred = np.zeros(0)
 
+    # ---- the primitives the shared stages (base.Backend) run on ---------------------------
     def _count(self, stage, pairs, n):
         self._add_pairs(stage, int(pairs[:n].sum()))
+
+    def _arrays(self, state):
+        return vars(state)
+
+    def _point_arrays(self, pts):
+        return vars(pts)
+
+    def _predicted(self, state):
+        return self._pred(state)
+
+    def _launch(self, kernel: str, n: int, *args) -> None:
+        shell, chunked, flat = SHELLS[kernel]
+        if flat:  # a positional shell: the bundles' arrays one by one (see SHELLS)
+            args = [x for arg in args for x in (arg if type(arg) is tuple else (arg,))]
+        if chunked:
+            shell(n, _chunks(n), *args)
+        else:
+            shell(n, *args)
 
     # ---- stages ----------------------------------------------------------------------
     def sort(self, state) -> None:
@@ -443,160 +488,17 @@ class CPUBackend(Backend):
         _cell_hmax(cell_start.shape[0] - 1, cell_start, state.h, hmax)
         return float(hmax.max()) if hmax.size else 0.0
 
-    def density(self, state, update_h: bool = True, iterations: int = 1) -> None:
-        """Summation density with the current h, then T (from e), u and h (a Newton step from rho)."""
-        t0 = time.perf_counter()
-        n = state.n
-        csize, ncell, cell_start, hmax = self._grid
-        for _ in range(max(1, iterations)):
-            hmax_all = self._refresh_hmax(state)
-            _density_pass(
-                n,
-                _chunks(n),
-                state.pos,
-                state.h,
-                state.m,
-                state.kind,
-                state.rho,
-                state.rho_lr,
-                state.drho_dh,
-                state.zeta,
-                self.par,
-                state.pairs,
-                self.dim,
-                self.lo,
-                self.length,
-                self.periodic,
-                csize,
-                ncell,
-                cell_start,
-                hmax,
-                hmax_all,
-                self.lb,
-            )
-            self._count("density", state.pairs, n)
-            if self.reach_check:
-                self.check_reach(state, hmax_all)  # every pass: the largest h is at hand
-            _state_update(
-                n,
-                state.rho,
-                state.rho_lr,
-                state.drho_dh,
-                state.e,
-                state.u,
-                state.T,
-                state.h,
-                state.m,
-                self.par,
-                self.dim,
-                self.eps_k,
-                update_h,
-            )
-        self._tick("density", t0)
-
     def _pred(self, state):
         if self.vel_pred.shape[1] < state.capacity:
             self.vel_pred = np.zeros((3, state.capacity))
             self.e_pred = np.zeros(state.capacity)
         return self.vel_pred, self.e_pred
 
-    def temperature(self, state, e=None) -> None:
-        """T (and u) from a thermal energy: the state's own (``e`` None), the step's predicted one
-        (``e`` = "predicted", from :meth:`predict`) or a given array."""
-        n = state.n
-        e = state.e if e is None else (self._pred(state)[1] if isinstance(e, str) else e)
-        _state_update(
-            n,
-            state.rho,
-            state.rho_lr,
-            state.drho_dh,
-            e,
-            state.u,
-            state.T,
-            state.h,
-            state.m,
-            self.par,
-            self.dim,
-            self.eps_k,
-            False,
-        )
-
     def _bodies_arrays(self):
         b = self.bodies
         if b is None:
             return np.zeros((3, 1)), np.zeros(1)
         return b.X, b.radius
-
-    def rates(self, state, vel=None) -> None:
-        """Gradients then rates, with velocities ``vel``: the state's (None), the step's predicted
-        ones ("predicted", from :meth:`predict`) or a given array."""
-        n = state.n
-        vel = state.vel if vel is None else (self._pred(state)[0] if isinstance(vel, str) else vel)
-        hmax_all = self._refresh_hmax(state)
-        grid = self._grid_tuple()
-        t0 = time.perf_counter()
-        _gradient_pass(
-            n,
-            _chunks(n),
-            (state.pos, state.kind, state.h, state.m, state.rho, state.T, state.drho_dh, state.zeta),
-            (state.chi, state.S, state.C, state.grad_rho, state.lap_rho, state.pairs),
-            grid,
-            self.par,
-            self.dim,
-            hmax_all,
-            self.korteweg,
-            self.lb,
-            self.grad_h,
-        )
-        self._count("gradients", state.pairs, n)
-        self._tick("gradients", t0)
-        t0 = time.perf_counter()
-        bX, bR = self._bodies_arrays()
-        csize, ncell, cell_start, hmax = self._grid
-        _rates_pass(
-            n,
-            _chunks(n),
-            state.pos,
-            vel,
-            state.h,
-            state.m,
-            state.kind,
-            state.rho,
-            state.T,
-            state.chi,
-            self.par,
-            state.S,
-            state.C,
-            state.acc,
-            state.dedt,
-            state.dudt,
-            state.q_wall,
-            state.p_wall,
-            state.p_top,
-            state.p_solid,
-            state.pairs,
-            self.dim,
-            self.lo,
-            self.length,
-            self.periodic,
-            csize,
-            ncell,
-            cell_start,
-            hmax,
-            hmax_all,
-            self.korteweg,
-            self.lb,
-            self.conduction,
-            self.grad_h,
-            state.body,
-            bX,
-            bR,
-            state.ref,
-        )
-        self._count("rates", state.pairs, n)
-        if self.open_top:
-            _freeze_buffer(n, state.kind, state.acc, state.dedt, state.q_wall, state.p_wall, state.p_top)
-        self._tick("rates", t0)
 
     def virial(self, state) -> np.ndarray:
         """Each particle's share of the pair virial (passes.virial_particle), (6, n): xx, yy, zz,
@@ -619,58 +521,6 @@ class CPUBackend(Backend):
             self.grad_h,
         )
         return out
-
-    def buffer(self, state) -> None:
-        """The open top's buffer particles take the fluid's state at the plane (after the density
-        pass, before the rates)."""
-        if not self.open_top:
-            return
-        t0 = time.perf_counter()
-        n = state.n
-        hmax_all = self._refresh_hmax(state)
-        _buffer_state(
-            n,
-            _chunks(n),
-            (state.pos, state.vel, state.h, state.m, state.kind, state.rho, state.T, state.e, state.acc, state.dedt),
-            self._grid_tuple(),
-            self.par,
-            self.dim,
-            hmax_all,
-            self.eps_k,
-        )
-        self._tick("boundaries", t0)
-
-    def points_sample(self, state, pts) -> None:
-        """Fluid velocity, density, temperature and viscosity at the suspended point particles
-        (and, with confinement, the fluid's summation density and its gradient there)."""
-        t0 = time.perf_counter()
-        hmax_all = self._refresh_hmax(state)
-        grid = self._grid_tuple()
-        _points_sample(
-            pts.n,
-            _chunks(pts.n),
-            (pts.pos, pts.state, pts.h, pts.u, pts.rho_f, pts.mu_f, pts.T_f),
-            (state.pos, state.vel, state.h, state.m, state.kind, state.rho, state.T),
-            grid,
-            self.par,
-            self.dim,
-            hmax_all,
-            self.eps_k,
-        )
-        if pts.confine:
-            _points_surface(
-                pts.n,
-                _chunks(pts.n),
-                (pts.pos, pts.state, pts.diameter, pts.rho_s, pts.grad_rho, pts.rho_w),
-                (state.pos, state.m, state.kind),
-                grid,
-                self.par,
-                self.dim,
-                float(pts.h_surface),
-                hmax_all,
-                bool(pts.wedge),
-            )
-        self._tick("particles", t0)
 
     def points_update(self, pts, dt: float, t0: float, domain, step: int = 0) -> None:
         """Advance the point particles over dt (drag, gravity, Brownian motion, deposition, escape);
@@ -737,24 +587,8 @@ class CPUBackend(Backend):
         out = np.empty(n)
         therm = numerics.thermal_safety if self.conduction else 0.0
         cool = numerics.cooling_safety if self.conduction else 0.0
-        _step_limit(
-            n,
-            state.h,
-            state.rho,
-            state.T,
-            state.vel,
-            state.acc,
-            state.pos,
-            state.e,
-            state.dedt,
-            self.par,
-            numerics.cfl,
-            numerics.viscous_safety,
-            therm,
-            numerics.force_safety,
-            cool,
-            out,
-        )
+        safety = (float(numerics.cfl), float(numerics.viscous_safety), float(therm), float(numerics.force_safety))
+        _step_limit(n, B.take(vars(state), B.STEP_LIMIT), self.par, (*safety, float(cool)), out)
         if n == 0:
             return float("inf")
         self.limits = out  # every particle's limit (the parity test reads it)
@@ -776,9 +610,7 @@ class CPUBackend(Backend):
             bodies.V,
             bodies.omega,
             self.dim,
-            self.lo,
-            self.length,
-            self.periodic,
+            (self.lo, self.length, self.periodic),
         )
 
     def bodies_velocity(self, state, bodies, target=None, V=None, omega=None) -> None:

@@ -40,6 +40,7 @@ from ..physics import params as P
 from ..physics.compile import compile_physics
 from ..physics.params import TOP_CROSSING, TOP_KEPT
 from ..state import PERSISTENT, WORK
+from . import bundles as B
 from . import passes
 from .base import Backend, point_capture, point_noise
 
@@ -75,33 +76,12 @@ def usable() -> tuple[bool, str]:
 # --------------------------------------------------------------------------------------
 # kernels: loop shells, one thread per particle (or cell, or point particle)
 # --------------------------------------------------------------------------------------
-def density_kernel(
-    a0,
-    a1,
-    pos,
-    h,
-    m,
-    kind,
-    rho,
-    rho_lr,
-    drho_dh,
-    zeta,
-    par,
-    pairs,
-    dim,
-    lo,
-    length,
-    periodic,
-    csize,
-    ncell,
-    cell_start,
-    hmax,
-    hmax_all,
-    lb0,
-    lb1,
-    lb2,
-):
+def density_kernel(a0, a1, fields, out, grid, par, dim, hmax_all, lb):
     """The density pass (passes.density_particle)."""
+    pos, h, m, kind = fields
+    rho, rho_lr, drho_dh, zeta, pairs = out
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
+    lb0, lb1, lb2 = lb
     a = a0 + cuda.grid(1)
     if a < a1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
@@ -135,7 +115,8 @@ def density_kernel(
         pairs[a] = cnt
 
 
-def state_update_kernel(a0, a1, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, update_h):
+def state_update_kernel(a0, a1, arrays, par, dim, eps_k, update_h):
+    rho, rho_lr, drho_dh, e, u, T, h, m = arrays
     a = a0 + cuda.grid(1)
     if a < a1:
         dev.state_update_particle(a, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, update_h)
@@ -159,55 +140,22 @@ def drift_kernel(a0, a1, pos, vel, dt, dim, lo, length, periodic):
         dev.drift_particle(a, pos, vel, dt, dim, lo, length, periodic)
 
 
-def step_limit_kernel(a0, a1, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, therm, force, cool, dt_out):
+def step_limit_kernel(a0, a1, arrays, par, safety, dt_out):
+    h, rho, T, vel, acc, pos, e, dedt = arrays
+    cfl, visc, therm, force, cool = safety
     a = a0 + cuda.grid(1)
     if a < a1:
         dt_out[a] = dev.step_limit_particle(a, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, therm, force, cool)
 
 
-def rates_kernel(
-    a0,
-    a1,
-    pos,
-    vel,
-    h,
-    m,
-    kind,
-    rho,
-    T,
-    chi,
-    par,
-    S,
-    C,
-    acc,
-    dedt,
-    dudt,
-    q_wall,
-    p_wall,
-    p_top,
-    p_solid,
-    pairs,
-    dim,
-    lo,
-    length,
-    periodic,
-    csize,
-    ncell,
-    cell_start,
-    hmax,
-    hmax_all,
-    korteweg,
-    l1,
-    l2,
-    e0,
-    conduction,
-    grad_h,
-    body,
-    bX,
-    bR,
-    ref,
-):
+def rates_kernel(a0, a1, fields, out, grid, bodies, par, dim, hmax_all, lb, flags):
     """The rates pass (passes.rates_particle)."""
+    pos, vel, h, m, kind, rho, T, chi, S, C = fields
+    acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs = out
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
+    body, bX, bR, ref = bodies
+    l1, l2, e0 = lb
+    korteweg, conduction, grad_h = flags
     a = a0 + cuda.grid(1)
     if a < a1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
@@ -232,40 +180,13 @@ def rates_kernel(
         )
 
 
-def gradient_kernel(
-    a0,
-    a1,
-    pos,
-    kind,
-    h,
-    m,
-    rho,
-    T,
-    drho_dh,
-    zeta,
-    chi,
-    S,
-    C,
-    grad_rho,
-    lap_rho,
-    pairs,
-    par,
-    dim,
-    lo,
-    length,
-    periodic,
-    csize,
-    ncell,
-    cell_start,
-    hmax,
-    hmax_all,
-    l1,
-    l2,
-    e0,
-    korteweg,
-    grad_h,
-):
+def gradient_kernel(a0, a1, fields, out, grid, par, dim, hmax_all, lb, flags):
     """The gradient pass (passes.gradient_particle)."""
+    pos, kind, h, m, rho, T, drho_dh, zeta = fields
+    chi, S, C, grad_rho, lap_rho, pairs = out
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
+    l1, l2, e0 = lb
+    korteweg, grad_h = flags
     a = a0 + cuda.grid(1)
     if a < a1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
@@ -311,33 +232,12 @@ def _put2(src, dst, b, s):
         dst[r, s] = src[r, b]
 
 
-def density_tiles_kernel(
-    c0,
-    c1,
-    pos,
-    h,
-    m,
-    kind,
-    rho,
-    rho_lr,
-    drho_dh,
-    zeta,
-    par,
-    pairs,
-    dim,
-    lo,
-    length,
-    periodic,
-    csize,
-    ncell,
-    cell_start,
-    hmax,
-    hmax_all,
-    lb0,
-    lb1,
-    lb2,
-):
+def density_tiles_kernel(c0, c1, fields, out, grid, par, dim, hmax_all, lb):
     """The density pass, tiles (passes.density_pair over staged neighbours)."""
+    pos, h, m, kind = fields
+    rho, rho_lr, drho_dh, zeta, pairs = out
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
+    lb0, lb1, lb2 = lb
     c = c0 + cuda.blockIdx.x
     if c >= c1 or cell_start[c] == cell_start[c + 1]:
         return
@@ -404,40 +304,13 @@ def _queries(a, pos, ha, hmax_all, l1, l2, e0, par):
     return (ok0, x0, y0, z0, dev.image_weight(0, par)), (ok1, x1, y1, z1, dev.image_weight(1, par))
 
 
-def gradient_tiles_kernel(
-    c0,
-    c1,
-    pos,
-    kind,
-    h,
-    m,
-    rho,
-    T,
-    drho_dh,
-    zeta,
-    chi,
-    S,
-    C,
-    grad_rho,
-    lap_rho,
-    pairs,
-    par,
-    dim,
-    lo,
-    length,
-    periodic,
-    csize,
-    ncell,
-    cell_start,
-    hmax,
-    hmax_all,
-    l1,
-    l2,
-    e0,
-    korteweg,
-    grad_h,
-):
+def gradient_tiles_kernel(c0, c1, fields, out, grid, par, dim, hmax_all, lb, flags):
     """The gradient pass, tiles (passes.gradient_own, gradient_pair over staged neighbours, gradient_finish)."""
+    pos, kind, h, m, rho, T, drho_dh, zeta = fields
+    chi, S, C, grad_rho, lap_rho, pairs = out
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
+    l1, l2, e0 = lb
+    korteweg, grad_h = flags
     c = c0 + cuda.blockIdx.x
     if c >= c1 or cell_start[c] == cell_start[c + 1]:
         return
@@ -516,49 +389,14 @@ def gradient_tiles_kernel(
             dev.gradient_finish(a, sums, rhoa, out, par)
 
 
-def rates_tiles_kernel(
-    c0,
-    c1,
-    pos,
-    vel,
-    h,
-    m,
-    kind,
-    rho,
-    T,
-    chi,
-    par,
-    S,
-    C,
-    acc,
-    dedt,
-    dudt,
-    q_wall,
-    p_wall,
-    p_top,
-    p_solid,
-    pairs,
-    dim,
-    lo,
-    length,
-    periodic,
-    csize,
-    ncell,
-    cell_start,
-    hmax,
-    hmax_all,
-    korteweg,
-    l1,
-    l2,
-    e0,
-    conduction,
-    grad_h,
-    body,
-    bX,
-    bR,
-    ref,
-):
+def rates_tiles_kernel(c0, c1, fields, out, grid, bodies, par, dim, hmax_all, lb, flags):
     """The rates pass, tiles (passes.rates_own, rates_pair over staged neighbours, rates_finish)."""
+    pos, vel, h, m, kind, rho, T, chi, S, C = fields
+    acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs = out
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
+    body, bX, bR, ref = bodies
+    l1, l2, e0 = lb
+    korteweg, conduction, grad_h = flags
     c = c0 + cuda.blockIdx.x
     if c >= c1 or cell_start[c] == cell_start[c + 1]:
         return
@@ -651,32 +489,10 @@ def rates_tiles_kernel(
             dev.rates_finish(a, sums, (pos, vel, h, m), (acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs), par)
 
 
-def buffer_kernel(
-    a0,
-    a1,
-    pos,
-    vel,
-    h,
-    m,
-    kind,
-    rho,
-    T,
-    e,
-    acc,
-    dedt,
-    par,
-    dim,
-    lo,
-    length,
-    periodic,
-    csize,
-    ncell,
-    cell_start,
-    hmax,
-    hmax_all,
-    eps_k,
-):
+def buffer_kernel(a0, a1, fields, grid, par, dim, hmax_all, eps_k):
     """The open top's buffer (passes.buffer_particle)."""
+    pos, vel, h, m, kind, rho, T, e, acc, dedt = fields
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
     a = a0 + cuda.grid(1)
     if a < a1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
@@ -700,35 +516,10 @@ def freeze_kernel(a0, a1, kind, acc, dedt, q_wall, p_wall, p_top):
         dev.freeze_buffer_particle(a, kind, acc, dedt, q_wall, p_wall, p_top)
 
 
-def points_sample_kernel(
-    p0,
-    p1,
-    ppos,
-    pstate,
-    ph,
-    out_u,
-    out_rho,
-    out_mu,
-    out_T,
-    pos,
-    vel,
-    h,
-    m,
-    kind,
-    rho,
-    T,
-    par,
-    dim,
-    lo,
-    length,
-    periodic,
-    csize,
-    ncell,
-    cell_start,
-    hmax,
-    hmax_all,
-    eps_k,
-):
+def points_sample_kernel(p0, p1, pts, fluid, grid, par, dim, hmax_all, eps_k):
+    ppos, pstate, ph, out_u, out_rho, out_mu, out_T = pts
+    pos, vel, h, m, kind, rho, T = fluid
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
     p = p0 + cuda.grid(1)
     if p < p1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
@@ -747,31 +538,10 @@ def points_sample_kernel(
         )
 
 
-def points_surface_kernel(
-    p0,
-    p1,
-    ppos,
-    pstate,
-    d_p,
-    out_rs,
-    out_grad,
-    out_rw,
-    pos,
-    m,
-    kind,
-    par,
-    dim,
-    lo,
-    length,
-    periodic,
-    csize,
-    ncell,
-    cell_start,
-    hmax,
-    hs,
-    hmax_all,
-    wedge,
-):
+def points_surface_kernel(p0, p1, pts, fluid, grid, par, dim, hs, hmax_all, wedge):
+    ppos, pstate, d_p, out_rs, out_grad, out_rw = pts
+    pos, m, kind = fluid
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
     p = p0 + cuda.grid(1)
     if p < p1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
@@ -791,63 +561,14 @@ def points_surface_kernel(
         )
 
 
-def points_update_kernel(
-    p0,
-    p1,
-    ppos,
-    pvel,
-    pstate,
-    pevent_t,
-    u,
-    rho_f,
-    mu_f,
-    T_f,
-    d_p,
-    rho_p,
-    pid,
-    liquid,
-    rho_s,
-    grad,
-    rho_w,
-    g,
-    dt,
-    t0,
-    dim,
-    nax,
-    wall,
-    wall_pos,
-    top,
-    top_pos,
-    lo,
-    length,
-    periodic,
-    confine,
-    h_s,
-    rho_mid,
-    release,
-    adhesion,
-    wedge,
-    reflect,
-    brownian,
-    seed,
-    step,
-):
+def points_update_kernel(p0, p1, pts, g, dt, t0, dim, geom, capture, noise):
     p = p0 + cuda.grid(1)
     if p < p1:
-        dev.points_update_particle(
-            p,
-            (ppos, pvel, pstate, pevent_t, u, rho_f, mu_f, T_f, d_p, rho_p, pid, liquid, rho_s, grad, rho_w),
-            g,
-            dt,
-            t0,
-            dim,
-            (nax, wall, wall_pos, top, top_pos, lo, length, periodic),
-            (confine, h_s, rho_mid, release, adhesion, wedge, reflect),
-            (brownian, seed, step),
-        )
+        dev.points_update_particle(p, pts, g, dt, t0, dim, geom, capture, noise)
 
 
-def child_place_kernel(a0, a1, pos, vel, body, ref, Q, X, V, omega, dim, lo, length, periodic):
+def child_place_kernel(a0, a1, pos, vel, body, ref, Q, X, V, omega, dim, box):
+    lo, length, periodic = box
     a = a0 + cuda.grid(1)
     if a < a1:
         dev.child_place_particle(a, pos, vel, body, ref, Q, X, V, omega, dim, lo, length, periodic)
@@ -982,9 +703,10 @@ def probe_kernel(a0, a1, acc, dudt, rho, pos, vel, e, T, out):
         )
 
 
-def books_kernel(a0, a1, kind, m, vel, q_wall, p_wall, p_top, p_solid, gx, gy, gz, out):
+def books_kernel(a0, a1, kind, m, vel, q_wall, p_wall, p_top, p_solid, g, out):
     """Per particle, what the Simulation books: q_wall, p_wall, p_top over the box; m g.v and
     p_solid over the fluid."""
+    gx, gy, gz = g
     a = a0 + cuda.grid(1)
     if a < a1:
         box = kind[a] != P.KIND_BUFFER
@@ -1049,10 +771,11 @@ def place_kernel(a0, a1, at, ids, pos, pid):
         pid[a] = ids[k]
 
 
-def pin_kernel(a0, a1, pos, vel, acc, rho, kind, m, out_ke, cx, cy, cz, r_in, layer, rho_mid, wall_pos, nax, dim):
+def pin_kernel(a0, a1, arrays, out_ke, pin, dim):
+    pos, vel, acc, rho, kind, m = arrays
     a = a0 + cuda.grid(1)
     if a < a1:
-        dev.pin_particle(a, pos, vel, acc, rho, kind, m, out_ke, (cx, cy, cz, r_in, layer, rho_mid, wall_pos, nax), dim)
+        dev.pin_particle(a, pos, vel, acc, rho, kind, m, out_ke, pin, dim)
 
 
 def damp_kernel(a0, a1, vel, factor):
@@ -1069,70 +792,57 @@ def fill_kernel(a0, a1, arr, value):
         arr[a] = value
 
 
+#: the pair passes: a thread per particle, or a block per cell (numerics.gpu_strategy: CUDABackend._pairs)
+PAIR_KERNELS = ("density", "gradient", "rates")
+
 KERNELS = {name[: -len("_kernel")]: fn for name, fn in list(globals().items()) if name.endswith("_kernel")}
 
-_V = "float64[::1]"
-_M = "float64[:, ::1]"
-_I = "int64[::1]"
-_G = f"{_V}, {_V}, boolean[::1], {_V}, {_I}, {_I}, {_V}"  # lo, length, periodic, csize, ncell, cell_start, hmax
-#: numba signatures of the kernels in float64 (the PTX compile check compiles each with these)
+#: numba signatures of the kernels in float64 (the PTX compile check compiles each): their
+#: arguments as numba type names, and the bundles by name (bundles.py: each a tuple of the arrays
+#: it names, typed from bundles.ARRAY_TYPES), GRID, BODIES and BOX, PAR (the parameter record)
+_V, _M, _I, _K = "float64[::1]", "float64[:, ::1]", "int64[::1]", "int32[::1]"
+_PAIRS = "GRID, PAR, int64, float64, UniTuple(float64, 3)"  # grid, par, dim, hmax_all, lb
 SIGNATURES = {
-    "density": f"void(int64, int64, {_M}, {_V}, {_V}, int32[::1], {_V}, {_V}, {_V}, {_V}, {_V}, {_I}, int64, "
-    f"{_G}, float64, float64, float64, float64)",
-    "state_update": f"void(int64, int64, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, int64, float64, "
-    f"boolean)",
-    "kick": f"void(int64, int64, {_M}, {_M}, {_V}, {_V}, float64, int64, boolean)",
-    "predict": f"void(int64, int64, {_M}, {_M}, {_V}, {_V}, float64, int64, {_M}, {_V})",
-    "drift": f"void(int64, int64, {_M}, {_M}, float64, int64, {_V}, {_V}, boolean[::1])",
-    "step_limit": f"void(int64, int64, {_V}, {_V}, {_V}, {_M}, {_M}, {_M}, {_V}, {_V}, {_V}, float64, float64, "
-    f"float64, float64, float64, {_V})",
-    "rates": f"void(int64, int64, {_M}, {_M}, {_V}, {_V}, int32[::1], {_V}, {_V}, {_V}, {_V}, {_M}, {_M}, {_M}, "
-    f"{_V}, {_V}, "
-    f"{_V}, {_V}, {_V}, {_V}, {_I}, int64, {_G}, float64, boolean, float64, float64, float64, boolean, "
-    f"boolean, {_I}, {_M}, {_V}, {_M})",
-    "gradient": f"void(int64, int64, {_M}, int32[::1], {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_V}, {_M}, {_M}, "
-    f"{_M}, {_V}, "
-    f"{_I}, {_V}, int64, {_G}, float64, float64, float64, float64, boolean, boolean)",
-    "buffer": f"void(int64, int64, {_M}, {_M}, {_V}, {_V}, int32[::1], {_V}, {_V}, {_V}, {_M}, {_V}, {_V}, "
-    f"int64, {_G}, "
-    f"float64, float64)",
-    "freeze": f"void(int64, int64, int32[::1], {_M}, {_V}, {_V}, {_V}, {_V})",
-    "points_sample": f"void(int64, int64, {_M}, int8[::1], {_V}, {_M}, {_V}, {_V}, {_V}, {_M}, {_M}, {_V}, {_V}, "
-    f"int32[::1], {_V}, {_V}, {_V}, int64, {_G}, float64, float64)",
-    "points_surface": f"void(int64, int64, {_M}, int8[::1], {_V}, {_V}, {_M}, {_V}, {_M}, {_V}, int32[::1], "
-    f"{_V}, int64, "
-    f"{_G}, float64, float64, boolean)",
-    "points_update": f"void(int64, int64, {_M}, {_M}, int8[::1], {_V}, {_M}, {_V}, {_V}, {_V}, {_V}, {_V}, {_I}, "
-    f"boolean[::1], {_V}, {_M}, {_V}, {_V}, float64, float64, int64, int64, boolean, float64, boolean, "
-    f"float64, {_V}, {_V}, boolean[::1], boolean, float64, float64, float64, float64, boolean, boolean, "
-    f"boolean, int64, int64)",
-    "pin": f"void(int64, int64, {_M}, {_M}, {_M}, {_V}, int32[::1], {_V}, {_V}, float64, float64, float64, float64, "
-    f"float64, float64, float64, int64, int64)",
-    "child_place": f"void(int64, int64, {_M}, {_M}, {_I}, {_M}, float64[:, :, ::1], {_M}, {_M}, {_M}, int64, "
-    f"{_V}, {_V}, "
-    f"boolean[::1])",
-    "child_velocity": f"void(int64, int64, {_M}, {_I}, {_M}, float64[:, :, ::1], {_M}, {_M})",
-    "child_reduce": f"void(int64, int64, {_I}, {_M}, float64[:, :, ::1], {_V}, {_M}, float64, float64, float64, {_M}, "
-    f"{_M})",
-    "cell_ids": f"void(int64, int64, {_M}, {_V}, {_V}, {_I}, {_I})",
-    "cell_count": f"void(int64, int64, {_I}, {_I})",
-    "scan_chunks": f"void(int64, int64, int64, {_I}, {_I})",
-    "scan_offsets": f"void(int64, {_I})",
-    "scan_apply": f"void(int64, int64, int64, {_I}, {_I})",
-    "cell_fill": f"void(int64, int64, {_I}, {_I}, {_I}, {_I})",
-    "cell_order": f"void(int64, int64, {_I}, {_I})",
-    "cell_hmax": f"void(int64, int64, {_I}, {_V}, {_V})",
-    "gather1": f"void(int64, int64, {_V}, {_V}, {_I})",
-    "gather2": f"void(int64, int64, {_M}, {_M}, {_I})",
-    "probe": f"void(int64, int64, {_M}, {_V}, {_V}, {_M}, {_M}, {_V}, {_V}, {_V})",
-    "books": f"void(int64, int64, int32[::1], {_V}, {_M}, {_V}, {_V}, {_V}, {_V}, float64, float64, float64, {_M})",
-    "top_flags": f"void(int64, int64, {_M}, {_M}, int32[::1], int64, float64, float64, boolean, int32[::1])",
-    "top_select": f"void(int64, int64, {_M}, int32[::1], int64, float64, float64, int64, {_I})",
-    "compact": f"void(int64, int64, {_I}, {_I})",
-    "flip_kind": f"void(int64, int64, {_I}, int32[::1])",
-    "place": f"void(int64, int64, {_M}, {_I}, {_M}, {_I})",
-    "damp": f"void(int64, int64, {_M}, float64)",
-    "fill": f"void(int64, int64, {_I}, int64)",
+    "density": f"int64, int64, DENSITY_IN, DENSITY_OUT, {_PAIRS}",
+    "state_update": "int64, int64, STATE, PAR, int64, float64, boolean",
+    "kick": f"int64, int64, {_M}, {_M}, {_V}, {_V}, float64, int64, boolean",
+    "predict": f"int64, int64, {_M}, {_M}, {_V}, {_V}, float64, int64, {_M}, {_V}",
+    "drift": f"int64, int64, {_M}, {_M}, float64, int64, {_V}, {_V}, boolean[::1]",
+    "step_limit": f"int64, int64, STEP_LIMIT, PAR, UniTuple(float64, 5), {_V}",
+    "rates": "int64, int64, RATES_IN, RATES_OUT, GRID, BODIES, PAR, int64, float64, UniTuple(float64, 3), "
+    "UniTuple(boolean, 3)",
+    "gradient": f"int64, int64, GRADIENT_IN, GRADIENT_OUT, {_PAIRS}, UniTuple(boolean, 2)",
+    "buffer": "int64, int64, BUFFER, GRID, PAR, int64, float64, float64",
+    "freeze": f"int64, int64, {_K}, {_M}, {_V}, {_V}, {_V}, {_V}",
+    "points_sample": "int64, int64, POINT_SAMPLE, SAMPLE_FLUID, GRID, PAR, int64, float64, float64",
+    "points_surface": "int64, int64, POINT_SURFACE, SURFACE_FLUID, GRID, PAR, int64, float64, float64, boolean",
+    "points_update": f"int64, int64, POINT_UPDATE, {_V}, float64, float64, int64, "
+    "Tuple((int64, boolean, float64, boolean, float64, float64[::1], float64[::1], boolean[::1])), "
+    "Tuple((boolean, float64, float64, float64, float64, boolean, boolean)), Tuple((boolean, int64, int64))",
+    "pin": f"int64, int64, PIN, {_V}, Tuple((float64, float64, float64, float64, float64, float64, float64, int64)), "
+    "int64",
+    "child_place": f"int64, int64, {_M}, {_M}, {_I}, {_M}, float64[:, :, ::1], {_M}, {_M}, {_M}, int64, BOX",
+    "child_velocity": f"int64, int64, {_M}, {_I}, {_M}, float64[:, :, ::1], {_M}, {_M}",
+    "child_reduce": f"int64, int64, {_I}, {_M}, float64[:, :, ::1], {_V}, {_M}, float64, float64, float64, {_M}, {_M}",
+    "cell_ids": f"int64, int64, {_M}, {_V}, {_V}, {_I}, {_I}",
+    "cell_count": f"int64, int64, {_I}, {_I}",
+    "scan_chunks": f"int64, int64, int64, {_I}, {_I}",
+    "scan_offsets": f"int64, {_I}",
+    "scan_apply": f"int64, int64, int64, {_I}, {_I}",
+    "cell_fill": f"int64, int64, {_I}, {_I}, {_I}, {_I}",
+    "cell_order": f"int64, int64, {_I}, {_I}",
+    "cell_hmax": f"int64, int64, {_I}, {_V}, {_V}",
+    "gather1": f"int64, int64, {_V}, {_V}, {_I}",
+    "gather2": f"int64, int64, {_M}, {_M}, {_I}",
+    "probe": f"int64, int64, {_M}, {_V}, {_V}, {_M}, {_M}, {_V}, {_V}, {_V}",
+    "books": f"int64, int64, {_K}, {_V}, {_M}, {_V}, {_V}, {_V}, {_V}, UniTuple(float64, 3), {_M}",
+    "top_flags": f"int64, int64, {_M}, {_M}, {_K}, int64, float64, float64, boolean, {_K}",
+    "top_select": f"int64, int64, {_M}, {_K}, int64, float64, float64, int64, {_I}",
+    "compact": f"int64, int64, {_I}, {_I}",
+    "flip_kind": f"int64, int64, {_I}, {_K}",
+    "place": f"int64, int64, {_M}, {_I}, {_M}, {_I}",
+    "damp": f"int64, int64, {_M}, float64",
+    "fill": f"int64, int64, {_I}, int64",
 }
 
 for _name in ("density", "gradient", "rates"):  # the tiles take the gather's arguments (cells for particles)
@@ -1140,18 +850,18 @@ for _name in ("density", "gradient", "rates"):  # the tiles take the gather's ar
 
 
 def signature(name: str):
-    """The numba signature of kernel ``name`` (float64): SIGNATURES' text, with the parameter
-    record's type (numba's typeof of a Params) at the argument named ``par``."""
-    import inspect
+    """The numba signature of kernel ``name`` (float64), from SIGNATURES' names: numba's types,
+    the bundles (bundles.py), GRID, BODIES, BOX and PAR."""
+    from numba import typeof, types
 
-    from numba import typeof
-    from numba.core import sigutils
+    from . import bundles
 
-    args, ret = sigutils.normalize_signature(SIGNATURES[name])
-    names = list(inspect.signature(KERNELS[name]).parameters)
-    assert len(names) == len(args), (name, len(names), len(args))
-    par = typeof(P.make_params())
-    return ret(*(par if p == "par" else t for p, t in zip(names, args, strict=True)))
+    ns = dict(vars(types))
+    for k, v in vars(bundles).items():
+        if isinstance(v, tuple) and k.isupper() and all(isinstance(x, str) for x in v):
+            ns[k] = bundles.bundle_type(v, bundles.POINT_ARRAY_TYPES if k.startswith("POINT_") else None)
+    ns.update(GRID=bundles.GRID_TYPE, BODIES=bundles.BODIES_TYPE, BOX=bundles.BOX_TYPE, PAR=typeof(P.make_params()))
+    return types.void(*eval(f"({SIGNATURES[name]},)", ns))  # noqa: S307 (our own table)
 
 
 def check_scratch(ncell, csize, periodic, reach: float) -> None:
@@ -1297,9 +1007,25 @@ class CUDABackend(Backend):
         else:
             _go(name, 0, n, *args)
 
-    def _count(self, stage, n):
+    def _count(self, stage, pairs, n):
         if n:
-            self._add_pairs(stage, int(_sum(self.d["pairs"][:n], init=0)))
+            self._add_pairs(stage, int(_sum(pairs[:n], init=0)))
+
+    # ---- the primitives the shared stages (base.Backend) run on ---------------------------
+    def _arrays(self, state):
+        return self.d
+
+    def _point_arrays(self, pts):
+        return self.pd
+
+    def _predicted(self, state):
+        return self.vel_pred, self.e_pred
+
+    def _launch(self, kernel: str, n: int, *args) -> None:
+        if kernel in PAIR_KERNELS:
+            self._pairs(kernel, n, *args)
+        else:
+            _go(kernel, 0, n, *args)
 
     def _scan(self, arr, total: int) -> None:
         """arr[:total] -> its inclusive prefix sums, on the device (chunk sums, their offsets, the
@@ -1355,7 +1081,7 @@ class CUDABackend(Backend):
         self._grid = (csize, ncell, dcs, dnc, start[: ncells + 1], self._hmax[:ncells])
         self._tick("neighbours", t0)
 
-    def _grid_args(self):
+    def _grid_tuple(self):
         csize, ncell, dcs, dnc, start, hmax = self._grid
         return (self._dlo, self._dlength, self._dperiodic, dcs, dnc, start, hmax)
 
@@ -1369,74 +1095,6 @@ class CUDABackend(Backend):
         check_scratch(ncell, csize, self.periodic, self.reach(hmax_all) + widen)
         return hmax_all
 
-    def density(self, state, update_h: bool = True, iterations: int = 1) -> None:
-        t0 = time.perf_counter()
-        n = state.n
-        d = self.d
-        par = self.par
-        for _ in range(max(1, iterations)):
-            hmax_all = self._refresh_hmax(state)
-            self._pairs(
-                "density",
-                n,
-                d["pos"],
-                d["h"],
-                d["m"],
-                d["kind"],
-                d["rho"],
-                d["rho_lr"],
-                d["drho_dh"],
-                d["zeta"],
-                par,
-                d["pairs"],
-                self.dim,
-                *self._grid_args(),
-                hmax_all,
-                *self.lb,
-            )
-            self._count("density", n)
-            if self.reach_check:
-                self.check_reach(state, hmax_all)
-            _go(
-                "state_update",
-                0,
-                n,
-                d["rho"],
-                d["rho_lr"],
-                d["drho_dh"],
-                d["e"],
-                d["u"],
-                d["T"],
-                d["h"],
-                d["m"],
-                par,
-                self.dim,
-                self.eps_k,
-                update_h,
-            )
-        self._tick("density", t0)
-
-    def temperature(self, state, e=None) -> None:
-        d = self.d
-        e = d["e"] if e is None else self.e_pred  # "predicted"
-        _go(
-            "state_update",
-            0,
-            state.n,
-            d["rho"],
-            d["rho_lr"],
-            d["drho_dh"],
-            e,
-            d["u"],
-            d["T"],
-            d["h"],
-            d["m"],
-            self.par,
-            self.dim,
-            self.eps_k,
-            False,
-        )
-
     def _bodies_arrays(self):
         b = self.bodies
         if b is None:  # placeholders, uploaded once
@@ -1445,195 +1103,13 @@ class CUDABackend(Backend):
             return self._no_bodies
         return cuda.to_device(np.ascontiguousarray(b.X)), cuda.to_device(np.ascontiguousarray(b.radius))
 
-    def rates(self, state, vel=None) -> None:
-        n = state.n
-        d = self.d
-        par = self.par
-        vel = d["vel"] if vel is None else self.vel_pred  # "predicted"
-        hmax_all = self._refresh_hmax(state)
-        grid = self._grid_args()
-        t0 = time.perf_counter()
-        l1, l2, e0 = self.lb if self.korteweg else (0.0, 0.0, 0.0)
-        self._pairs(
-            "gradient",
-            n,
-            d["pos"],
-            d["kind"],
-            d["h"],
-            d["m"],
-            d["rho"],
-            d["T"],
-            d["drho_dh"],
-            d["zeta"],
-            d["chi"],
-            d["S"],
-            d["C"],
-            d["grad_rho"],
-            d["lap_rho"],
-            d["pairs"],
-            par,
-            self.dim,
-            *grid,
-            hmax_all,
-            l1,
-            l2,
-            e0,
-            self.korteweg,
-            self.grad_h,
-        )
-        self._count("gradients", n)
-        self._tick("gradients", t0)
-        t0 = time.perf_counter()
-        bX, bR = self._bodies_arrays()
-        self._pairs(
-            "rates",
-            n,
-            d["pos"],
-            vel,
-            d["h"],
-            d["m"],
-            d["kind"],
-            d["rho"],
-            d["T"],
-            d["chi"],
-            par,
-            d["S"],
-            d["C"],
-            d["acc"],
-            d["dedt"],
-            d["dudt"],
-            d["q_wall"],
-            d["p_wall"],
-            d["p_top"],
-            d["p_solid"],
-            d["pairs"],
-            self.dim,
-            *grid,
-            hmax_all,
-            self.korteweg,
-            *self.lb,
-            self.conduction,
-            self.grad_h,
-            d["body"],
-            bX,
-            bR,
-            d["ref"],
-        )
-        self._count("rates", n)
-        if self.open_top:
-            _go("freeze", 0, n, d["kind"], d["acc"], d["dedt"], d["q_wall"], d["p_wall"], d["p_top"])
-        self._tick("rates", t0)
-
-    def buffer(self, state) -> None:
-        if not self.open_top:
-            return
-        t0 = time.perf_counter()
-        d = self.d
-        hmax_all = self._refresh_hmax(state)
-        _go(
-            "buffer",
-            0,
-            state.n,
-            d["pos"],
-            d["vel"],
-            d["h"],
-            d["m"],
-            d["kind"],
-            d["rho"],
-            d["T"],
-            d["e"],
-            d["acc"],
-            d["dedt"],
-            self.par,
-            self.dim,
-            *self._grid_args(),
-            hmax_all,
-            self.eps_k,
-        )
-        self._tick("boundaries", t0)
-
-    def points_sample(self, state, pts) -> None:
-        t0 = time.perf_counter()
-        d, q = self.d, self.pd
-        par = self.par
-        hmax_all = self._refresh_hmax(state)
-        grid = self._grid_args()
-        _go(
-            "points_sample",
-            0,
-            pts.n,
-            q["pos"],
-            q["state"],
-            q["h"],
-            q["u"],
-            q["rho_f"],
-            q["mu_f"],
-            q["T_f"],
-            d["pos"],
-            d["vel"],
-            d["h"],
-            d["m"],
-            d["kind"],
-            d["rho"],
-            d["T"],
-            par,
-            self.dim,
-            *grid,
-            hmax_all,
-            self.eps_k,
-        )
-        if pts.confine:
-            _go(
-                "points_surface",
-                0,
-                pts.n,
-                q["pos"],
-                q["state"],
-                q["diameter"],
-                q["rho_s"],
-                q["grad_rho"],
-                q["rho_w"],
-                d["pos"],
-                d["m"],
-                d["kind"],
-                par,
-                self.dim,
-                *grid,
-                float(pts.h_surface),
-                hmax_all,
-                bool(pts.wedge),
-            )
-        self._tick("particles", t0)
-
     def points_update(self, pts, dt: float, t0: float, domain, step: int = 0) -> None:
         """Advance the point particles over dt; their states come back to the host (a byte each),
         and every point array when one of them changed (the run records the event)."""
         tt = time.perf_counter()
         q = self.pd
         g = cuda.to_device(P.gravity(self.par))
-        _go(
-            "points_update",
-            0,
-            pts.n,
-            q["pos"],
-            q["vel"],
-            q["state"],
-            q["event_time"],
-            q["u"],
-            q["rho_f"],
-            q["mu_f"],
-            q["T_f"],
-            q["diameter"],
-            q["density"],
-            q["pid"],
-            q["liquid"],
-            q["rho_s"],
-            q["grad_rho"],
-            q["rho_w"],
-            g,
-            dt,
-            t0,
-            self.dim,
+        geom = (
             self.dim - 1,
             bool(domain.wall),
             float(domain.wall_pos),
@@ -1642,9 +1118,9 @@ class CUDABackend(Backend):
             self._dlo,
             self._dlength,
             self._dperiodic,
-            *point_capture(pts),
-            *point_noise(pts, step),
         )
+        args = (g, dt, t0, self.dim, geom, point_capture(pts), point_noise(pts, step))
+        _go("points_update", 0, pts.n, B.take(q, B.POINT_UPDATE), *args)
         new = q["state"].copy_to_host()
         if not np.array_equal(new, pts.state):
             self.points_download(pts)
@@ -1673,26 +1149,8 @@ class CUDABackend(Backend):
         d = self.d
         therm = numerics.thermal_safety if self.conduction else 0.0
         cool = numerics.cooling_safety if self.conduction else 0.0
-        _go(
-            "step_limit",
-            0,
-            n,
-            d["h"],
-            d["rho"],
-            d["T"],
-            d["vel"],
-            d["acc"],
-            d["pos"],
-            d["e"],
-            d["dedt"],
-            self.par,
-            numerics.cfl,
-            numerics.viscous_safety,
-            therm,
-            numerics.force_safety,
-            cool,
-            self._dt_out,
-        )
+        safety = (float(numerics.cfl), float(numerics.viscous_safety), float(therm), float(numerics.force_safety))
+        _go("step_limit", 0, n, B.take(d, B.STEP_LIMIT), self.par, (*safety, float(cool)), self._dt_out)
         self._limit_n = n
         return float(_min(self._dt_out[:n], init=np.inf))
 
@@ -1730,9 +1188,7 @@ class CUDABackend(Backend):
             V,
             W,
             self.dim,
-            self._dlo,
-            self._dlength,
-            self._dperiodic,
+            (self._dlo, self._dlength, self._dperiodic),
         )
 
     def bodies_velocity(self, state, bodies, target=None, V=None, omega=None) -> None:
@@ -1777,9 +1233,7 @@ class CUDABackend(Backend):
             d["p_wall"],
             d["p_top"],
             d["p_solid"],
-            float(g[0]),
-            float(g[1]),
-            float(g[2]),
+            (float(g[0]), float(g[1]), float(g[2])),
             self._books,
         )
         return tuple(float(_sum(self._books[k][:n], init=0.0)) if n else 0.0 for k in range(5))
@@ -1805,7 +1259,7 @@ class CUDABackend(Backend):
         if n == 0:
             return 0.0
         d = self.d
-        _go("pin", 0, n, d["pos"], d["vel"], d["acc"], d["rho"], d["kind"], d["m"], self._scratch, *pin, self.dim)
+        _go("pin", 0, n, B.take(d, B.PIN), self._scratch, pin, self.dim)
         ke = float(_sum(self._scratch[:n], init=0.0))
         self._tick("boundaries", t0)
         return ke

@@ -1,0 +1,110 @@
+#!/usr/bin/env python
+"""Why the CPU's rates shell takes its arrays one by one: the same rates pass through the shipped
+positional shell (cpu._rates_pass, the bundles flattened by the CPU launch) and through an
+njit(parallel=True) shell that takes the bundles as tuples, alternately in random order in one
+process (same data, same threads), with the results checked equal.  Prints the medians and
+writes them to JSON.
+
+    python scripts/bench_bundles.py [--case configs/drop_2d_large.yaml] [--repeats 20] [--out PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+from numba import njit, prange
+
+from coffeering.backends import bundles as B
+from coffeering.backends import cpu
+from coffeering.backends.cpu import _chunks, _scratch, phys
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@njit(parallel=True, cache=False)
+def rates_tuples(n, nchunk, fields, out, grid, bodies, par, dim, hmax_all, lb, flags):
+    """The rates shell with the bundles as tuple arguments (what cpu._rates_pass is not)."""
+    per = n // nchunk + 1
+    ncells = grid[5].shape[0] - 1
+    korteweg, conduction, grad_h = flags
+    for ch in prange(nchunk):
+        axt, axg = _scratch(ncells)
+        a0 = ch * per
+        a1 = min(n, a0 + per)
+        for a in range(a0, a1):
+            phys.rates_particle(
+                a, fields, out, grid, bodies, par, dim, hmax_all, lb[0], lb[1], lb[2], korteweg, conduction, grad_h,
+                axt, axg,
+            )  # fmt: skip
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--case", default=str(ROOT / "configs" / "drop_2d_large.yaml"))
+    ap.add_argument("--repeats", type=int, default=20)
+    ap.add_argument("--out", type=Path, default=ROOT / "bench_out" / "bundles.json")
+    a = ap.parse_args()
+    from coffeering.config import load_case
+    from coffeering.sim import Simulation
+
+    sim = Simulation(load_case(a.case, ["initial.relax_steps=0"]), backend_name="cpu")
+    sim.run(steps=2)
+    be, st = sim.backend, sim.state
+    n = st.n
+    arrays = vars(st)
+    hmax_all = be._refresh_hmax(st)
+    bX, bR = be._bodies_arrays()
+    args = (
+        B.take(arrays, B.RATES_IN),
+        B.take(arrays, B.RATES_OUT),
+        be._grid_tuple(),
+        (st.body, bX, bR, st.ref),
+        be.par,
+        be.dim,
+        hmax_all,
+        tuple(float(x) for x in be.lb),
+        (be.korteweg, be.conduction, be.grad_h),
+    )
+
+    def positional():
+        be._launch("rates", n, *args)
+
+    def tuples():
+        rates_tuples(n, _chunks(n), *args)
+
+    runs = {"positional": positional, "tuples": tuples}
+    results = {}
+    for name, f in runs.items():
+        f()
+        results[name] = st.acc.copy()
+    assert np.array_equal(results["positional"], results["tuples"]), "the two shells differ"
+    times: dict = {k: [] for k in runs}
+    rng = np.random.default_rng(0)
+    for _ in range(a.repeats):
+        for k in rng.permutation(list(runs)):
+            t0 = time.perf_counter()
+            runs[k]()
+            times[k].append(time.perf_counter() - t0)
+    med = {k: float(np.median(v)) for k, v in times.items()}
+    out = {
+        "case": a.case,
+        "n_particles": n,
+        "threads": cpu.numba.get_num_threads(),
+        "repeats": a.repeats,
+        "median_seconds": med,
+        "tuples_over_positional": med["tuples"] / med["positional"],
+    }
+    for k, v in med.items():
+        print(f"{k:11s} median {1e3 * v:8.2f} ms")
+    print(f"tuples / positional: {out['tuples_over_positional']:.3f}")
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    a.out.write_text(json.dumps(out, indent=2))
+    print(f"wrote {a.out}")
+
+
+if __name__ == "__main__":
+    main()
