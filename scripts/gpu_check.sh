@@ -3,7 +3,7 @@
 # (under 8 minutes on an H100):
 #   1. installs the wheels carried in .whl/ (scripts/fetch_gpu_wheels.sh) into a private folder;
 #   2. launches one kernel (a driver that cannot load numba-cuda's code fails here, in seconds);
-#   3. runs the CUDA parity tests on the real GPU (tests/test_cuda_parity.py, unchanged: the
+#   3. runs the CUDA parity tests on the real GPU (tests/backends/test_cuda_parity.py, unchanged: the
 #      variable COFFEERING_CUDA_TESTS=gpu makes them run without the simulator; the PTX check needs
 #      no GPU and runs in CI);
 #   4. runs the GPU benchmark (scripts/bench.py --backend cuda): the study's 3D drop from 3.2e5
@@ -51,7 +51,7 @@ except Exception as exc:  # the versions are for the log only
 print(versions, "| a kernel ran")
 PY
 status=0
-COFFEERING_CUDA_TESTS=gpu timeout 210 python3 -m pytest -q -p no:cacheprovider tests/test_cuda_parity.py 2>&1 \
+COFFEERING_CUDA_TESTS=gpu timeout 210 python3 -m pytest -q -p no:cacheprovider tests/backends/test_cuda_parity.py 2>&1 \
   | tee "$out/parity.log" || status=1
 echo "gpu_check: parity done after $(( $(date +%s) - t0 )) s (status $status)"
 timeout 250 python3 scripts/bench.py --backend cuda --sizes 1e4,3.2e4,1e5,3.2e5 --precisions float32,float64 \

@@ -15,7 +15,7 @@ cell tiles through shared memory (numerics.gpu_strategy: tiles), stage by stage.
 cases with an open top, its exchange with work of every kind (particles leaving, entering,
 deleted and added), from the same state on both."""
 
-from .helpers import run_under_cudasim
+from ..helpers import run_under_cudasim
 
 SCRIPT = r"""
 import sys

@@ -6,7 +6,7 @@ import pytest
 from coffeering.backends.cpu import CPUBackend
 from coffeering.physics.kernels import kernel_hyperbolic_w
 
-from .helpers import params_for, random_state
+from ..helpers import params_for, random_state
 
 
 def brute_density(st, dom, dim, mode, H_factor=2.0, H_length=1.8):
