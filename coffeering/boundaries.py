@@ -26,6 +26,7 @@ the books and the refill scan read (those crossing the plane, the buffer layer's
 from __future__ import annotations
 
 from types import SimpleNamespace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -35,13 +36,17 @@ from .physics.kernels import kernel_hyperbolic_w
 from .physics.pairs import long_range_pair
 from .physics.params import TOP_BUFFERED, TOP_CROSSING
 
+if TYPE_CHECKING:
+    from .sim import Simulation
+    from .state import State
+
 #: the arrays of a crossing particle the books read (exchange_energies)
 CROSSING_READS = ("kind", "pos", "vel", "h", "m", "e", "rho_lr")
 #: the arrays of a buffer particle the refill scan reads (refill_sites)
 REFILL_READS = ("kind", "m", "rho", "pos", "vel")
 
 
-def _pair_K(sim, st, i: int, j: int) -> float:
+def _pair_K(sim: Simulation, st: State, i: int, j: int) -> float:
     """K_ij of the cohesive potential (module doc), periodic along the wall; rows i, j of ``st``."""
     dom = sim.domain
     par = sim.par
@@ -59,14 +64,14 @@ def _pair_K(sim, st, i: int, j: int) -> float:
     return K
 
 
-def _set_sum(sim, st, idx_a, idx_b, distinct: bool = False) -> float:
+def _set_sum(sim: Simulation, st: State, idx_a, idx_b, distinct: bool = False) -> float:
     """sum over i in idx_a, j in idx_b of m_i m_j K_ij (distinct: without the pairs i = j)."""
     return sum(
         float(st.m[i] * st.m[j]) * _pair_K(sim, st, i, j) for i in idx_a for j in idx_b if not (distinct and i == j)
     )
 
 
-def _single(sim, st, i: int) -> float:
+def _single(sim: Simulation, st: State, i: int) -> float:
     """The energy particle i carries across the plane on its own (physics.boundary.removal_energy)."""
     return removal_energy(
         float(st.m[i]),
@@ -78,7 +83,7 @@ def _single(sim, st, i: int) -> float:
     )
 
 
-def exchange_energies(sim, leaving: np.ndarray, entering: np.ndarray, rows=None) -> tuple[float, float]:
+def exchange_energies(sim: Simulation, leaving: np.ndarray, entering: np.ndarray, rows=None) -> tuple[float, float]:
     """(energy out, energy in) when ``leaving`` (fluid) leave the box and ``entering`` (buffer)
     enter it at once; exact for a fixed H (module doc).  Indices into ``rows`` (the arrays of
     CROSSING_READS; default: the simulation's state), whose rho~ are the last evaluation's.
@@ -99,7 +104,7 @@ def exchange_energies(sim, leaving: np.ndarray, entering: np.ndarray, rows=None)
     return out, inn
 
 
-def refill_sites(sim, st=None) -> list[tuple[int, np.ndarray]]:
+def refill_sites(sim: Simulation, st: State | None = None) -> list[tuple[int, np.ndarray]]:
     """(donor, position) of each buffer particle to add at the buffer's outer edge: candidate
     points on a lattice of the buffer's spacing s, s/2 inside the edge, with no buffer particle
     within top.inflow_gap * s, whose nearest buffer particle moves inwards.  Reads only
@@ -150,7 +155,7 @@ def _rows(idx: np.ndarray, arrays: dict) -> SimpleNamespace:
     return SimpleNamespace(n=int(idx.size), **arrays)
 
 
-def open_top_exchange(sim, crossings: bool = True) -> None:
+def open_top_exchange(sim: Simulation, crossings: bool = True) -> None:
     """The step's exchange at the open top (module doc), on the backend's state.  ``crossings``
     False: the backend has told (Backend.top_pending) that nothing crosses the plane or leaves
     the buffer, so only the inflow's refill is looked for."""

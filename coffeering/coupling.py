@@ -7,7 +7,12 @@ children are still moved with them)."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from .state import State
 
 
 class NoBodies:
@@ -15,16 +20,16 @@ class NoBodies:
 
     bodies = None
 
-    def after_kick(self, st, dt: float, g, relaxing: bool, final: bool = False) -> None:
+    def after_kick(self, st: State, dt: float, g, relaxing: bool, final: bool = False) -> None:
         pass
 
-    def after_drift(self, st, dt: float, relaxing: bool) -> None:
+    def after_drift(self, st: State, dt: float, relaxing: bool) -> None:
         pass
 
-    def after_predict(self, st, dt: float, g, relaxing: bool) -> None:
+    def after_predict(self, st: State, dt: float, g, relaxing: bool) -> None:
         pass
 
-    def after_rates(self, st, g) -> None:
+    def after_rates(self, st: State, g) -> None:
         pass
 
     def add_totals(self, out: dict) -> dict:
@@ -63,7 +68,7 @@ class RigidCoupling(NoBodies):
             Vp, Wp = self.bodies.predicted(dt, g)
             self.backend.bodies_velocity(st, self.bodies, "predicted", Vp, Wp)
 
-    def after_rates(self, st, g):
+    def after_rates(self, st: State, g):
         self.backend.bodies_reduce(st, self.bodies, g)
 
     def add_totals(self, out):

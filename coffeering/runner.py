@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .io import RunWriter
 from .sim import Simulation
+
+if TYPE_CHECKING:
+    from .config import Case
 
 
 def pressure_of(sim: Simulation) -> np.ndarray:
@@ -93,7 +97,7 @@ class Interrupted(Exception):
 
 
 def run_case(
-    case,
+    case: Case,
     out: Path,
     steps: int | None = None,
     t_end: float | None = None,
@@ -247,10 +251,10 @@ class PointEvents:
     def __init__(self, writer):
         self.writer = writer
 
-    def due(self, sim) -> bool:
+    def due(self, sim: Simulation) -> bool:
         return bool(sim.new_events)
 
-    def __call__(self, sim):
+    def __call__(self, sim: Simulation):
         self.writer.point_events(sim.points, sim.new_events)
 
 
@@ -264,10 +268,10 @@ class Totals:
     def __init__(self, writer, every: int, stop_fraction: float | None, v0: float | None):
         self.writer, self.every, self.stop_fraction, self.v0 = writer, every, stop_fraction, v0
 
-    def due(self, sim) -> bool:
+    def due(self, sim: Simulation) -> bool:
         return sim.step % self.every == 0
 
-    def __call__(self, sim):
+    def __call__(self, sim: Simulation):
         drop = sim.droplet()
         self.writer.totals(sim.t, sim.step, sim.record(), drop)
         if self.stop_fraction is not None and drop["volume"] < self.stop_fraction * self.v0:
@@ -282,10 +286,10 @@ class Snapshots:
         self.writer, self.schedule = writer, schedule
         self.last_step = 0
 
-    def due(self, sim) -> bool:
+    def due(self, sim: Simulation) -> bool:
         return self.schedule.due(sim.step, sim.t)
 
-    def __call__(self, sim):
+    def __call__(self, sim: Simulation):
         self.writer.snapshot(sim.state, sim.t, sim.step, pressure_of(sim), sim.points, sim.bodies)
         self.last_step = sim.step
 
@@ -300,12 +304,12 @@ class Checkpoints:
         self.steps, self.t_end = steps, t_end
         self.v0 = None
 
-    def due(self, sim) -> bool:
+    def due(self, sim: Simulation) -> bool:
         if self.schedule.active:
             return self.schedule.due(sim.step, sim.t)
         return self.snapshots.last_step == sim.step
 
-    def __call__(self, sim):
+    def __call__(self, sim: Simulation):
         from .io.checkpoint import write_checkpoint
 
         runner = {
@@ -341,10 +345,10 @@ class ProgressBar:
         self.task = self.bar.add_task("run", total=t_end if self.by_time else steps, step=sim.step, t=sim.t, dt=sim.dt)
         self.bar.start()
 
-    def due(self, sim) -> bool:
+    def due(self, sim: Simulation) -> bool:
         return sim.step % 10 == 0
 
-    def __call__(self, sim):
+    def __call__(self, sim: Simulation):
         done = sim.t if self.by_time else sim.step
         self.bar.update(self.task, completed=done, step=sim.step, t=sim.t, dt=sim.dt)
 
@@ -359,10 +363,10 @@ class ProgressFile:
     def __init__(self, path: Path, steps, t_end):
         self.path, self.steps, self.t_end = path, steps, t_end
 
-    def due(self, sim) -> bool:
+    def due(self, sim: Simulation) -> bool:
         return sim.step % 10 == 0
 
-    def __call__(self, sim):
+    def __call__(self, sim: Simulation):
         _write_progress(self.path, sim, self.steps, self.t_end)
 
 
@@ -390,10 +394,10 @@ class SignalStop:
             signal.signal(sig, h)
         self.handlers = {}
 
-    def due(self, sim) -> bool:
+    def due(self, sim: Simulation) -> bool:
         return bool(self.received)
 
-    def __call__(self, sim):
+    def __call__(self, sim: Simulation):
         return self.reason
 
 

@@ -22,6 +22,7 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -32,8 +33,12 @@ from .errors import ConfigError, SimulationError
 from .physics import params as P
 from .state import PERSISTENT, WORK
 
+if TYPE_CHECKING:
+    from .config import Case
+    from .state import State
 
-def build_params(case, info: dict, domain=None) -> P.Params:
+
+def build_params(case: Case, info: dict, domain=None) -> P.Params:
     """The parameter record the loop shells read (physics/params.py)."""
     f = case.fluid
     num = case.numerics
@@ -153,7 +158,7 @@ class StepInfo:
 
 @dataclass
 class Simulation:
-    case: object
+    case: Case
     backend_name: str | None = None
     threads: int | None = None
     t: float = field(init=False, default=0.0)
@@ -172,7 +177,7 @@ class Simulation:
     # so a GPU run copies its state to the host only for output and for a failed check's
     # message (the open top's exchange reads only the rows it needs: boundaries).
     @property
-    def state(self):
+    def state(self) -> State:
         if self._host_stale:
             self.backend.download(self._state)
             self._host_stale = False

@@ -129,6 +129,8 @@ def _density_pass(
 ):
     """The density pass: passes.density_particle for every particle (the bundles DENSITY_IN,
     DENSITY_OUT and the grid flattened: see _launch)."""
+    fields = (pos, h, m, kind)
+    grid = (lo, length, periodic, csize, ncell, cell_start, hmax)
     per = n // nchunk + 1
     ncells = cell_start.shape[0] - 1
     for ch in prange(nchunk):
@@ -136,28 +138,7 @@ def _density_pass(
         a0 = ch * per
         a1 = min(n, a0 + per)
         for a in range(a0, a1):
-            s, sl, sh, sz, cnt = phys.density_particle(
-                a,
-                pos,
-                h,
-                m,
-                kind,
-                par,
-                dim,
-                lo,
-                length,
-                periodic,
-                csize,
-                ncell,
-                cell_start,
-                hmax,
-                hmax_all,
-                lb0,
-                lb1,
-                lb2,
-                axt,
-                axg,
-            )
+            s, sl, sh, sz, cnt = phys.density_particle(a, fields, grid, par, dim, hmax_all, lb0, lb1, lb2, axt, axg)
             rho[a] = s
             rho_lr[a] = sl
             drho_dh[a] = sh

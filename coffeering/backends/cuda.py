@@ -78,36 +78,12 @@ def usable() -> tuple[bool, str]:
 # --------------------------------------------------------------------------------------
 def density_kernel(a0, a1, fields, out, grid, par, dim, hmax_all, lb):
     """The density pass (passes.density_particle)."""
-    pos, h, m, kind = fields
     rho, rho_lr, drho_dh, zeta, pairs = out
-    lo, length, periodic, csize, ncell, cell_start, hmax = grid
-    lb0, lb1, lb2 = lb
     a = a0 + cuda.grid(1)
     if a < a1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
         axg = cuda.local.array((3, AXIS_CELLS), np.float64)
-        s, sl, sh, sz, cnt = dev.density_particle(
-            a,
-            pos,
-            h,
-            m,
-            kind,
-            par,
-            dim,
-            lo,
-            length,
-            periodic,
-            csize,
-            ncell,
-            cell_start,
-            hmax,
-            hmax_all,
-            lb0,
-            lb1,
-            lb2,
-            axt,
-            axg,
-        )
+        s, sl, sh, sz, cnt = dev.density_particle(a, fields, grid, par, dim, hmax_all, lb[0], lb[1], lb[2], axt, axg)
         rho[a] = s
         rho_lr[a] = sl
         drho_dh[a] = sh
@@ -141,37 +117,32 @@ def drift_kernel(a0, a1, pos, vel, dt, dim, lo, length, periodic):
 
 
 def step_limit_kernel(a0, a1, arrays, par, safety, dt_out):
-    h, rho, T, vel, acc, pos, e, dedt = arrays
-    cfl, visc, therm, force, cool = safety
     a = a0 + cuda.grid(1)
     if a < a1:
+        h, rho, T, vel, acc, pos, e, dedt = arrays
+        cfl, visc, therm, force, cool = safety
         dt_out[a] = dev.step_limit_particle(a, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, therm, force, cool)
 
 
 def rates_kernel(a0, a1, fields, out, grid, bodies, par, dim, hmax_all, lb, flags):
     """The rates pass (passes.rates_particle)."""
-    pos, vel, h, m, kind, rho, T, chi, S, C = fields
-    acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs = out
-    lo, length, periodic, csize, ncell, cell_start, hmax = grid
-    body, bX, bR, ref = bodies
-    l1, l2, e0 = lb
-    korteweg, conduction, grad_h = flags
     a = a0 + cuda.grid(1)
     if a < a1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
         axg = cuda.local.array((3, AXIS_CELLS), np.float64)
+        korteweg, conduction, grad_h = flags
         dev.rates_particle(
             a,
-            (pos, vel, h, m, kind, rho, T, chi, S, C),
-            (acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs),
-            (lo, length, periodic, csize, ncell, cell_start, hmax),
-            (body, bX, bR, ref),
+            fields,
+            out,
+            grid,
+            bodies,
             par,
             dim,
             hmax_all,
-            l1,
-            l2,
-            e0,
+            lb[0],
+            lb[1],
+            lb[2],
             korteweg,
             conduction,
             grad_h,
@@ -182,31 +153,12 @@ def rates_kernel(a0, a1, fields, out, grid, bodies, par, dim, hmax_all, lb, flag
 
 def gradient_kernel(a0, a1, fields, out, grid, par, dim, hmax_all, lb, flags):
     """The gradient pass (passes.gradient_particle)."""
-    pos, kind, h, m, rho, T, drho_dh, zeta = fields
-    chi, S, C, grad_rho, lap_rho, pairs = out
-    lo, length, periodic, csize, ncell, cell_start, hmax = grid
-    l1, l2, e0 = lb
-    korteweg, grad_h = flags
     a = a0 + cuda.grid(1)
     if a < a1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
         axg = cuda.local.array((3, AXIS_CELLS), np.float64)
-        dev.gradient_particle(
-            a,
-            (pos, kind, h, m, rho, T, drho_dh, zeta),
-            (chi, S, C, grad_rho, lap_rho, pairs),
-            (lo, length, periodic, csize, ncell, cell_start, hmax),
-            par,
-            dim,
-            hmax_all,
-            l1,
-            l2,
-            e0,
-            korteweg,
-            grad_h,
-            axt,
-            axg,
-        )
+        korteweg, grad_h = flags
+        dev.gradient_particle(a, fields, out, grid, par, dim, hmax_all, lb[0], lb[1], lb[2], korteweg, grad_h, axt, axg)
 
 
 # ---- the pair passes as cell tiles through shared memory (numerics.gpu_strategy: tiles) --------
@@ -491,23 +443,11 @@ def rates_tiles_kernel(c0, c1, fields, out, grid, bodies, par, dim, hmax_all, lb
 
 def buffer_kernel(a0, a1, fields, grid, par, dim, hmax_all, eps_k):
     """The open top's buffer (passes.buffer_particle)."""
-    pos, vel, h, m, kind, rho, T, e, acc, dedt = fields
-    lo, length, periodic, csize, ncell, cell_start, hmax = grid
     a = a0 + cuda.grid(1)
     if a < a1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
         axg = cuda.local.array((3, AXIS_CELLS), np.float64)
-        dev.buffer_particle(
-            a,
-            (pos, vel, h, m, kind, rho, T, e, acc, dedt),
-            (lo, length, periodic, csize, ncell, cell_start, hmax),
-            par,
-            dim,
-            hmax_all,
-            eps_k,
-            axt,
-            axg,
-        )
+        dev.buffer_particle(a, fields, grid, par, dim, hmax_all, eps_k, axt, axg)
 
 
 def freeze_kernel(a0, a1, kind, acc, dedt, q_wall, p_wall, p_top):
@@ -517,48 +457,19 @@ def freeze_kernel(a0, a1, kind, acc, dedt, q_wall, p_wall, p_top):
 
 
 def points_sample_kernel(p0, p1, pts, fluid, grid, par, dim, hmax_all, eps_k):
-    ppos, pstate, ph, out_u, out_rho, out_mu, out_T = pts
-    pos, vel, h, m, kind, rho, T = fluid
-    lo, length, periodic, csize, ncell, cell_start, hmax = grid
     p = p0 + cuda.grid(1)
     if p < p1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
         axg = cuda.local.array((3, AXIS_CELLS), np.float64)
-        dev.points_sample_particle(
-            p,
-            (ppos, pstate, ph, out_u, out_rho, out_mu, out_T),
-            (pos, vel, h, m, kind, rho, T),
-            (lo, length, periodic, csize, ncell, cell_start, hmax),
-            par,
-            dim,
-            hmax_all,
-            eps_k,
-            axt,
-            axg,
-        )
+        dev.points_sample_particle(p, pts, fluid, grid, par, dim, hmax_all, eps_k, axt, axg)
 
 
 def points_surface_kernel(p0, p1, pts, fluid, grid, par, dim, hs, hmax_all, wedge):
-    ppos, pstate, d_p, out_rs, out_grad, out_rw = pts
-    pos, m, kind = fluid
-    lo, length, periodic, csize, ncell, cell_start, hmax = grid
     p = p0 + cuda.grid(1)
     if p < p1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
         axg = cuda.local.array((3, AXIS_CELLS), np.float64)
-        dev.points_surface_particle(
-            p,
-            (ppos, pstate, d_p, out_rs, out_grad, out_rw),
-            (pos, m, kind),
-            (lo, length, periodic, csize, ncell, cell_start, hmax),
-            par,
-            dim,
-            hs,
-            hmax_all,
-            wedge,
-            axt,
-            axg,
-        )
+        dev.points_surface_particle(p, pts, fluid, grid, par, dim, hs, hmax_all, wedge, axt, axg)
 
 
 def points_update_kernel(p0, p1, pts, g, dt, t0, dim, geom, capture, noise):

@@ -16,34 +16,16 @@ from ...physics.params import (
 from .neighbours import image_query, min_image, pair_bound, stencil_lists, visit_cell
 
 
-def density_particle(
-    a,
-    pos,
-    h,
-    m,
-    kind,
-    par,
-    dim,
-    lo,
-    length,
-    periodic,
-    csize,
-    ncell,
-    cell_start,
-    hmax,
-    hmax_all,
-    lb0,
-    lb1,
-    lb2,
-    axt,
-    axg,
-):
+def density_particle(a, fields, grid, par, dim, hmax_all, lb0, lb1, lb2, axt, axg):
     """rho_a = sum_b m_b W(r_ab, h_ab) (self included), the long-range density
     rho~_a = sum_b m_b W(r_ab, H_ab) of the cohesion, d rho_a / d h_a (h_ab = (h_a + h_b)/2)
     and zeta_a = sum_b m_b dW/dH (r_ab, H_ab); the number of pairs met (self excluded).
     The wall's images count like any neighbour (their cohesive share scaled by the
     wall-attraction factor w).  rho~ counts the box only: buffer particles above the open top
-    are outside, and their cohesion on the fluid is booked as work (the rates pass)."""
+    are outside, and their cohesion on the fluid is booked as work (the rates pass).
+    ``fields``: bundles.DENSITY_IN; ``grid``: the cell grid."""
+    pos, h, m, kind = fields
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
     mode = par.lr_mode
     lfac = par.lr_factor
     llen = par.lr_length
