@@ -37,7 +37,6 @@ from .physics.pairs import long_range_pair
 from .physics.params import TOP_BUFFERED, TOP_CROSSING
 
 if TYPE_CHECKING:
-    from .sim import Simulation
     from .state import State
 
 #: the arrays of a crossing particle the books read (exchange_energies)
@@ -46,10 +45,8 @@ CROSSING_READS = ("kind", "pos", "vel", "h", "m", "e", "rho_lr")
 REFILL_READS = ("kind", "m", "rho", "pos", "vel")
 
 
-def _pair_K(sim: Simulation, st: State, i: int, j: int) -> float:
+def _pair_K(dom, par: P.Params, st: State, i: int, j: int) -> float:
     """K_ij of the cohesive potential (module doc), periodic along the wall; rows i, j of ``st``."""
-    dom = sim.domain
-    par = sim.par
     dim = dom.dim
     nax = dom.normal_axis
     H = long_range_pair(float(st.h[i]), float(st.h[j]), par.lr_mode, par.lr_factor, par.lr_length)
@@ -64,54 +61,56 @@ def _pair_K(sim: Simulation, st: State, i: int, j: int) -> float:
     return K
 
 
-def _set_sum(sim: Simulation, st: State, idx_a, idx_b, distinct: bool = False) -> float:
+def _set_sum(dom, par: P.Params, st: State, idx_a, idx_b, distinct: bool = False) -> float:
     """sum over i in idx_a, j in idx_b of m_i m_j K_ij (distinct: without the pairs i = j)."""
     return sum(
-        float(st.m[i] * st.m[j]) * _pair_K(sim, st, i, j) for i in idx_a for j in idx_b if not (distinct and i == j)
+        float(st.m[i] * st.m[j]) * _pair_K(dom, par, st, i, j)
+        for i in idx_a
+        for j in idx_b
+        if not (distinct and i == j)
     )
 
 
-def _single(sim: Simulation, st: State, i: int) -> float:
+def _single(dom, par: P.Params, st: State, i: int) -> float:
     """The energy particle i carries across the plane on its own (physics.boundary.removal_energy)."""
     return removal_energy(
         float(st.m[i]),
         float(st.e[i]),
         float(np.sum(st.vel[:, i] ** 2)),
         float(st.rho_lr[i]),
-        float(st.m[i]) * _pair_K(sim, st, i, i),
-        sim.par.alpha,
+        float(st.m[i]) * _pair_K(dom, par, st, i, i),
+        par.alpha,
     )
 
 
-def exchange_energies(sim: Simulation, leaving: np.ndarray, entering: np.ndarray, rows=None) -> tuple[float, float]:
+def exchange_energies(dom, par: P.Params, st, leaving: np.ndarray, entering: np.ndarray) -> tuple[float, float]:
     """(energy out, energy in) when ``leaving`` (fluid) leave the box and ``entering`` (buffer)
-    enter it at once; exact for a fixed H (module doc).  Indices into ``rows`` (the arrays of
-    CROSSING_READS; default: the simulation's state), whose rho~ are the last evaluation's.
+    enter it at once; exact for a fixed H (module doc).  Indices into ``st`` (a State, or the rows
+    of CROSSING_READS), whose rho~ are the last evaluation's; ``dom`` the domain.
 
     Each particle alone carries removal_energy (its rho~ counts the box and itself); crossing
     together, the pairs among the leaving were taken out twice and are given back once, and the
     entering do not gain each other twice nor the leaving at all:
         out = sum_L E_c + alpha P(L, L),   in = sum_A E_k - alpha P(A, A) + 2 alpha P(A, L),
     with P the pair sums m_i m_j K_ij over distinct pairs (ordered)."""
-    st = sim.state if rows is None else rows
-    alpha = sim.par.alpha
-    out = sum(_single(sim, st, c) for c in leaving) + alpha * _set_sum(sim, st, leaving, leaving, distinct=True)
+    alpha = par.alpha
+    out = sum(_single(dom, par, st, c) for c in leaving) + alpha * _set_sum(
+        dom, par, st, leaving, leaving, distinct=True
+    )
     inn = (
-        sum(_single(sim, st, k) for k in entering)
-        - alpha * _set_sum(sim, st, entering, entering, distinct=True)
-        + 2.0 * alpha * _set_sum(sim, st, entering, leaving)
+        sum(_single(dom, par, st, k) for k in entering)
+        - alpha * _set_sum(dom, par, st, entering, entering, distinct=True)
+        + 2.0 * alpha * _set_sum(dom, par, st, entering, leaving)
     )
     return out, inn
 
 
-def refill_sites(sim: Simulation, st: State | None = None) -> list[tuple[int, np.ndarray]]:
+def refill_sites(dom, st, inflow_gap: float) -> list[tuple[int, np.ndarray]]:
     """(donor, position) of each buffer particle to add at the buffer's outer edge: candidate
     points on a lattice of the buffer's spacing s, s/2 inside the edge, with no buffer particle
-    within top.inflow_gap * s, whose nearest buffer particle moves inwards.  Reads only
-    REFILL_READS of ``st`` (default: the simulation's state; or the buffer layer's rows); the
-    donors are indices into it."""
-    st = sim.state if st is None else st
-    dom = sim.domain
+    within ``inflow_gap`` * s (top.inflow_gap), whose nearest buffer particle moves inwards.  Reads
+    only REFILL_READS of ``st`` (a State, or the buffer layer's rows); the donors are indices into
+    it."""
     dim = dom.dim
     nax = dom.normal_axis
     n = st.n
@@ -121,7 +120,7 @@ def refill_sites(sim: Simulation, st: State | None = None) -> list[tuple[int, np
     edge = dom.top_pos + dom.buffer
     spacing = (st.m[buf] / st.rho[buf]) ** (1.0 / dim)
     s = float(np.median(spacing))
-    gap = sim.case.top.inflow_gap * s
+    gap = inflow_gap * s
     L = dom.length[: dim - 1]
     counts = [max(1, int(L[d] / s)) for d in range(dim - 1)]
     axes = [dom.lo[d] + (np.arange(counts[d]) + 0.5) * L[d] / counts[d] for d in range(dim - 1)]
@@ -155,13 +154,15 @@ def _rows(idx: np.ndarray, arrays: dict) -> SimpleNamespace:
     return SimpleNamespace(n=int(idx.size), **arrays)
 
 
-def open_top_exchange(sim: Simulation, crossings: bool = True) -> None:
-    """The step's exchange at the open top (module doc), on the backend's state.  ``crossings``
+def open_top_exchange(
+    be, st: State, dom, par: P.Params, budget, inflow_gap: float | None, next_pid: int, crossings: bool = True
+) -> int:
+    """The step's exchange at the open top (module doc), on the backend ``be``'s state ``st``:
+    the crossings booked into ``budget`` (Simulation's Budget), deletion beyond the buffer layer,
+    and with ``inflow_gap`` (top.inflow; None without inflow) the refill at the layer's edge,
+    whose new particles get ids from ``next_pid`` on.  Returns the next free id.  ``crossings``
     False: the backend has told (Backend.top_pending) that nothing crosses the plane or leaves
     the buffer, so only the inflow's refill is looked for."""
-    st = sim._state
-    be = sim.backend
-    dom = sim.domain
     top, edge = dom.top_pos, dom.top_pos + dom.buffer
     if crossings:
         idx, arrays = be.top_rows(st, TOP_CROSSING, top, edge, CROSSING_READS)
@@ -169,23 +170,23 @@ def open_top_exchange(sim: Simulation, crossings: bool = True) -> None:
             rows = _rows(idx, arrays)
             buf = rows.kind == P.KIND_BUFFER
             leaving, entering = np.flatnonzero(~buf), np.flatnonzero(buf)
-            out, inn = exchange_energies(sim, leaving, entering, rows)
-            b = sim.budget
-            b.energy_out += out
-            b.energy_in += inn
-            b.mass_out += float(rows.m[leaving].sum())
-            b.mass_in += float(rows.m[entering].sum())
-            b.n_out += int(leaving.size)
-            b.n_in += int(entering.size)
+            out, inn = exchange_energies(dom, par, rows, leaving, entering)
+            budget.energy_out += out
+            budget.energy_in += inn
+            budget.mass_out += float(rows.m[leaving].sum())
+            budget.mass_in += float(rows.m[entering].sum())
+            budget.n_out += int(leaving.size)
+            budget.n_in += int(entering.size)
             be.top_flip(st, idx)
         be.top_delete(st, top, edge)
-    if sim.case.top.inflow:
+    if inflow_gap is not None:
         idx, arrays = be.top_rows(st, TOP_BUFFERED, top, edge, REFILL_READS)
-        sites = refill_sites(sim, _rows(idx, arrays)) if idx.size else []
+        sites = refill_sites(dom, _rows(idx, arrays), inflow_gap) if idx.size else []
         if sites:
             donors = idx[np.array([d for d, _ in sites], np.int64)]
             at = np.zeros((3, len(sites)))
             for k, (_, p) in enumerate(sites):
                 at[: len(p), k] = p
-            be.top_append(st, donors, at, np.arange(sim.next_pid, sim.next_pid + len(sites), dtype=np.int64))
-            sim.next_pid += len(sites)
+            be.top_append(st, donors, at, np.arange(next_pid, next_pid + len(sites), dtype=np.int64))
+            next_pid += len(sites)
+    return next_pid

@@ -608,7 +608,6 @@ class Simulation:
         work (on a GPU, most steps of an evaporating drop: the buffer moves in every step) the
         crossings are not looked for."""
         from .backends.base import TOP_EXCHANGE, TOP_NONE, TOP_REFILL
-        from .boundaries import open_top_exchange
 
         work = self.backend.top_pending(self._state, self.domain, self.case.top.inflow)
         if work == TOP_NONE:
@@ -617,7 +616,23 @@ class Simulation:
             self.refill_checks += 1
         elif work != TOP_EXCHANGE:
             raise ValueError(f"top_pending: {work!r}")
-        open_top_exchange(self, crossings=work == TOP_EXCHANGE)
+        self._exchange_top(crossings=work == TOP_EXCHANGE)
+
+    def _exchange_top(self, crossings: bool = True) -> None:
+        """boundaries.open_top_exchange on the backend's state, with this run's books and ids."""
+        from .boundaries import open_top_exchange
+
+        top = self.case.top
+        self.next_pid = open_top_exchange(
+            self.backend,
+            self._state,
+            self.domain,
+            self.par,
+            self.budget,
+            top.inflow_gap if top.inflow else None,
+            self.next_pid,
+            crossings,
+        )
         self._host_stale = True  # the backend's state changed (a no-op to bring back on the CPU)
 
     def advance(self) -> StepInfo:

@@ -108,7 +108,7 @@ def test_exchange_energy_is_exact_for_a_fixed_range(evaporating):
     buffer = np.flatnonzero(st.kind[:n] == KIND_BUFFER)
     entering = buffer[np.argsort(st.pos[nax, buffer])[:2]]  # the two lowest buffer particles
     e_before = st.totals()["total_energy"]
-    out, inn = exchange_energies(sim, leaving, entering)
+    out, inn = exchange_energies(sim.domain, sim.par, st, leaving, entering)
     st.kind[leaving] = KIND_BUFFER
     st.kind[entering] = KIND_FLUID
     be.density(st, update_h=False)

@@ -19,9 +19,10 @@ def test_each_backend_provides_the_contract_and_the_primitives(module, cls):
     klass = getattr(importlib.import_module(f"coffeering.backends.{module}"), cls)
     for name in _members(base.BackendContract):
         assert callable(getattr(klass, name, None)), name
-        assert list(inspect.signature(getattr(klass, name)).parameters)[:2] == list(
-            inspect.signature(getattr(base.BackendContract, name)).parameters
-        )[:2], name
+        assert (
+            list(inspect.signature(getattr(klass, name)).parameters)[:2]
+            == list(inspect.signature(getattr(base.BackendContract, name)).parameters)[:2]
+        ), name
     for name in _members(base.Primitives):
         owner = next(c for c in klass.__mro__ if name in vars(c))
         assert owner is not base.Backend, f"{cls} lacks the primitive {name}"

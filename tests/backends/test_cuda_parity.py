@@ -174,7 +174,6 @@ def check(which, steps):
         # fluid particles just above the plane (they leave), the two lowest buffer particles just
         # below it (they enter), the outer half of the buffer layer over half the box's width
         # beyond the layer (deleted: the inflow refills the gap, the buffer moving in)
-        from coffeering.boundaries import open_top_exchange
         st, dom = cpu.state, cpu.domain
         n, nax = st.n, dom.normal_axis
         y = st.pos[nax, :n]
@@ -192,8 +191,7 @@ def check(which, steps):
         gpu.push()
         pid0 = cpu.next_pid
         for sim in (cpu, gpu):
-            open_top_exchange(sim)
-            sim._host_stale = True
+            sim._exchange_top()
         books = ("energy_out", "energy_in", "mass_out", "mass_in", "n_out", "n_in")
         added = cpu.next_pid - pid0
         print(f"open top: {n} -> {cpu.state.n} particles, {cpu.budget.n_out} out, {cpu.budget.n_in} in, {added} added")
