@@ -66,7 +66,7 @@ def main() -> None:
         be.par,
         be.dim,
         hmax_all,
-        tuple(float(x) for x in be.lb),
+        be.lb,
         (be.korteweg, be.conduction, be.grad_h),
     )
 

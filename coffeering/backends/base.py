@@ -85,6 +85,7 @@ class Primitives(Protocol):
     def _bodies_arrays(self) -> tuple: ...
     def _count(self, stage: str, pairs, n: int) -> None: ...
     def _launch(self, kernel: str, n: int, *args) -> None: ...
+    def _box(self) -> tuple: ...
 
 
 class Backend:
@@ -113,7 +114,8 @@ class Backend:
         #: the rigid bodies (set by the sim; None without): their centres and radii place the
         #: fluid-child pairs' no-slip extrapolation
         self.bodies = None
-        self.lb = np.array(long_bound(par.lr_mode, par.lr_factor, par.lr_length))
+        #: long_bound of the cohesive range, as the kernels take it (three floats)
+        self.lb = tuple(float(x) for x in long_bound(par.lr_mode, par.lr_factor, par.lr_length))
         self.stage_seconds: dict[str, float] = {}
         self.pair_counts: dict[str, int] = {}
         #: cell size policy: "smallest" support (default) or "largest" (one cell size set by the
@@ -205,10 +207,34 @@ class Backend:
         items [0, n) with ``args``."""
         raise NotImplementedError
 
+    def _box(self) -> tuple:
+        """(lo, length, periodic) of the box, as the kernels take it (bundles.BOX_TYPE)."""
+        raise NotImplementedError
+
     # ---- the stages, written once over those primitives ---------------------------------
-    def _pair_args(self, hmax_all: float, lb=None) -> tuple:
-        lb = self.lb if lb is None else lb
-        return (self._grid_tuple(), self.par, self.dim, hmax_all, (float(lb[0]), float(lb[1]), float(lb[2])))
+    def _point_geometry(self, domain) -> tuple:
+        """The geometry the point particles' update reads (passes.points_update_particle)."""
+        return (
+            self.dim - 1,
+            bool(domain.wall),
+            float(domain.wall_pos),
+            bool(domain.top),
+            float(domain.top_pos),
+            *self._box(),
+        )
+
+    def _step_safety(self, numerics) -> tuple:
+        """The step limit's safety factors (cfl, viscous, thermal, force, cooling); the thermal
+        and cooling limits only with conduction."""
+        therm = numerics.thermal_safety if self.conduction else 0.0
+        cool = numerics.cooling_safety if self.conduction else 0.0
+        return (
+            float(numerics.cfl),
+            float(numerics.viscous_safety),
+            float(therm),
+            float(numerics.force_safety),
+            float(cool),
+        )
 
     def density(self, state, update_h: bool = True, iterations: int = 1) -> None:
         """Summation density with the current h, then T (from e), u and h (a Newton step from rho)."""
@@ -217,7 +243,17 @@ class Backend:
         a = self._arrays(state)
         for _ in range(max(1, iterations)):
             hmax_all = self._refresh_hmax(state)
-            self._launch("density", n, B.take(a, B.DENSITY_IN), B.take(a, B.DENSITY_OUT), *self._pair_args(hmax_all))
+            self._launch(
+                "density",
+                n,
+                B.take(a, B.DENSITY_IN),
+                B.take(a, B.DENSITY_OUT),
+                self._grid_tuple(),
+                self.par,
+                self.dim,
+                hmax_all,
+                self.lb,
+            )
             self._count("density", a["pairs"], n)
             if self.reach_check:
                 self.check_reach(state, hmax_all)  # every pass: the largest h is at hand
@@ -238,6 +274,7 @@ class Backend:
         a = self._arrays(state)
         vel = a["vel"] if vel is None else (self._predicted(state)[0] if isinstance(vel, str) else vel)
         hmax_all = self._refresh_hmax(state)
+        grid = self._grid_tuple()
         t0 = time.perf_counter()
         lb = self.lb if self.korteweg else (0.0, 0.0, 0.0)  # the long-range gradient only with Korteweg
         self._launch(
@@ -245,14 +282,17 @@ class Backend:
             n,
             B.take(a, B.GRADIENT_IN),
             B.take(a, B.GRADIENT_OUT),
-            *self._pair_args(hmax_all, lb),
+            grid,
+            self.par,
+            self.dim,
+            hmax_all,
+            lb,
             (self.korteweg, self.grad_h),
         )
         self._count("gradients", a["pairs"], n)
         self._tick("gradients", t0)
         t0 = time.perf_counter()
         bX, bR = self._bodies_arrays()
-        grid, par, dim, hmax_all, lb = self._pair_args(hmax_all)
         self._launch(
             "rates",
             n,
@@ -260,10 +300,10 @@ class Backend:
             B.take(a, B.RATES_OUT),
             grid,
             (a["body"], bX, bR, a["ref"]),
-            par,
-            dim,
+            self.par,
+            self.dim,
             hmax_all,
-            lb,
+            self.lb,
             (self.korteweg, self.conduction, self.grad_h),
         )
         self._count("rates", a["pairs"], n)

@@ -433,6 +433,9 @@ class CPUBackend(Backend):
     def _predicted(self, state):
         return self._pred(state)
 
+    def _box(self):
+        return self.lo, self.length, self.periodic
+
     def _launch(self, kernel: str, n: int, *args) -> None:
         shell, chunked, flat = SHELLS[kernel]
         if flat:  # a positional shell: the bundles' arrays one by one (see SHELLS)
@@ -508,16 +511,7 @@ class CPUBackend(Backend):
         ``step`` is the run's step, a counter of the Brownian random numbers."""
         tt = time.perf_counter()
         g = P.gravity(self.par)
-        geom = (
-            self.dim - 1,
-            bool(domain.wall),
-            float(domain.wall_pos),
-            bool(domain.top),
-            float(domain.top_pos),
-            self.lo,
-            self.length,
-            self.periodic,
-        )
+        geom = self._point_geometry(domain)
         _points_update(
             pts.n,
             (
@@ -566,10 +560,7 @@ class CPUBackend(Backend):
     def step_limits(self, state, numerics) -> float:
         n = state.n
         out = np.empty(n)
-        therm = numerics.thermal_safety if self.conduction else 0.0
-        cool = numerics.cooling_safety if self.conduction else 0.0
-        safety = (float(numerics.cfl), float(numerics.viscous_safety), float(therm), float(numerics.force_safety))
-        _step_limit(n, B.take(vars(state), B.STEP_LIMIT), self.par, (*safety, float(cool)), out)
+        _step_limit(n, B.take(self._arrays(state), B.STEP_LIMIT), self.par, self._step_safety(numerics), out)
         if n == 0:
             return float("inf")
         self.limits = out  # every particle's limit (the parity test reads it)
@@ -591,7 +582,7 @@ class CPUBackend(Backend):
             bodies.V,
             bodies.omega,
             self.dim,
-            (self.lo, self.length, self.periodic),
+            self._box(),
         )
 
     def bodies_velocity(self, state, bodies, target=None, V=None, omega=None) -> None:

@@ -932,6 +932,9 @@ class CUDABackend(Backend):
     def _predicted(self, state):
         return self.vel_pred, self.e_pred
 
+    def _box(self):
+        return self._dlo, self._dlength, self._dperiodic
+
     def _launch(self, kernel: str, n: int, *args) -> None:
         if kernel in PAIR_KERNELS:
             self._pairs(kernel, n, *args)
@@ -1020,17 +1023,7 @@ class CUDABackend(Backend):
         tt = time.perf_counter()
         q = self.pd
         g = cuda.to_device(P.gravity(self.par))
-        geom = (
-            self.dim - 1,
-            bool(domain.wall),
-            float(domain.wall_pos),
-            bool(domain.top),
-            float(domain.top_pos),
-            self._dlo,
-            self._dlength,
-            self._dperiodic,
-        )
-        args = (g, dt, t0, self.dim, geom, point_capture(pts), point_noise(pts, step))
+        args = (g, dt, t0, self.dim, self._point_geometry(domain), point_capture(pts), point_noise(pts, step))
         _go("points_update", 0, pts.n, B.take(q, B.POINT_UPDATE), *args)
         new = q["state"].copy_to_host()
         if not np.array_equal(new, pts.state):
@@ -1058,10 +1051,7 @@ class CUDABackend(Backend):
         if n == 0:
             return float("inf")
         d = self.d
-        therm = numerics.thermal_safety if self.conduction else 0.0
-        cool = numerics.cooling_safety if self.conduction else 0.0
-        safety = (float(numerics.cfl), float(numerics.viscous_safety), float(therm), float(numerics.force_safety))
-        _go("step_limit", 0, n, B.take(d, B.STEP_LIMIT), self.par, (*safety, float(cool)), self._dt_out)
+        _go("step_limit", 0, n, B.take(d, B.STEP_LIMIT), self.par, self._step_safety(numerics), self._dt_out)
         self._limit_n = n
         return float(_min(self._dt_out[:n], init=np.inf))
 
@@ -1099,7 +1089,7 @@ class CUDABackend(Backend):
             V,
             W,
             self.dim,
-            (self._dlo, self._dlength, self._dperiodic),
+            self._box(),
         )
 
     def bodies_velocity(self, state, bodies, target=None, V=None, omega=None) -> None:

@@ -1,4 +1,4 @@
-"""The parameters every loop shell reads, as named records (:class:`Params`), and the constants
+"""The parameters every loop shell reads, as one named record (:class:`Params`), and the constants
 shared by the host and the compiled code.
 
 The physics functions take scalars; the loop shells take one :class:`Params` record ``par`` and
@@ -7,6 +7,8 @@ Module-level integers below are compile-time constants for numba on the CPU and 
 """
 
 from typing import NamedTuple
+
+import numpy as np
 
 
 class Params(NamedTuple):
@@ -109,8 +111,6 @@ def from_sections(data: dict) -> Params:
 
 def gravity(par: Params):
     """The body acceleration as a 3-vector."""
-    import numpy as np
-
     return np.array([par.gx, par.gy, par.gz])
 
 
