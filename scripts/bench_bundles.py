@@ -1,9 +1,9 @@
 #!/usr/bin/env python
-"""Why the CPU's rates shell takes its arrays one by one: the same rates pass through the shipped
-positional shell (cpu._rates_pass, the bundles flattened by the CPU launch) and through an
-njit(parallel=True) shell that takes the bundles as tuples, alternately in random order in one
-process (same data, same threads), with the results checked equal.  Prints the medians and
-writes them to JSON.
+"""What the CPU's rates shell costs for taking its arrays as bundles (tuples): the same rates pass
+through the shipped shell (cpu._rates_pass: fields, out, grid, bodies as tuples) and through an
+njit(parallel=True) shell that takes every array as its own argument and builds the bundles
+inside, alternately in random order in one process (same data, same threads), with the results
+checked equal.  Prints the medians and writes them to JSON.
 
     python scripts/bench_bundles.py [--case configs/drop_2d_large.yaml] [--repeats 20] [--out PATH]
 """
@@ -20,26 +20,28 @@ from numba import njit, prange
 
 from coffeering.backends import bundles as B
 from coffeering.backends import cpu
-from coffeering.backends.cpu import _chunks, _scratch, phys
+from coffeering.backends.cpu import _chunk, _chunks, phys
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 @njit(parallel=True, cache=False)
-def rates_tuples(n, nchunk, fields, out, grid, bodies, par, dim, hmax_all, lb, flags):
-    """The rates shell with the bundles as tuple arguments (what cpu._rates_pass is not)."""
-    per = n // nchunk + 1
-    ncells = grid[5].shape[0] - 1
-    korteweg, conduction, grad_h = flags
+def rates_positional(
+    n, nchunk, pos, vel, h, m, kind, rho, T, chi, S, C, acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs,
+    lo, length, periodic, csize, ncell, cell_start, hmax, body, bX, bR, ref, par, dim, hmax_all, l1, l2, e0,
+    korteweg, conduction, grad_h,
+):  # fmt: skip
+    """The rates pass with its 40 arguments one by one (the alternative cpu._rates_pass is not)."""
+    fields = (pos, vel, h, m, kind, rho, T, chi, S, C)
+    out = (acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs)
+    grid = (lo, length, periodic, csize, ncell, cell_start, hmax)
+    bodies = (body, bX, bR, ref)
+    lb = (l1, l2, e0)
+    flags = (korteweg, conduction, grad_h)
     for ch in prange(nchunk):
-        axt, axg = _scratch(ncells)
-        a0 = ch * per
-        a1 = min(n, a0 + per)
+        axt, axg, a0, a1 = _chunk(ch, n, nchunk, grid)
         for a in range(a0, a1):
-            phys.rates_particle(
-                a, fields, out, grid, bodies, par, dim, hmax_all, lb[0], lb[1], lb[2], korteweg, conduction, grad_h,
-                axt, axg,
-            )  # fmt: skip
+            phys.rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, axt, axg)
 
 
 def main() -> None:
@@ -69,19 +71,20 @@ def main() -> None:
         be.lb,
         (be.korteweg, be.conduction, be.grad_h),
     )
+    flat = [x for arg in args for x in (arg if type(arg) is tuple else (arg,))]
 
-    def positional():
+    def bundles():
         be._launch("rates", n, *args)
 
-    def tuples():
-        rates_tuples(n, _chunks(n), *args)
+    def positional():
+        rates_positional(n, _chunks(n), *flat)
 
-    runs = {"positional": positional, "tuples": tuples}
+    runs = {"bundles": bundles, "positional": positional}
     results = {}
     for name, f in runs.items():
         f()
         results[name] = st.acc.copy()
-    assert np.array_equal(results["positional"], results["tuples"]), "the two shells differ"
+    assert np.array_equal(results["bundles"], results["positional"]), "the two shells differ"
     times: dict = {k: [] for k in runs}
     rng = np.random.default_rng(0)
     for _ in range(a.repeats):
@@ -96,11 +99,11 @@ def main() -> None:
         "threads": cpu.numba.get_num_threads(),
         "repeats": a.repeats,
         "median_seconds": med,
-        "tuples_over_positional": med["tuples"] / med["positional"],
+        "bundles_over_positional": med["bundles"] / med["positional"],
     }
     for k, v in med.items():
         print(f"{k:11s} median {1e3 * v:8.2f} ms")
-    print(f"tuples / positional: {out['tuples_over_positional']:.3f}")
+    print(f"bundles / positional: {out['bundles_over_positional']:.3f}")
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(out, indent=2))
     print(f"wrote {a.out}")

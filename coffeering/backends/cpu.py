@@ -84,10 +84,13 @@ def _cell_hmax(ncells, cell_start, h, hmax):
 
 
 @njit(inline="always")
-def _scratch(ncells):
-    """Per-chunk scratch of the neighbour search: the per-axis cell lists and gaps
-    (passes.axis_list)."""
-    return np.empty((3, ncells + 3), np.int64), np.empty((3, ncells + 3), np.float64)
+def _chunk(ch, n, nchunk, grid):
+    """Chunk ch of nchunk over n items: its scratch for the neighbour search (the per-axis cell
+    lists and gaps of passes.axis_list, sized by the grid) and its items [a0, a1)."""
+    ncells = grid[5].shape[0] - 1
+    per = n // nchunk + 1
+    a0 = ch * per
+    return np.empty((3, ncells + 3), np.int64), np.empty((3, ncells + 3), np.float64), a0, min(n, a0 + per)
 
 
 def _chunks(n: int) -> int:
@@ -98,176 +101,57 @@ def _chunks(n: int) -> int:
 
 
 # --------------------------------------------------------------------------------------
-# passes
+# passes: each a chunk loop (the pair passes, which need scratch) or an item loop over its
+# pass body; every argument a bundle or a scalar as base.Backend hands them on
 # --------------------------------------------------------------------------------------
 @njit(parallel=True, cache=False)
-def _density_pass(
-    n,
-    nchunk,
-    pos,
-    h,
-    m,
-    kind,
-    rho,
-    rho_lr,
-    drho_dh,
-    zeta,
-    pairs,
-    lo,
-    length,
-    periodic,
-    csize,
-    ncell,
-    cell_start,
-    hmax,
-    par,
-    dim,
-    hmax_all,
-    lb0,
-    lb1,
-    lb2,
-):
-    """The density pass: passes.density_particle for every particle (the bundles DENSITY_IN,
-    DENSITY_OUT and the grid flattened: see _launch)."""
-    fields = (pos, h, m, kind)
-    grid = (lo, length, periodic, csize, ncell, cell_start, hmax)
-    per = n // nchunk + 1
-    ncells = cell_start.shape[0] - 1
+def _density_pass(n, nchunk, fields, out, grid, par, dim, hmax_all, lb):
+    """passes.density_particle for every particle."""
     for ch in prange(nchunk):
-        axt, axg = _scratch(ncells)
-        a0 = ch * per
-        a1 = min(n, a0 + per)
+        axt, axg, a0, a1 = _chunk(ch, n, nchunk, grid)
         for a in range(a0, a1):
-            s, sl, sh, sz, cnt = phys.density_particle(a, fields, grid, par, dim, hmax_all, lb0, lb1, lb2, axt, axg)
-            rho[a] = s
-            rho_lr[a] = sl
-            drho_dh[a] = sh
-            zeta[a] = sz
-            pairs[a] = cnt
+            phys.density_particle(a, fields, out, grid, par, dim, hmax_all, lb, axt, axg)
 
 
 @njit(parallel=True, cache=False)
-def _state_update(n, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, update_h):
+def _state_update(n, arrays, par, dim, eps_k, update_h):
     """T, u and h of every particle (passes.state_update_particle)."""
     for a in prange(n):
-        phys.state_update_particle(a, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, update_h)
+        phys.state_update_particle(a, arrays, par, dim, eps_k, update_h)
 
 
 @njit(parallel=True, cache=False)
 def _gradient_pass(n, nchunk, fields, out, grid, par, dim, hmax_all, lb, flags):
-    """The gradient pass: passes.gradient_particle for every particle."""
-    ncells = grid[5].shape[0] - 1
-    per = n // nchunk + 1
-    l1, l2, e0 = lb
-    korteweg, grad_h = flags
+    """passes.gradient_particle for every particle."""
     for ch in prange(nchunk):
-        axt, axg = _scratch(ncells)
-        a0 = ch * per
-        a1 = min(n, a0 + per)
+        axt, axg, a0, a1 = _chunk(ch, n, nchunk, grid)
         for a in range(a0, a1):
-            phys.gradient_particle(a, fields, out, grid, par, dim, hmax_all, l1, l2, e0, korteweg, grad_h, axt, axg)
+            phys.gradient_particle(a, fields, out, grid, par, dim, hmax_all, lb, flags, axt, axg)
 
 
 @njit(parallel=True, cache=False)
-def _rates_pass(
-    n,
-    nchunk,
-    pos,
-    vel,
-    h,
-    m,
-    kind,
-    rho,
-    T,
-    chi,
-    S,
-    C,
-    acc,
-    dedt,
-    dudt,
-    q_wall,
-    p_wall,
-    p_top,
-    p_solid,
-    pairs,
-    lo,
-    length,
-    periodic,
-    csize,
-    ncell,
-    cell_start,
-    hmax,
-    body,
-    bX,
-    bR,
-    ref,
-    par,
-    dim,
-    hmax_all,
-    l1,
-    l2,
-    e0,
-    korteweg,
-    conduction,
-    grad_h,
-):
-    """The rates pass: passes.rates_particle for every particle (the bundles RATES_IN, RATES_OUT,
-    the grid and the bodies flattened: see _launch)."""
-    per = n // nchunk + 1
-    fields = (pos, vel, h, m, kind, rho, T, chi, S, C)
-    out = (acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs)
-    grid = (lo, length, periodic, csize, ncell, cell_start, hmax)
-    bodies = (body, bX, bR, ref)
-    ncells = cell_start.shape[0] - 1
+def _rates_pass(n, nchunk, fields, out, grid, bodies, par, dim, hmax_all, lb, flags):
+    """passes.rates_particle for every particle."""
     for ch in prange(nchunk):
-        axt, axg = _scratch(ncells)
-        a0 = ch * per
-        a1 = min(n, a0 + per)
+        axt, axg, a0, a1 = _chunk(ch, n, nchunk, grid)
         for a in range(a0, a1):
-            phys.rates_particle(
-                a,
-                fields,
-                out,
-                grid,
-                bodies,
-                par,
-                dim,
-                hmax_all,
-                l1,
-                l2,
-                e0,
-                korteweg,
-                conduction,
-                grad_h,
-                axt,
-                axg,
-            )
+            phys.rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, axt, axg)
 
 
 @njit(parallel=True, cache=False)
-def _virial_pass(n, nchunk, fields, out, grid, bodies, par, dim, hmax_all, lb, korteweg, grad_h):
+def _virial_pass(n, nchunk, fields, out, grid, bodies, par, dim, hmax_all, lb, flags):
     """passes.virial_particle for every particle."""
-    per = n // nchunk + 1
-    ncells = grid[5].shape[0] - 1
     for ch in prange(nchunk):
-        axt, axg = _scratch(ncells)
-        a0 = ch * per
-        a1 = min(n, a0 + per)
+        axt, axg, a0, a1 = _chunk(ch, n, nchunk, grid)
         for a in range(a0, a1):
-            phys.virial_particle(
-                a, fields, out, grid, bodies, par, dim, hmax_all, lb[0], lb[1], lb[2], korteweg, grad_h, axt, axg
-            )
+            phys.virial_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, axt, axg)
 
 
 @njit(parallel=True, cache=False)
 def _buffer_state(n, nchunk, fields, grid, par, dim, hmax_all, eps_k):
     """The open top's buffer: passes.buffer_particle for every particle."""
-    ncells = grid[5].shape[0] - 1
-    per = n // nchunk + 1
     for ch in prange(nchunk):
-        axt, axg = _scratch(ncells)
-        a0 = ch * per
-        a1 = min(n, a0 + per)
+        axt, axg, a0, a1 = _chunk(ch, n, nchunk, grid)
         for a in range(a0, a1):
             phys.buffer_particle(a, fields, grid, par, dim, hmax_all, eps_k, axt, axg)
 
@@ -275,13 +159,9 @@ def _buffer_state(n, nchunk, fields, grid, par, dim, hmax_all, eps_k):
 @njit(parallel=True, cache=False)
 def _points_sample(npts, nchunk, pts, fluid, grid, par, dim, hmax_all, eps_k):
     """Fluid velocity, density and viscosity at each point particle (passes.points_sample_particle)."""
-    ncells = grid[5].shape[0] - 1
-    per = npts // nchunk + 1
     for ch in prange(nchunk):
-        axt, axg = _scratch(ncells)
-        a0 = ch * per
-        a1 = min(npts, a0 + per)
-        for p in range(a0, a1):
+        axt, axg, p0, p1 = _chunk(ch, npts, nchunk, grid)
+        for p in range(p0, p1):
             phys.points_sample_particle(p, pts, fluid, grid, par, dim, hmax_all, eps_k, axt, axg)
 
 
@@ -289,13 +169,9 @@ def _points_sample(npts, nchunk, pts, fluid, grid, par, dim, hmax_all, eps_k):
 def _points_surface(npts, nchunk, pts, fluid, grid, par, dim, hs, hmax_all, wedge):
     """The fluid's summation density and its gradient at each point particle, and at its wedge
     probe (passes.points_surface_particle)."""
-    ncells = grid[5].shape[0] - 1
-    per = npts // nchunk + 1
     for ch in prange(nchunk):
-        axt, axg = _scratch(ncells)
-        a0 = ch * per
-        a1 = min(npts, a0 + per)
-        for p in range(a0, a1):
+        axt, axg, p0, p1 = _chunk(ch, npts, nchunk, grid)
+        for p in range(p0, p1):
             phys.points_surface_particle(p, pts, fluid, grid, par, dim, hs, hmax_all, wedge, axt, axg)
 
 
@@ -383,18 +259,16 @@ def _step_limit(n, arrays, par, safety, dt_out):
 
 
 #: the shells by the kernel names of the shared stages (base.Backend._launch): (shell, takes a
-#: chunk count, positional).  The density, state update and rates shells take the bundles' arrays
-#: one by one: an njit(parallel=True) shell taking them as tuples ran 3-11 % slower (numba 0.68,
-#: the rates pass of the 2D drops, medians; scripts/bench_bundles.py)
+#: chunk count)
 SHELLS = {
-    "density": (_density_pass, True, True),
-    "state_update": (_state_update, False, True),
-    "gradient": (_gradient_pass, True, False),
-    "rates": (_rates_pass, True, True),
-    "freeze": (_freeze_buffer, False, False),
-    "buffer": (_buffer_state, True, False),
-    "points_sample": (_points_sample, True, False),
-    "points_surface": (_points_surface, True, False),
+    "density": (_density_pass, True),
+    "state_update": (_state_update, False),
+    "gradient": (_gradient_pass, True),
+    "rates": (_rates_pass, True),
+    "freeze": (_freeze_buffer, False),
+    "buffer": (_buffer_state, True),
+    "points_sample": (_points_sample, True),
+    "points_surface": (_points_surface, True),
 }
 
 # every shell above is cached on disk, in a folder named by the package's source (jitcache)
@@ -437,9 +311,7 @@ class CPUBackend(Backend):
         return self.lo, self.length, self.periodic
 
     def _launch(self, kernel: str, n: int, *args) -> None:
-        shell, chunked, flat = SHELLS[kernel]
-        if flat:  # a positional shell: the bundles' arrays one by one (see SHELLS)
-            args = [x for arg in args for x in (arg if type(arg) is tuple else (arg,))]
+        shell, chunked = SHELLS[kernel]
         if chunked:
             shell(n, _chunks(n), *args)
         else:
@@ -501,8 +373,7 @@ class CPUBackend(Backend):
             self.dim,
             self._refresh_hmax(state),
             self.lb,
-            self.korteweg,
-            self.grad_h,
+            (self.korteweg, self.grad_h),
         )
         return out
 

@@ -78,24 +78,17 @@ def usable() -> tuple[bool, str]:
 # --------------------------------------------------------------------------------------
 def density_kernel(a0, a1, fields, out, grid, par, dim, hmax_all, lb):
     """The density pass (passes.density_particle)."""
-    rho, rho_lr, drho_dh, zeta, pairs = out
     a = a0 + cuda.grid(1)
     if a < a1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
         axg = cuda.local.array((3, AXIS_CELLS), np.float64)
-        s, sl, sh, sz, cnt = dev.density_particle(a, fields, grid, par, dim, hmax_all, lb[0], lb[1], lb[2], axt, axg)
-        rho[a] = s
-        rho_lr[a] = sl
-        drho_dh[a] = sh
-        zeta[a] = sz
-        pairs[a] = cnt
+        dev.density_particle(a, fields, out, grid, par, dim, hmax_all, lb, axt, axg)
 
 
 def state_update_kernel(a0, a1, arrays, par, dim, eps_k, update_h):
-    rho, rho_lr, drho_dh, e, u, T, h, m = arrays
     a = a0 + cuda.grid(1)
     if a < a1:
-        dev.state_update_particle(a, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, update_h)
+        dev.state_update_particle(a, arrays, par, dim, eps_k, update_h)
 
 
 def kick_kernel(a0, a1, vel, acc, e, dedt, dt, dim, with_e):
@@ -130,25 +123,7 @@ def rates_kernel(a0, a1, fields, out, grid, bodies, par, dim, hmax_all, lb, flag
     if a < a1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
         axg = cuda.local.array((3, AXIS_CELLS), np.float64)
-        korteweg, conduction, grad_h = flags
-        dev.rates_particle(
-            a,
-            fields,
-            out,
-            grid,
-            bodies,
-            par,
-            dim,
-            hmax_all,
-            lb[0],
-            lb[1],
-            lb[2],
-            korteweg,
-            conduction,
-            grad_h,
-            axt,
-            axg,
-        )
+        dev.rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, axt, axg)
 
 
 def gradient_kernel(a0, a1, fields, out, grid, par, dim, hmax_all, lb, flags):
@@ -157,8 +132,7 @@ def gradient_kernel(a0, a1, fields, out, grid, par, dim, hmax_all, lb, flags):
     if a < a1:
         axt = cuda.local.array((3, AXIS_CELLS), np.int64)
         axg = cuda.local.array((3, AXIS_CELLS), np.float64)
-        korteweg, grad_h = flags
-        dev.gradient_particle(a, fields, out, grid, par, dim, hmax_all, lb[0], lb[1], lb[2], korteweg, grad_h, axt, axg)
+        dev.gradient_particle(a, fields, out, grid, par, dim, hmax_all, lb, flags, axt, axg)
 
 
 # ---- the pair passes as cell tiles through shared memory (numerics.gpu_strategy: tiles) --------
@@ -184,67 +158,6 @@ def _put2(src, dst, b, s):
         dst[r, s] = src[r, b]
 
 
-def density_tiles_kernel(c0, c1, fields, out, grid, par, dim, hmax_all, lb):
-    """The density pass, tiles (passes.density_pair over staged neighbours)."""
-    pos, h, m, kind = fields
-    rho, rho_lr, drho_dh, zeta, pairs = out
-    lo, length, periodic, csize, ncell, cell_start, hmax = grid
-    lb0, lb1, lb2 = lb
-    c = c0 + cuda.blockIdx.x
-    if c >= c1 or cell_start[c] == cell_start[c + 1]:
-        return
-    t = cuda.threadIdx.x
-    axt = cuda.local.array((3, AXIS_CELLS), np.int64)
-    axg = cuda.local.array((3, AXIS_CELLS), np.float64)
-    sp = cuda.shared.array((3, TILE), np.float64)
-    sh = cuda.shared.array(TILE, np.float64)
-    sm = cuda.shared.array(TILE, np.float64)
-    sk = cuda.shared.array(TILE, np.int32)
-    src = (sp, sh, sm, sk)
-    mode = par.lr_mode
-    lfac = par.lr_factor
-    llen = par.lr_length
-    for base in range(cell_start[c], cell_start[c + 1], TILE):
-        a = base + t
-        live = a < cell_start[c + 1]
-        ai = a if live else base
-        ha = h[ai]
-        q0, q1 = _queries(ai, pos, ha, hmax_all, lb0, lb1, lb2, par)
-        sums = (0.0, 0.0, 0.0, 0.0, 0)
-        cur = (-1, 0, 0, 0, 0, 0)
-        while True:
-            b0, b1, cur = dev.tile_next(
-                cur, c, hmax[c], hmax_all, lb0, lb1, lb2, par, lo, csize, ncell, periodic, cell_start, hmax, axt, axg
-            )
-            if b0 < 0:
-                break
-            ok, xq, yq, zq, cf = q1 if cur[0] == 1 else q0
-            pat = dev.image_pattern(cur[0], par)
-            for nb in range(b0, b1, TILE):
-                k = min(TILE, b1 - nb)
-                if t < k:
-                    _put2(pos, sp, nb + t, t)
-                    _put1(h, sh, nb + t, t)
-                    _put1(m, sm, nb + t, t)
-                    _put1(kind, sk, nb + t, t)
-                cuda.syncthreads()
-                if live and ok:
-                    for s in range(k):
-                        p = dev.density_pair(
-                            ai, nb + s, s, src, xq, yq, zq, ha, cf, pat, length, periodic, mode, lfac, llen, dim
-                        )
-                        if p[4] or p[5]:
-                            sums = dev.density_add(sums, p)
-                cuda.syncthreads()
-        if live:
-            r, rl, rh, rz, cnt = dev.density_result(sums)
-            rho[a] = r
-            rho_lr[a] = rl
-            drho_dh[a] = rh
-            zeta[a] = rz
-            pairs[a] = cnt
-
-
 @cuda.jit(device=True, inline=True)
 def _queries(a, pos, ha, hmax_all, l1, l2, e0, par):
     """Particle a's two query points, (ok, x, y, z, cohesive weight) for itself and its wall
@@ -256,189 +169,212 @@ def _queries(a, pos, ha, hmax_all, l1, l2, e0, par):
     return (ok0, x0, y0, z0, dev.image_weight(0, par)), (ok1, x1, y1, z1, dev.image_weight(1, par))
 
 
-def gradient_tiles_kernel(c0, c1, fields, out, grid, par, dim, hmax_all, lb, flags):
-    """The gradient pass, tiles (passes.gradient_own, gradient_pair over staged neighbours, gradient_finish)."""
-    pos, kind, h, m, rho, T, drho_dh, zeta = fields
-    chi, S, C, grad_rho, lap_rho, pairs = out
-    lo, length, periodic, csize, ncell, cell_start, hmax = grid
-    l1, l2, e0 = lb
+def _tiles(shared, stage, own, pair, finish):
+    """A pair pass as cell tiles, from its five pieces (device functions): ``shared()`` the
+    pass's staging arrays in shared memory; ``stage(fields, staged, b, s, flags)`` particle b
+    into slot s; ``own(a, fields, par, flags)`` -> (walks, h_a, a's data, the empty sums), walks
+    False when the pass needs no pairs (the gradients without Korteweg); ``pair(a, b, s, staged,
+    q, own, sums, fields, bodies, length, periodic, par, dim, flags)`` -> the sums with the staged
+    neighbour in slot s added (q: passes.ImageQuery); ``finish(a, sums, own, fields, out, par,
+    dim, flags)``.  The kernel takes the rates pass's arguments (CUDABackend._pairs gives the
+    density and gradient passes empty bodies and flags where they have none)."""
+
+    def tiles_kernel(c0, c1, fields, out, grid, bodies, par, dim, hmax_all, lb, flags):
+        lo, length, periodic, csize, ncell, cell_start, hmax = grid
+        l1, l2, e0 = lb
+        c = c0 + cuda.blockIdx.x
+        if c >= c1 or cell_start[c] == cell_start[c + 1]:
+            return
+        t = cuda.threadIdx.x
+        axt = cuda.local.array((3, AXIS_CELLS), np.int64)
+        axg = cuda.local.array((3, AXIS_CELLS), np.float64)
+        staged = shared()
+        for base in range(cell_start[c], cell_start[c + 1], TILE):
+            a = base + t
+            live = a < cell_start[c + 1]
+            ai = a if live else base
+            walks, ha, ad, sums = own(ai, fields, par, flags)
+            q0, q1 = _queries(ai, fields[0], ha, hmax_all, l1, l2, e0, par)
+            cur = (-1, 0, 0, 0, 0, 0)
+            while walks:
+                b0, b1, cur = dev.tile_next(
+                    cur, c, hmax[c], hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic, cell_start, hmax, axt, axg
+                )
+                if b0 < 0:
+                    break
+                img = cur[0]
+                ok, xq, yq, zq, cf = q1 if img == 1 else q0
+                q = dev.ImageQuery(xq, yq, zq, img, cf, dev.image_pattern(img, par))
+                for nb in range(b0, b1, TILE):
+                    k = min(TILE, b1 - nb)
+                    if t < k:
+                        stage(fields, staged, nb + t, t, flags)
+                    cuda.syncthreads()
+                    if live and ok:
+                        for s in range(k):
+                            sums = pair(
+                                ai, nb + s, s, staged, q, ad, sums, fields, bodies, length, periodic, par, dim, flags
+                            )
+                    cuda.syncthreads()
+            if live:
+                finish(a, sums, ad, fields, out, par, dim, flags)
+
+    return tiles_kernel
+
+
+@cuda.jit(device=True, inline=True)
+def _core_shared():
+    """Staging arrays of pos, h and m, which every pair pass stages."""
+    sp = cuda.shared.array((3, TILE), np.float64)
+    sh = cuda.shared.array(TILE, np.float64)
+    sm = cuda.shared.array(TILE, np.float64)
+    return sp, sh, sm
+
+
+@cuda.jit(device=True, inline=True)
+def _core_stage(pos, h, m, x, staged, b, s):
+    """pos, h, m and x of particle b into slot s of staged = (sp, sh, sm, sx)."""
+    sp, sh, sm, sx = staged
+    _put2(pos, sp, b, s)
+    _put1(h, sh, b, s)
+    _put1(m, sm, b, s)
+    _put1(x, sx, b, s)
+
+
+# the density pass (passes.density_pair over staged neighbours): staged (pos, h, m, kind)
+@cuda.jit(device=True, inline=True)
+def _density_shared():
+    sp, sh, sm = _core_shared()
+    return sp, sh, sm, cuda.shared.array(TILE, np.int32)
+
+
+@cuda.jit(device=True, inline=True)
+def _density_stage(fields, staged, b, s, flags):
+    pos, h, m, kind = fields
+    _core_stage(pos, h, m, kind, staged, b, s)
+
+
+@cuda.jit(device=True, inline=True)
+def _density_own(a, fields, par, flags):
+    ha = fields[1][a]
+    return True, ha, (ha, par.lr_mode, par.lr_factor, par.lr_length), (0.0, 0.0, 0.0, 0.0, 0)
+
+
+@cuda.jit(device=True, inline=True)
+def _density_pair(a, b, s, staged, q, ad, sums, fields, bodies, length, periodic, par, dim, flags):
+    ha, mode, lfac, llen = ad
+    p = dev.density_pair(a, b, s, staged, q.x, q.y, q.z, ha, q.cf, q.pat, length, periodic, mode, lfac, llen, dim)
+    if p.short or p.long:
+        return dev.density_add(sums, p)
+    return sums
+
+
+@cuda.jit(device=True, inline=True)
+def _density_finish(a, sums, ad, fields, out, par, dim, flags):
+    dev.density_store(a, sums, out)
+
+
+density_tiles_kernel = _tiles(_density_shared, _density_stage, _density_own, _density_pair, _density_finish)
+
+
+# the gradient pass (passes.gradient_pair over staged neighbours, gradient_own and gradient_finish
+# at the end): staged (pos, h, m, rho); without Korteweg no pairs
+@cuda.jit(device=True, inline=True)
+def _gradient_shared():
+    sp, sh, sm = _core_shared()
+    return sp, sh, sm, cuda.shared.array(TILE, np.float64)
+
+
+@cuda.jit(device=True, inline=True)
+def _gradient_stage(fields, staged, b, s, flags):
+    _core_stage(fields[0], fields[2], fields[3], fields[4], staged, b, s)
+
+
+@cuda.jit(device=True, inline=True)
+def _gradient_own(a, fields, par, flags):
+    ha = fields[2][a]
+    ad = (ha, fields[4][a], par.cond_eps, par.lr_mode, par.lr_factor, par.lr_length, par.normal_axis)
+    return flags[0], ha, ad, (0.0, 0.0, 0.0, 0.0, 0)
+
+
+@cuda.jit(device=True, inline=True)
+def _gradient_pair(a, b, s, staged, q, ad, sums, fields, bodies, length, periodic, par, dim, flags):
+    ha, rhoa, eps, mode, lfac, llen, nax = ad
+    return dev.gradient_pair(
+        a, b, s, staged, q.x, q.y, q.z, q.img, ha, rhoa, nax, length, periodic, mode, lfac, llen, eps, dim, sums
+    )
+
+
+@cuda.jit(device=True, inline=True)
+def _gradient_finish(a, sums, ad, fields, out, par, dim, flags):
     korteweg, grad_h = flags
-    c = c0 + cuda.blockIdx.x
-    if c >= c1 or cell_start[c] == cell_start[c + 1]:
-        return
-    t = cuda.threadIdx.x
-    fields = (pos, kind, h, m, rho, T, drho_dh, zeta)
-    out = (chi, S, C, grad_rho, lap_rho, pairs)
-    for base in range(cell_start[c], cell_start[c + 1], TILE):
-        if base + t < cell_start[c + 1]:
-            dev.gradient_own(base + t, fields, out, par, dim, grad_h)
-            if not korteweg:
-                pairs[base + t] = 0
-    if not korteweg:
-        return
-    axt = cuda.local.array((3, AXIS_CELLS), np.int64)
-    axg = cuda.local.array((3, AXIS_CELLS), np.float64)
-    sp = cuda.shared.array((3, TILE), np.float64)
-    sh = cuda.shared.array(TILE, np.float64)
-    sm = cuda.shared.array(TILE, np.float64)
-    sr = cuda.shared.array(TILE, np.float64)
-    src = (sp, sh, sm, sr)
-    eps = par.cond_eps
-    mode = par.lr_mode
-    lfac = par.lr_factor
-    llen = par.lr_length
-    nax = par.normal_axis
-    for base in range(cell_start[c], cell_start[c + 1], TILE):
-        a = base + t
-        live = a < cell_start[c + 1]
-        ai = a if live else base
-        ha = h[ai]
-        rhoa = rho[ai]
-        q0, q1 = _queries(ai, pos, ha, hmax_all, l1, l2, e0, par)
-        sums = (0.0, 0.0, 0.0, 0.0, 0)
-        cur = (-1, 0, 0, 0, 0, 0)
-        while True:
-            b0, b1, cur = dev.tile_next(
-                cur, c, hmax[c], hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic, cell_start, hmax, axt, axg
-            )
-            if b0 < 0:
-                break
-            img = cur[0]
-            ok, xq, yq, zq, cf = q1 if img == 1 else q0
-            for nb in range(b0, b1, TILE):
-                k = min(TILE, b1 - nb)
-                if t < k:
-                    _put2(pos, sp, nb + t, t)
-                    _put1(h, sh, nb + t, t)
-                    _put1(m, sm, nb + t, t)
-                    _put1(rho, sr, nb + t, t)
-                cuda.syncthreads()
-                if live and ok:
-                    for s in range(k):
-                        sums = dev.gradient_pair(
-                            ai,
-                            nb + s,
-                            s,
-                            src,
-                            xq,
-                            yq,
-                            zq,
-                            img,
-                            ha,
-                            rhoa,
-                            nax,
-                            length,
-                            periodic,
-                            mode,
-                            lfac,
-                            llen,
-                            eps,
-                            dim,
-                            sums,
-                        )
-                cuda.syncthreads()
-        if live:
-            dev.gradient_finish(a, sums, rhoa, out, par)
+    dev.gradient_own(a, fields, out, par, dim, grad_h)
+    if korteweg:
+        dev.gradient_finish(a, sums, ad[1], out, par)
+    else:
+        out[5][a] = 0  # pairs
 
 
-def rates_tiles_kernel(c0, c1, fields, out, grid, bodies, par, dim, hmax_all, lb, flags):
-    """The rates pass, tiles (passes.rates_own, rates_pair over staged neighbours, rates_finish)."""
-    pos, vel, h, m, kind, rho, T, chi, S, C = fields
-    acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs = out
-    lo, length, periodic, csize, ncell, cell_start, hmax = grid
-    body, bX, bR, ref = bodies
-    l1, l2, e0 = lb
-    korteweg, conduction, grad_h = flags
-    c = c0 + cuda.blockIdx.x
-    if c >= c1 or cell_start[c] == cell_start[c + 1]:
-        return
-    t = cuda.threadIdx.x
-    axt = cuda.local.array((3, AXIS_CELLS), np.int64)
-    axg = cuda.local.array((3, AXIS_CELLS), np.float64)
-    sp = cuda.shared.array((3, TILE), np.float64)
-    sv = cuda.shared.array((3, TILE), np.float64)
-    sh = cuda.shared.array(TILE, np.float64)
-    sm = cuda.shared.array(TILE, np.float64)
+gradient_tiles_kernel = _tiles(_gradient_shared, _gradient_stage, _gradient_own, _gradient_pair, _gradient_finish)
+
+
+# the rates pass (passes.rates_own, rates_pair over staged neighbours, rates_finish): staged
+# ((pos, h), (vel, m, kind, rho, T, chi, S, C)), chi only with grad-h and C only with Korteweg
+@cuda.jit(device=True, inline=True)
+def _rates_shared():
+    sp, sh, sm = _core_shared()
     sk = cuda.shared.array(TILE, np.int32)
+    sv = cuda.shared.array((3, TILE), np.float64)
     sr = cuda.shared.array(TILE, np.float64)
     sT = cuda.shared.array(TILE, np.float64)
     sc = cuda.shared.array(TILE, np.float64)
     sS = cuda.shared.array((6, TILE), np.float64)
     sC = cuda.shared.array((6, TILE), np.float64)
-    fields = (pos, vel, h, m, kind, rho, T, chi, S, C)
-    cst = dev.rates_constants(par)
-    for base in range(cell_start[c], cell_start[c + 1], TILE):
-        a = base + t
-        live = a < cell_start[c + 1]
-        ai = a if live else base
-        ad = dev.rates_own(ai, fields, par, korteweg, grad_h)
-        q0, q1 = _queries(ai, pos, ad[3], hmax_all, l1, l2, e0, par)
-        sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0)
-        cur = (-1, 0, 0, 0, 0, 0)
-        while True:
-            b0, b1, cur = dev.tile_next(
-                cur, c, hmax[c], hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic, cell_start, hmax, axt, axg
-            )
-            if b0 < 0:
-                break
-            ok, xq, yq, zq, cf = q1 if cur[0] == 1 else q0
-            q = (xq, yq, zq, cur[0], cf, dev.image_pattern(cur[0], par))
-            for nb in range(b0, b1, TILE):
-                k = min(TILE, b1 - nb)
-                if t < k:
-                    b = nb + t
-                    _put2(pos, sp, b, t)
-                    _put2(vel, sv, b, t)
-                    _put1(h, sh, b, t)
-                    _put1(m, sm, b, t)
-                    _put1(kind, sk, b, t)
-                    _put1(rho, sr, b, t)
-                    _put1(T, sT, b, t)
-                    _put2(S, sS, b, t)
-                    if grad_h:
-                        _put1(chi, sc, b, t)
-                    if korteweg:
-                        _put2(C, sC, b, t)
-                cuda.syncthreads()
-                if live and ok:
-                    for s in range(k):
-                        geo = dev.rates_range(ai, nb + s, s, sp, sh, q, ad[3], cst, length, periodic)
-                        if geo[0]:
-                            sums = dev.rates_add(
-                                sums,
-                                dev.rates_pair(
-                                    ai,
-                                    nb + s,
-                                    s,
-                                    geo,
-                                    sv,
-                                    sm,
-                                    sk,
-                                    sr,
-                                    sT,
-                                    sc,
-                                    sS,
-                                    sC,
-                                    pos,
-                                    body,
-                                    bX,
-                                    bR,
-                                    ref,
-                                    q,
-                                    ad,
-                                    cst,
-                                    length,
-                                    periodic,
-                                    dim,
-                                    korteweg,
-                                    conduction,
-                                    grad_h,
-                                ),
-                                geo,
-                            )
-                cuda.syncthreads()
-        if live:
-            dev.rates_finish(a, sums, (pos, vel, h, m), (acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs), par)
+    return (sp, sh), (sv, sm, sk, sr, sT, sc, sS, sC)
+
+
+@cuda.jit(device=True, inline=True)
+def _rates_stage(fields, staged, b, s, flags):
+    pos, vel, h, m, kind, rho, T, chi, S, C = fields
+    korteweg, conduction, grad_h = flags
+    (sp, sh), (sv, sm, sk, sr, sT, sc, sS, sC) = staged
+    _core_stage(pos, h, m, kind, (sp, sh, sm, sk), b, s)
+    _put2(vel, sv, b, s)
+    _put1(rho, sr, b, s)
+    _put1(T, sT, b, s)
+    _put2(S, sS, b, s)
+    if grad_h:
+        _put1(chi, sc, b, s)
+    if korteweg:
+        _put2(C, sC, b, s)
+
+
+@cuda.jit(device=True, inline=True)
+def _rates_own(a, fields, par, flags):
+    korteweg, conduction, grad_h = flags
+    own = dev.rates_own(a, fields, par, korteweg, grad_h)
+    zero = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0)
+    return True, own.h, (own, dev.rates_constants(par)), zero
+
+
+@cuda.jit(device=True, inline=True)
+def _rates_pair(a, b, s, staged, q, ad, sums, fields, bodies, length, periodic, par, dim, flags):
+    own, cst = ad
+    (sp, sh), src = staged
+    geo = dev.rates_range(a, b, s, sp, sh, q, own.h, cst, length, periodic)
+    if not geo.ok:
+        return sums
+    body, bX, bR, ref = bodies
+    links = (fields[0], body, bX, bR, ref)
+    return dev.rates_add(sums, dev.rates_pair(a, b, s, geo, src, links, q, own, cst, length, periodic, dim, flags), geo)
+
+
+@cuda.jit(device=True, inline=True)
+def _rates_finish(a, sums, ad, fields, out, par, dim, flags):
+    dev.rates_finish(a, sums, fields, out, par)
+
+
+rates_tiles_kernel = _tiles(_rates_shared, _rates_stage, _rates_own, _rates_pair, _rates_finish)
 
 
 def buffer_kernel(a0, a1, fields, grid, par, dim, hmax_all, eps_k):
@@ -756,8 +692,15 @@ SIGNATURES = {
     "fill": f"int64, int64, {_I}, int64",
 }
 
-for _name in ("density", "gradient", "rates"):  # the tiles take the gather's arguments (cells for particles)
-    SIGNATURES[f"{_name}_tiles"] = SIGNATURES[_name]
+# the tiles take the rates pass's arguments, cells for particles (_tiles; the density and gradient
+# passes with no bodies, the density with no flags)
+SIGNATURES["density_tiles"] = (
+    f"int64, int64, DENSITY_IN, DENSITY_OUT, GRID, Tuple(()), {_PAIRS.partition(', ')[2]}, Tuple(())"
+)
+SIGNATURES["gradient_tiles"] = (
+    f"int64, int64, GRADIENT_IN, GRADIENT_OUT, GRID, Tuple(()), {_PAIRS.partition(', ')[2]}, UniTuple(boolean, 2)"
+)
+SIGNATURES["rates_tiles"] = SIGNATURES["rates"]
 
 
 def signature(name: str):
@@ -914,6 +857,10 @@ class CUDABackend(Backend):
             return
         if self.strategy == "tiles":
             nc = self._grid[4].shape[0] - 1
+            if name == "density":  # the tiles take the rates pass's arguments (_tiles)
+                args = (*args[:3], (), *args[3:], ())
+            elif name == "gradient":
+                args = (*args[:3], (), *args[3:])
             kernel(f"{name}_tiles")[max(1, nc), TILE](0, nc, *args)
         else:
             _go(name, 0, n, *args)

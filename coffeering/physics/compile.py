@@ -20,7 +20,12 @@ import types
 
 def inline(f):
     """Mark a pass helper for numba IR inlining on the CPU (``compile_physics``'s ``inline_jit``):
-    the small helpers of the innermost loops.  Returns ``f`` itself, still a plain function."""
+    the small helpers of the innermost loops.  Returns ``f`` itself, still a plain function.
+
+    Not for a function that writes to arrays it takes inside a tuple and that a ``prange`` loop
+    calls directly: numba 0.68 inlines it so that the writes are lost (a two-array reproducer:
+    ``x, y = arrays; x[a] = 1.0`` inlined into ``for a in prange(n)`` leaves x unchanged), which
+    is why passes.state_update_particle, which takes the STATE bundle, is compiled on its own."""
     f._coffeering_inline = True
     return f
 

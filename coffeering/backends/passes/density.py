@@ -4,6 +4,7 @@ neighbours and its wall image, with the wall factor of the image (uniform or a w
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 from ...physics.boundary import wall_factor_patch
 from ...physics.compile import inline
@@ -13,43 +14,41 @@ from ...physics.params import (
     IMG_WALL,
     KIND_BUFFER,
 )
-from .neighbours import image_query, min_image, pair_bound, stencil_lists, visit_cell
+from .neighbours import min_image, pair_bound, walk_next, walk_start
 
 
-def density_particle(a, fields, grid, par, dim, hmax_all, lb0, lb1, lb2, axt, axg):
+def density_particle(a, fields, out, grid, par, dim, hmax_all, lb, axt, axg):
     """rho_a = sum_b m_b W(r_ab, h_ab) (self included), the long-range density
     rho~_a = sum_b m_b W(r_ab, H_ab) of the cohesion, d rho_a / d h_a (h_ab = (h_a + h_b)/2)
     and zeta_a = sum_b m_b dW/dH (r_ab, H_ab); the number of pairs met (self excluded).
     The wall's images count like any neighbour (their cohesive share scaled by the
     wall-attraction factor w).  rho~ counts the box only: buffer particles above the open top
     are outside, and their cohesion on the fluid is booked as work (the rates pass).
-    ``fields``: bundles.DENSITY_IN; ``grid``: the cell grid."""
+    ``fields``, ``out``: bundles.DENSITY_IN, DENSITY_OUT; ``grid``: the cell grid; ``lb``: the
+    long-range bound."""
     pos, h, m, kind = fields
     lo, length, periodic, csize, ncell, cell_start, hmax = grid
     mode = par.lr_mode
     lfac = par.lr_factor
     llen = par.lr_length
-    nax = par.normal_axis
     ha = h[a]
-    reach = pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, lb0, lb1, lb2)
+    bound = (1.0, 1.0, 0.0, lb[0], lb[1], lb[2])
+    reach = pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, lb[0], lb[1], lb[2])
     src = (pos, h, m, kind)
     sums = (0.0, 0.0, 0.0, 0.0, 0)
-    for img in range(2):
-        ok, xq, yq, zq = image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
-        if not ok:
-            continue
-        cf = image_weight(img, par)
-        pat = image_pattern(img, par)
-        ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
-        for j in range(ncx * ncy * ncz):
-            cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, 1.0, 1.0, 0.0, lb0, lb1, lb2)
-            if cell < 0:
-                continue
-            for b in range(cell_start[cell], cell_start[cell + 1]):
-                t = density_pair(a, b, b, src, xq, yq, zq, ha, cf, pat, length, periodic, mode, lfac, llen, dim)
-                if t[4] or t[5]:
-                    sums = density_add(sums, t)
-    return density_result(sums)
+    walk = walk_start()
+    while True:
+        b0, b1, walk = walk_next(walk, pos[0, a], pos[1, a], pos[2, a], ha, bound, reach, 2, par, grid, axt, axg)
+        if b0 < 0:
+            break
+        xq, yq, zq = walk.xq, walk.yq, walk.zq
+        cf = image_weight(walk.img, par)
+        pat = image_pattern(walk.img, par)
+        for b in range(b0, b1):
+            t = density_pair(a, b, b, src, xq, yq, zq, ha, cf, pat, length, periodic, mode, lfac, llen, dim)
+            if t.short or t.long:
+                sums = density_add(sums, t)
+    density_store(a, sums, out)
 
 
 @inline
@@ -58,20 +57,26 @@ def density_add(sums, t):
     each range's only when the pair is in it (most pairs are in the long range only: adding their
     zeros cost 10 % of the 3D density pass)."""
     s, sl, sh, sz, cnt = sums
-    if t[4]:
-        s += t[0]
-        sh += t[2]
-    if t[5]:
-        sl += t[1]
-        sz += t[3]
+    if t.short:
+        s += t.rho
+        sh += t.drho_dh
+    if t.long:
+        sl += t.rho_lr
+        sz += t.zeta
     return s, sl, sh, sz, cnt + 1
 
 
 @inline
-def density_result(sums):
-    """density_particle's sums -> (rho, rho~, d rho/dh, zeta, pairs): the self term is not a pair."""
+def density_store(a, sums, out):
+    """density_particle's sums written as a's rho, rho~, d rho/dh, zeta and pairs (the self term
+    is not a pair)."""
+    rho, rho_lr, drho_dh, zeta, pairs = out
     s, sl, sh, sz, cnt = sums
-    return s, sl, sh, sz, cnt - 1
+    rho[a] = s
+    rho_lr[a] = sl
+    drho_dh[a] = sh
+    zeta[a] = sz
+    pairs[a] = cnt - 1
 
 
 @inline
@@ -80,10 +85,37 @@ def image_weight(img, par):
     return par.wall_w if img == IMG_WALL else 1.0
 
 
+class WallPatch(NamedTuple):
+    """The wettability patch as the pair functions take it (image_pattern): on only for the wall's
+    images of a patterned wall (wall.pattern); its radius, the wall factors inside and outside,
+    the width of its edge, its centre (c0, c1, c2) and the wall's normal axis."""
+
+    on: bool
+    radius: float
+    w_in: float
+    w_out: float
+    width: float
+    c0: float
+    c1: float
+    c2: float
+    nax: int
+
+
+class DensityTerms(NamedTuple):
+    """density_pair's terms of the density sums, and whether the pair lies in each range."""
+
+    rho: float
+    rho_lr: float
+    drho_dh: float
+    zeta: float
+    short: bool
+    long: bool
+
+
 def image_pattern(img, par):
-    """The wettability patch as the pair functions take it: (on, radius, w_in, w_out, width, c0,
-    c1, c2, normal axis); on only for the wall's images of a patterned wall (wall.pattern)."""
-    return (
+    """The wettability patch of a query point (WallPatch): on only for the wall's images of a
+    patterned wall (wall.pattern)."""
+    return WallPatch(
         img == IMG_WALL and par.pattern,
         par.pat_radius,
         par.pat_in,
@@ -150,9 +182,9 @@ def density_pair(a, b, bs, src, xq, yq, zq, ha, cf, pat, length, periodic, mode,
             sh = 0.5 * mb * kernel_hyperbolic_dwdh(r, 0.5 * sup, dim)
         if in_long:
             w = cf
-            if pat[0]:
+            if pat.on:
                 w, gwx, gwy, gwz = image_pair_factor(pat, xq, yq, zq, dx, dy, dz, length, periodic)
             if kind[bs] != KIND_BUFFER or b == a:
                 sl = w * mb * kernel_hyperbolic_w(r, Hab, dim)
             sz = w * mb * kernel_hyperbolic_dwdh(r, Hab, dim)
-    return s, sl, sh, sz, in_short, in_long
+    return DensityTerms(s, sl, sh, sz, in_short, in_long)

@@ -18,15 +18,15 @@ from ...physics.pairs import (
 from ...physics.params import (
     IMG_NONE,
 )
-from .neighbours import flip, image_query, pair_bound, separation, stencil_lists, visit_cell
+from .neighbours import flip, pair_bound, separation, walk_next, walk_start
 
 
-def gradient_particle(a, fields, out, grid, par, dim, hmax_all, l1, l2, e0, korteweg, grad_h, axt, axg):
+def gradient_particle(a, fields, out, grid, par, dim, hmax_all, lb, flags, axt, axg):
     """Per particle: the short-range pressure stress S = -p_r/rho^2 I (with the grad-h term chi of
     the adaptive cohesion); with Korteweg, grad rho and lap rho over the long range (wall images
-    included) -> long stress C = M_H/rho^2 (l1, l2, e0: the long-range bound, zero without
-    Korteweg).  The viscous stress is not a per-particle tensor: the rates pass applies it
-    pairwise (physics.pairs.viscous_pair).
+    included) -> long stress C = M_H/rho^2 (lb: the long-range bound, zero without Korteweg;
+    flags: (korteweg, grad_h)).  The viscous stress is not a per-particle tensor: the rates pass
+    applies it pairwise (physics.pairs.viscous_pair).
 
     Rigid children carry their own pressure, p_r of their summation density and temperature, as
     they carry their own cohesion: in every conservative term a child is a fluid particle.  The
@@ -39,6 +39,8 @@ def gradient_particle(a, fields, out, grid, par, dim, hmax_all, l1, l2, e0, kort
     fluid's density, tried too, gave -9.6 % and also kept the bodies in the drop)."""
     pos, h, m, rho = fields[0], fields[2], fields[3], fields[4]
     lo, length, periodic, csize, ncell, cell_start, hmax = grid
+    l1, l2, e0 = lb
+    korteweg, grad_h = flags
     gradient_own(a, fields, out, par, dim, grad_h)
     if not korteweg:
         out[5][a] = 0  # pairs
@@ -50,22 +52,20 @@ def gradient_particle(a, fields, out, grid, par, dim, hmax_all, l1, l2, e0, kort
     mode = par.lr_mode
     llen = par.lr_length
     nax = par.normal_axis
+    bound = (1.0, 1.0, 0.0, l1, l2, e0)
     reach = pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
     src = (pos, h, m, rho)
     sums = (0.0, 0.0, 0.0, 0.0, 0)
-    for img in range(2):
-        ok, xq, yq, zq = image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
-        if not ok:
-            continue
-        ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
-        for j in range(ncx * ncy * ncz):
-            cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, 1.0, 1.0, 0.0, l1, l2, e0)
-            if cell < 0:
-                continue
-            for b in range(cell_start[cell], cell_start[cell + 1]):
-                sums = gradient_pair(
-                    a, b, b, src, xq, yq, zq, img, ha, rhoa, nax, length, periodic, mode, lfac, llen, eps, dim, sums
-                )
+    walk = walk_start()
+    while True:
+        b0, b1, walk = walk_next(walk, pos[0, a], pos[1, a], pos[2, a], ha, bound, reach, 2, par, grid, axt, axg)
+        if b0 < 0:
+            break
+        xq, yq, zq, img = walk.xq, walk.yq, walk.zq, walk.img
+        for b in range(b0, b1):
+            sums = gradient_pair(
+                a, b, b, src, xq, yq, zq, img, ha, rhoa, nax, length, periodic, mode, lfac, llen, eps, dim, sums
+            )
     gradient_finish(a, sums, rhoa, out, par)
 
 

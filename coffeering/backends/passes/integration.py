@@ -12,12 +12,13 @@ from ...physics.transport import blend_phase
 from .neighbours import wrap_coordinate
 
 
-@inline
-def state_update_particle(a, rho, rho_lr, drho_dh, e, u, T, h, m, par, dim, eps_k, update_h):
+def state_update_particle(a, arrays, par, dim, eps_k, update_h):
     """T from the thermal energy e = c_v T (or held, isothermal), u = e - alpha rho~ (the cohesive
     energy is -alpha rho~, with rho~ what the long-range kernel sees), and h from rho (a Newton
     step, smoothing_length_newton).  The integrated variable is the thermal part e, changed only
-    by the short-range work and conduction: T never moves with the bookkeeping of rho~."""
+    by the short-range work and conduction: T never moves with the bookkeeping of rho~.
+    ``arrays``: bundles.STATE."""
+    rho, rho_lr, drho_dh, e, u, T, h, m = arrays
     cv = par.cv
     if par.isothermal:
         T[a] = par.t_hold

@@ -5,6 +5,7 @@ particle, or per tile of a cell on the GPU)."""
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 from ...physics.boundary import mirror_coordinate
 from ...physics.compile import inline
@@ -175,6 +176,57 @@ def visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, k1, k2, c0, l
     if cell_in_reach(cell, cell_start, hmax, ha, k1, k2, c0, l1, l2, e0, gx * gx + (gy * gy + gz * gz)):
         return cell
     return -1
+
+
+class Walk(NamedTuple):
+    """Where a gather's walk stands (walk_next): the query point's image (-1 before the first),
+    the next stencil position j, the stencil's per-axis counts, and the query point (the
+    particle itself, or its wall image)."""
+
+    img: int
+    j: int
+    ncx: int
+    ncy: int
+    ncz: int
+    xq: float
+    yq: float
+    zq: float
+
+
+@inline
+def walk_start():
+    """A gather's walk before its first cell (walk_next)."""
+    return Walk(-1, 0, 0, 0, 0, 0.0, 0.0, 0.0)
+
+
+@inline
+def walk_next(walk, xa, ya, za, ha, bound, reach, images, par, grid, axt, axg):
+    """The gather's neighbour walk, one cell at a time: the cells within ``reach`` of the point
+    (xa, ya, za) whose particles may pair with it (visit_cell with the pair bound ``bound`` =
+    (k1, k2, c0, l1, l2, e0) at h = ha), then, with ``images`` = 2, those of its wall image
+    (image_query; skipped when the wall is out of reach).  Returns (b0, b1, walk): the
+    particles [b0, b1) of the next cell, and the walk (Walk: its query point and image are
+    those the cell's pairs are measured from); b0 = -1 when the walk is over.  The cells come
+    in the order of ``for j in range(ncx * ncy * ncz)`` over stencil_lists, the real particle's
+    first, so every sum is added in the same order wherever it is walked."""
+    img, j, ncx, ncy, ncz, xq, yq, zq = walk
+    lo, length, periodic, csize, ncell, cell_start, hmax = grid
+    k1, k2, c0, l1, l2, e0 = bound
+    while True:
+        if img < 0 or j >= ncx * ncy * ncz:
+            img += 1
+            if img >= images:
+                return -1, -1, Walk(img, j, ncx, ncy, ncz, xq, yq, zq)
+            ok, xq, yq, zq = image_query(img, xa, ya, za, par.normal_axis, par, reach)
+            j = 0
+            ncx = ncy = ncz = 0
+            if ok:
+                ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
+            continue
+        cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, k1, k2, c0, l1, l2, e0)
+        j += 1
+        if cell >= 0:
+            return cell_start[cell], cell_start[cell + 1], Walk(img, j, ncx, ncy, ncz, xq, yq, zq)
 
 
 @inline

@@ -21,7 +21,7 @@ from ...physics.particles import (
     thermal_velocity_variance,
 )
 from ...physics.transport import blend_phase
-from .neighbours import flip, image_query, separation, stencil_lists, visit_cell, wrap_coordinate
+from .neighbours import flip, separation, walk_next, walk_start, wrap_coordinate
 from .sample import shepard_gather
 
 
@@ -46,7 +46,9 @@ def points_sample_particle(p, pts, fluid, grid, par, dim, hmax_all, eps_k, axt, 
     s2 = 0.0
     mm = 0.0
     for _attempt in range(8):
-        sw, sr, st, s0, s1, s2, mm = shepard_gather(xq, yq, zq, hp, False, False, fluid, grid, hmax_all, dim, axt, axg)
+        sw, sr, st, s0, s1, s2, mm = shepard_gather(
+            xq, yq, zq, hp, False, False, fluid, grid, par, hmax_all, dim, axt, axg
+        )
         if sw > 0.0:
             break
         hp *= 2.0
@@ -111,29 +113,27 @@ def surface_sum(x, y, z, fluid, grid, par, dim, hs, axt, axg):
     g0 = 0.0
     g1 = 0.0
     g2 = 0.0
-    for img in range(2):
-        ok, xq, yq, zq = image_query(img, x, y, z, nax, par, 2.0 * hs)
-        if not ok:
-            continue
-        ncx, ncy, ncz = stencil_lists(xq, yq, zq, 2.0 * hs, lo, csize, ncell, periodic, axt, axg)
-        for j in range(ncx * ncy * ncz):
-            cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, hs, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-            if cell < 0:
+    bound = (2.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # the point's own support, 2 hs
+    walk = walk_start()
+    while True:
+        b0, b1, walk = walk_next(walk, x, y, z, hs, bound, 2.0 * hs, 2, par, grid, axt, axg)
+        if b0 < 0:
+            break
+        xq, yq, zq, img = walk.xq, walk.yq, walk.zq, walk.img
+        for b in range(b0, b1):
+            if kind[b] == KIND_BUFFER:
                 continue
-            for b in range(cell_start[cell], cell_start[cell + 1]):
-                if kind[b] == KIND_BUFFER:
-                    continue
-                dx, dy, dz, r2 = separation(xq, yq, zq, pos, b, length, periodic)
-                if r2 < 4.0 * hs * hs:
-                    dx, dy, dz = flip(img, nax, dx, dy, dz)
-                    r = math.sqrt(r2)
-                    w, dw = kernel_hyperbolic_w_dwdr(r, hs, dim)
-                    rs += m[b] * w
-                    if r > 0.0:
-                        fg = m[b] * dw / r
-                        g0 += fg * dx
-                        g1 += fg * dy
-                        g2 += fg * dz
+            dx, dy, dz, r2 = separation(xq, yq, zq, pos, b, length, periodic)
+            if r2 < 4.0 * hs * hs:
+                dx, dy, dz = flip(img, nax, dx, dy, dz)
+                r = math.sqrt(r2)
+                w, dw = kernel_hyperbolic_w_dwdr(r, hs, dim)
+                rs += m[b] * w
+                if r > 0.0:
+                    fg = m[b] * dw / r
+                    g0 += fg * dx
+                    g1 += fg * dy
+                    g2 += fg * dz
     return rs, g0, g1, g2
 
 

@@ -5,6 +5,7 @@ pressure work)."""
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 from ...physics.boundary import image_stress, mirror_tensor, noslip_factor, wall_image_temperature, wall_repulsion
 from ...physics.compile import inline
@@ -19,14 +20,13 @@ from ...physics.params import (
 )
 from ...physics.transport import blend_phase
 from .density import image_pair_factor, image_pattern, image_weight
-from .neighbours import flip, image_query, min_image, pair_bound, separation, stencil_lists, visit_cell
+from .neighbours import flip, min_image, pair_bound, separation, walk_next, walk_start
 
 
-def rates_particle(
-    a, fields, out, grid, bodies, par, dim, hmax_all, l1, l2, e0, korteweg, conduction, grad_h, axt, axg
-):
+def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, axt, axg):
     """Accelerations and energy rates: short-range stress and conduction (h_ab), long-range
-    cohesion (H_ab), body force; the wall's images as in physics.boundary.
+    cohesion (H_ab), body force; the wall's images as in physics.boundary.  ``lb``: the long-range
+    bound (l1, l2, e0); ``flags``: (korteweg, conduction, grad_h).
 
     Per particle it also reports what crosses the boundaries (energy per unit time): q_wall, the
     conduction from the wall images (the heat through the wall); p_wall, the work of the wall
@@ -38,59 +38,117 @@ def rates_particle(
     # the arrays come as tuples: CPython passes a call of more than 30 arguments as *args, which
     # numba's CUDA inliner cannot take
     pos, vel, h, m, kind, rho, T, chi, S, C = fields
-    body, bX, bR, ref = bodies
     lo, length, periodic, csize, ncell, cell_start, hmax = grid
+    korteweg, conduction, grad_h = flags
     cst = rates_constants(par)
     ad = rates_own(a, fields, par, korteweg, grad_h)
-    nax = cst[13]
-    reach = pair_bound(ad[3], hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
+    src = (vel, m, kind, rho, T, chi, S, C)
+    body, bX, bR, ref = bodies
+    links = (pos, body, bX, bR, ref)
+    bound = (1.0, 1.0, 0.0, lb[0], lb[1], lb[2])
+    reach = pair_bound(ad.h, hmax_all, 1.0, 1.0, 0.0, lb[0], lb[1], lb[2])
     sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0)
-    for img in range(2):
-        ok, xq, yq, zq = image_query(img, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
-        if not ok:
-            continue
-        q = (xq, yq, zq, img, image_weight(img, par), image_pattern(img, par))
-        ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
-        for j in range(ncx * ncy * ncz):
-            cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ad[3], 1.0, 1.0, 0.0, l1, l2, e0)
-            if cell < 0:
-                continue
-            for b in range(cell_start[cell], cell_start[cell + 1]):
-                geo = rates_range(a, b, b, pos, h, q, ad[3], cst, length, periodic)
-                if geo[0]:
-                    sums = rates_add(
-                        sums,
-                        rates_pair(
-                            a,
-                            b,
-                            b,
-                            geo,
-                            vel,
-                            m,
-                            kind,
-                            rho,
-                            T,
-                            chi,
-                            S,
-                            C,
-                            pos,
-                            body,
-                            bX,
-                            bR,
-                            ref,
-                            q,
-                            ad,
-                            cst,
-                            length,
-                            periodic,
-                            dim,
-                            korteweg,
-                            conduction,
-                            grad_h,
-                        ),
-                        geo,
-                    )
+    walk = walk_start()
+    while True:
+        b0, b1, walk = walk_next(walk, pos[0, a], pos[1, a], pos[2, a], ad.h, bound, reach, 2, par, grid, axt, axg)
+        if b0 < 0:
+            break
+        q = ImageQuery(walk.xq, walk.yq, walk.zq, walk.img, image_weight(walk.img, par), image_pattern(walk.img, par))
+        for b in range(b0, b1):
+            geo = rates_range(a, b, b, pos, h, q, ad.h, cst, length, periodic)
+            if geo.ok:
+                t = rates_pair(a, b, b, geo, src, links, q, ad, cst, length, periodic, dim, flags)
+                sums = rates_add(sums, t, geo)
     rates_finish(a, sums, fields, out, par)
+
+
+class ImageQuery(NamedTuple):
+    """The point a rates or density pair is measured from: particle a itself (img = IMG_NONE) or
+    its wall image (IMG_WALL), the image's cohesive weight cf (image_weight) and the wall's
+    patch (image_pattern)."""
+
+    x: float
+    y: float
+    z: float
+    img: int
+    cf: float
+    pat: tuple
+
+
+class RatesConstants(NamedTuple):
+    """The parameters the rates pairs read (rates_constants)."""
+
+    alpha: float
+    beta: float
+    kbar: float
+    eps: float
+    lr_mode: int
+    lr_factor: float
+    lr_length: float
+    kappa_v: float
+    kappa_l: float
+    rho_v: float
+    rho_l: float
+    eta_v: float
+    eta_l: float
+    normal_axis: int
+    wall_t: float
+    noslip_beta: float
+
+
+class RatesOwn(NamedTuple):
+    """Particle a's own data in its rates pairs (rates_own)."""
+
+    vx: float
+    vy: float
+    vz: float
+    h: float
+    rho: float
+    T: float
+    kappa: float
+    S: tuple
+    chi: float
+    C: tuple
+    kind: int
+
+
+class PairGeometry(NamedTuple):
+    """A rates pair's geometry (rates_range): whether it takes part, the separation from a's
+    query point (the wall image's normal reversed), r^2, h_a + h_b, H_ab, and whether it lies in
+    the short and in the long range."""
+
+    ok: bool
+    dx: float
+    dy: float
+    dz: float
+    r2: float
+    sup: float
+    H: float
+    short: bool
+    long: bool
+
+
+class RatesTerms(NamedTuple):
+    """rates_pair's entries: the short-range force, work (thermal, cohesive grad-h, wall, top) and
+    the children's pressure work; the conduction (thermal, wall, top); the long-range force, work
+    and top work.  rates_add adds them in the order they arise."""
+
+    ax_s: float
+    ay_s: float
+    az_s: float
+    de_work: float
+    dc_gradh: float
+    p_wall: float
+    p_top_work: float
+    p_solid: float
+    de_heat: float
+    q_wall: float
+    p_top_heat: float
+    ax_l: float
+    ay_l: float
+    az_l: float
+    dc_long: float
+    p_top_long: float
 
 
 @inline
@@ -98,7 +156,7 @@ def rates_constants(par):
     """The parameters the rates pairs read, once per particle; the viscosities and conductivities
     times the pair sums' normalisation par.lap_norm (cases.lattice.laplacian_norm)."""
     ln = par.lap_norm
-    return (
+    return RatesConstants(
         par.alpha,
         par.beta,
         par.kbar,
@@ -120,10 +178,10 @@ def rates_constants(par):
 
 @inline
 def rates_own(a, fields, par, korteweg, grad_h):
-    """Particle a's own data in its rates pairs: (v, h, rho, T, kappa, S, chi, C, kind)."""
+    """Particle a's own data in its rates pairs (RatesOwn)."""
     pos, vel, h, m, kind, rho, T, chi, S, C = fields
     kappa_a = par.lap_norm * blend_phase(rho[a], par.kappa_v, par.kappa_l, par.rho_v_ref, par.rho_l_ref)
-    return (
+    return RatesOwn(
         vel[0, a],
         vel[1, a],
         vel[2, a],
@@ -140,68 +198,43 @@ def rates_own(a, fields, par, korteweg, grad_h):
 
 @inline
 def rates_range(a, b, bs, pos, h, q, ha, cst, length, periodic):
-    """Whether neighbour b takes part in a's rates (rates_particle) and the pair's geometry:
-    (ok, dx, dy, dz, r2, h_a + h_b, H_ab, in the short range, in the long range), the separation
-    from a's query point (q: rates_pair) with the wall image's normal reversed.  b's data at slot
-    bs of pos and h (the particle arrays, bs = b, or a tile staged in the GPU's shared memory)."""
-    xq, yq, zq, img, cf, pat = q
-    mode, lfac, llen, nax = cst[4], cst[5], cst[6], cst[13]
+    """Whether neighbour b takes part in a's rates (rates_particle) and the pair's geometry
+    (PairGeometry) from a's query point q (ImageQuery).  b's data at slot bs of pos and h (the
+    particle arrays, bs = b, or a tile staged in the GPU's shared memory)."""
+    img = q.img
     if img == IMG_NONE and b == a:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, False
-    dx, dy, dz, r2 = separation(xq, yq, zq, pos, bs, length, periodic)
+        return PairGeometry(False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, False)
+    dx, dy, dz, r2 = separation(q.x, q.y, q.z, pos, bs, length, periodic)
     if r2 == 0.0:  # coincident particles exert no central force (direction undefined)
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, False
-    dx, dy, dz = flip(img, nax, dx, dy, dz)
+        return PairGeometry(False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, False)
+    dx, dy, dz = flip(img, cst.normal_axis, dx, dy, dz)
     hb = h[bs]
     sup = ha + hb
-    Hab = long_range_pair(ha, hb, mode, lfac, llen)
+    Hab = long_range_pair(ha, hb, cst.lr_mode, cst.lr_factor, cst.lr_length)
     in_short = r2 < sup * sup
     in_long = r2 < 4.0 * Hab * Hab
-    return in_short or in_long, dx, dy, dz, r2, sup, Hab, in_short, in_long
+    return PairGeometry(in_short or in_long, dx, dy, dz, r2, sup, Hab, in_short, in_long)
 
 
 @inline
-def rates_pair(
-    a,
-    b,
-    bs,
-    geo,
-    vel,
-    m,
-    kind,
-    rho,
-    T,
-    chi,
-    S,
-    C,
-    gpos,
-    body,
-    bX,
-    bR,
-    ref,
-    q,
-    ad,
-    cst,
-    length,
-    periodic,
-    dim,
-    korteweg,
-    conduction,
-    grad_h,
-):
+def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, flags):
     """Neighbour b of a in range (geo: rates_range): its terms of the rates sums of
-    rates_particle, one entry per addition (RATES_TERMS; rates_add adds them in the order they
-    arise, so a sum is the same to the last bit as if the terms were added where they are made).
-    q = (xq, yq, zq, img, cf, pat): a or its wall image, the image's cohesive weight and, on a
-    patterned wall, the patch (image_pattern: each image pair then has its own weight, and the
-    weight's gradient adds the force alpha m_b W(r, H) grad w of the patch's edge); ad:
-    rates_own(a); cst: rates_constants.  b's data are read at slot bs of vel ... C (the particle
-    arrays, bs = b, or a tile staged in the GPU's shared memory); the rare reads of a fluid-child
-    pair go to the particle positions gpos at a and b and to the bodies (body, bX, bR, ref).
-    Written with one exit and the arrays one by one, not in tuples: on the CPU, an array taken
-    from a tuple, or one held across many exits of an inlined function, is counted in and out of
-    use at every pair (rates pass 4x, then 2.7x slower)."""
+    rates_particle (RatesTerms; rates_add adds them in the order they arise, so a sum is the same
+    to the last bit as if the terms were added where they are made).  q (ImageQuery): a or its
+    wall image, the image's cohesive weight and, on a patterned wall, the patch (image_pattern:
+    each image pair then has its own weight, and the weight's gradient adds the force
+    alpha m_b W(r, H) grad w of the patch's edge); ad: rates_own(a); cst: rates_constants;
+    flags: (korteweg, conduction, grad_h).  b's data are read at slot bs of
+    src = (vel, m, kind, rho, T, chi, S, C) (the particle arrays, bs = b, or a tile staged in the
+    GPU's shared memory); the rare reads of a fluid-child pair go to
+    links = (pos, body, bX, bR, ref), the particle positions at a and b and the bodies.
+    Written with one exit: on the CPU, with numba's reference counting on, an array held across
+    many exits of an inlined function was counted in and out of use at every pair (the pass
+    bodies are now compiled without it, cpu.phys)."""
     axs = ays = azs = dew = dcs = pw = ptw = ps = deq = qw = ptq = axl = ayl = azl = dcl = ptl = 0.0
+    vel, m, kind, rho, T, chi, S, C = src
+    gpos, body, bX, bR, ref = links
+    korteweg, conduction, grad_h = flags
     xq, yq, zq, img, cf, pat = q
     vxa, vya, vza, ha, rhoa, Ta, kappa_a, Sa, chia, Ca, kinda = ad
     alpha, beta, kbar, eps, mode, lfac, llen, kv, kl, rv, rl, etav, etal, nax, T_wall, nbeta = cst
@@ -321,7 +354,7 @@ def rates_pair(
         else:
             f = pair_cohesion_rate(alpha, mb, vx, vy, vz, gx, gy, gz)
         w = cf
-        if pat[0]:
+        if pat.on:
             # U = -alpha m_a m_b w_ab W(|x_a - R x_b|, H) for (a, b') and again for (b, a'): the
             # force on a has, beside w_ab 2 alpha m_b grad W, the part 2 alpha m_b W d w_ab / d x_a
             # = alpha m_b W grad w; the cohesive energy rate -alpha d rho~_a/dt gets its share
@@ -339,55 +372,32 @@ def rates_pair(
         if outside:
             # rho~ of the box leaves the buffer out: this force is external
             ptl = w * (vxa * f[0] + vya * f[1] + vza * f[2])
-    return axs, ays, azs, dew, dcs, pw, ptw, ps, deq, qw, ptq, axl, ayl, azl, dcl, ptl
-
-
-#: rates_pair's entries: the short-range force, work (thermal, cohesive grad-h, wall, top) and the
-#: children's pressure work; the conduction (thermal, wall, top); the long-range force, work and
-#: top work
-RATES_TERMS = (
-    "ax_s",
-    "ay_s",
-    "az_s",
-    "de_work",
-    "dc_gradh",
-    "p_wall",
-    "p_top_work",
-    "p_solid",
-    "de_heat",
-    "q_wall",
-    "p_top_heat",
-    "ax_l",
-    "ay_l",
-    "az_l",
-    "dc_long",
-    "p_top_long",
-)
+    return RatesTerms(axs, ays, azs, dew, dcs, pw, ptw, ps, deq, qw, ptq, axl, ayl, azl, dcl, ptl)
 
 
 @inline
 def rates_add(sums, t, geo):
-    """A pair's terms (rates_pair) added to the sums (ax, ay, az, de, dc, qw, pw, pt, ps, cnt):
-    the short range's when the pair is in it (geo[7]), then the long range's (geo[8])."""
+    """A pair's terms t (RatesTerms) added to the sums (ax, ay, az, de, dc, qw, pw, pt, ps, cnt):
+    the short range's when the pair is in it, then the long range's."""
     ax, ay, az, de, dc, qw, pw, pt, ps, cnt = sums
-    if geo[7]:
-        ax += t[0]
-        ay += t[1]
-        az += t[2]
-        de += t[3]
-        dc += t[4]
-        pw += t[5]
-        pt += t[6]
-        ps += t[7]
-        de += t[8]
-        qw += t[9]
-        pt += t[10]
-    if geo[8]:
-        ax += t[11]
-        ay += t[12]
-        az += t[13]
-        dc += t[14]
-        pt += t[15]
+    if geo.short:
+        ax += t.ax_s
+        ay += t.ay_s
+        az += t.az_s
+        de += t.de_work
+        dc += t.dc_gradh
+        pw += t.p_wall
+        pt += t.p_top_work
+        ps += t.p_solid
+        de += t.de_heat
+        qw += t.q_wall
+        pt += t.p_top_heat
+    if geo.long:
+        ax += t.ax_l
+        ay += t.ay_l
+        az += t.az_l
+        dc += t.dc_long
+        pt += t.p_top_long
     return ax, ay, az, de, dc, qw, pw, pt, ps, cnt + 1
 
 

@@ -7,22 +7,23 @@ import math
 
 from ...physics.kernels import kernel_hyperbolic_w
 from ...physics.params import KIND_BUFFER, KIND_FLUID
-from .neighbours import pair_bound, separation, stencil_lists, visit_cell
+from .neighbours import pair_bound, separation, walk_next, walk_start
 
 
-def shepard_gather(xq, yq, zq, hq, pair_h, fluid_only, fluid, grid, hmax_all, dim, axt, axg):
+def shepard_gather(xq, yq, zq, hq, pair_h, fluid_only, fluid, grid, par, hmax_all, dim, axt, axg):
     """The Shepard sums about (xq, yq, zq): sum_b w_b (1, rho_b, T_b, v_b), w_b = (m_b / rho_b) W,
     with W(r, h_q) over the support 2 h_q (``pair_h`` False: the point's own length) or
     W(r, (h_q + h_b) / 2) over h_q + h_b (``pair_h`` True: the pair's).  Buffer particles never
     count; with ``fluid_only`` rigid children do not either.  Returns (sw, s_rho, s_T, s_vx, s_vy,
-    s_vz, m of the last particle counted); the averages are the sums over sw.  (The point's own
+    s_vz, m of the last particle counted); the averages are the sums over sw (the point itself only,
+    no wall image: walk_next with one image).  (The point's own
     support, 2 h_q, is the pair form's bound with k1 = 2, k2 = 0: the same numbers to the bit.)"""
     pos, vel, h, m, kind, rho, T = fluid
     lo, length, periodic, csize, ncell, cell_start, hmax = grid
     k1 = 1.0 if pair_h else 2.0
     k2 = 1.0 if pair_h else 0.0
+    bound = (k1, k2, 0.0, 0.0, 0.0, 0.0)
     reach = pair_bound(hq, hmax_all, k1, k2, 0.0, 0.0, 0.0, 0.0)
-    ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
     sw = 0.0
     s_rho = 0.0
     s_T = 0.0
@@ -30,11 +31,12 @@ def shepard_gather(xq, yq, zq, hq, pair_h, fluid_only, fluid, grid, hmax_all, di
     s1 = 0.0
     s2 = 0.0
     mm = 0.0
-    for j in range(ncx * ncy * ncz):
-        cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, hq, k1, k2, 0.0, 0.0, 0.0, 0.0)
-        if cell < 0:
-            continue
-        for b in range(cell_start[cell], cell_start[cell + 1]):
+    walk = walk_start()
+    while True:
+        b0, b1, walk = walk_next(walk, xq, yq, zq, hq, bound, reach, 1, par, grid, axt, axg)
+        if b0 < 0:
+            break
+        for b in range(b0, b1):
             if kind[b] == KIND_BUFFER or (fluid_only and kind[b] != KIND_FLUID):
                 continue
             dx, dy, dz, r2 = separation(xq, yq, zq, pos, b, length, periodic)

@@ -32,7 +32,7 @@ def buffer_particle(a, fields, grid, par, dim, hmax_all, eps_k, axt, axg):
     zq = top if nax == 2 else pos[2, a]
     hq = h[a]
     sw, s_rho, s_T, s0, s1, s2, _ = shepard_gather(
-        xq, yq, zq, hq, True, True, (pos, vel, h, m, kind, rho, T), grid, hmax_all, dim, axt, axg
+        xq, yq, zq, hq, True, True, (pos, vel, h, m, kind, rho, T), grid, par, hmax_all, dim, axt, axg
     )
     if sw > 0.0:
         rho[a] = s_rho / sw
