@@ -59,6 +59,7 @@ POINT_UPDATE = (
 )  # fmt: skip
 STEP_LIMIT = ("h", "rho", "T", "vel", "acc", "pos", "e", "dedt")
 PIN = ("pos", "vel", "acc", "rho", "kind", "m")
+BOOKS = ("kind", "m", "vel", "q_wall", "p_wall", "p_top", "p_solid")
 #: the cell grid (not State arrays: Backend grid bundles): lo, length, periodic, csize, ncell,
 #: cell_start, hmax
 GRID_TYPE = types.Tuple((_V, _V, types.boolean[::1], _V, _I, _I, _V))

@@ -84,13 +84,20 @@ def _cell_hmax(ncells, cell_start, h, hmax):
 
 
 @njit(inline="always")
+def _scratch(grid):
+    """Scratch of one neighbour search: the per-axis cell lists and gaps of passes.axis_list (an
+    axis's list holds at most its cells)."""
+    k = max(grid[4][0], max(grid[4][1], grid[4][2])) + 3
+    return np.empty((3, k), np.int64), np.empty((3, k), np.float64)
+
+
+@njit(inline="always")
 def _chunk(ch, n, nchunk, grid):
-    """Chunk ch of nchunk over n items: its scratch for the neighbour search (the per-axis cell
-    lists and gaps of passes.axis_list, sized by the grid) and its items [a0, a1)."""
-    ncells = grid[5].shape[0] - 1
+    """Chunk ch of nchunk over n items: its scratch (_scratch) and its items [a0, a1)."""
+    axt, axg = _scratch(grid)
     per = n // nchunk + 1
     a0 = ch * per
-    return np.empty((3, ncells + 3), np.int64), np.empty((3, ncells + 3), np.float64), a0, min(n, a0 + per)
+    return axt, axg, a0, min(n, a0 + per)
 
 
 def _chunks(n: int) -> int:
@@ -139,12 +146,12 @@ def _rates_pass(n, nchunk, fields, out, grid, bodies, par, dim, hmax_all, lb, fl
 
 
 @njit(parallel=True, cache=False)
-def _virial_pass(n, nchunk, fields, out, grid, bodies, par, dim, hmax_all, lb, flags):
-    """passes.virial_particle for every particle."""
-    for ch in prange(nchunk):
-        axt, axg, a0, a1 = _chunk(ch, n, nchunk, grid)
-        for a in range(a0, a1):
-            phys.virial_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, axt, axg)
+def _virial_pass(n, fields, out, grid, bodies, par, dim, hmax_all, lb, flags):
+    """passes.virial_particle for every particle (a validation's measurement, not a step's pass:
+    each particle its own scratch)."""
+    for a in prange(n):
+        axt, axg = _scratch(grid)
+        phys.virial_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, axt, axg)
 
 
 @njit(parallel=True, cache=False)
@@ -156,23 +163,22 @@ def _buffer_state(n, nchunk, fields, grid, par, dim, hmax_all, eps_k):
             phys.buffer_particle(a, fields, grid, par, dim, hmax_all, eps_k, axt, axg)
 
 
+# the point particles' passes: a few thousand items, each with its own scratch
 @njit(parallel=True, cache=False)
-def _points_sample(npts, nchunk, pts, fluid, grid, par, dim, hmax_all, eps_k):
+def _points_sample(npts, pts, fluid, grid, par, dim, hmax_all, eps_k):
     """Fluid velocity, density and viscosity at each point particle (passes.points_sample_particle)."""
-    for ch in prange(nchunk):
-        axt, axg, p0, p1 = _chunk(ch, npts, nchunk, grid)
-        for p in range(p0, p1):
-            phys.points_sample_particle(p, pts, fluid, grid, par, dim, hmax_all, eps_k, axt, axg)
+    for p in prange(npts):
+        axt, axg = _scratch(grid)
+        phys.points_sample_particle(p, pts, fluid, grid, par, dim, hmax_all, eps_k, axt, axg)
 
 
 @njit(parallel=True, cache=False)
-def _points_surface(npts, nchunk, pts, fluid, grid, par, dim, hs, hmax_all, wedge):
+def _points_surface(npts, pts, fluid, grid, par, dim, hs, hmax_all, wedge):
     """The fluid's summation density and its gradient at each point particle, and at its wedge
     probe (passes.points_surface_particle)."""
-    for ch in prange(nchunk):
-        axt, axg, p0, p1 = _chunk(ch, npts, nchunk, grid)
-        for p in range(p0, p1):
-            phys.points_surface_particle(p, pts, fluid, grid, par, dim, hs, hmax_all, wedge, axt, axg)
+    for p in prange(npts):
+        axt, axg = _scratch(grid)
+        phys.points_surface_particle(p, pts, fluid, grid, par, dim, hs, hmax_all, wedge, axt, axg)
 
 
 @njit(parallel=True, cache=False)
@@ -267,8 +273,8 @@ SHELLS = {
     "rates": (_rates_pass, True),
     "freeze": (_freeze_buffer, False),
     "buffer": (_buffer_state, True),
-    "points_sample": (_points_sample, True),
-    "points_surface": (_points_surface, True),
+    "points_sample": (_points_sample, False),
+    "points_surface": (_points_surface, False),
 }
 
 # every shell above is cached on disk, in a folder named by the package's source (jitcache)
@@ -364,7 +370,6 @@ class CPUBackend(Backend):
         bX, bR = self._bodies_arrays()
         _virial_pass(
             n,
-            _chunks(n),
             (state.pos, state.vel, state.h, state.m, state.kind, state.rho, state.T, state.chi, state.S, state.C),
             out,
             self._grid_tuple(),

@@ -73,6 +73,13 @@ def usable() -> tuple[bool, str]:
         return False, f"the CUDA driver failed: {exc}"
 
 
+@cuda.jit(device=True, inline=True)
+def _scratch():
+    """A thread's scratch for the neighbour search: the per-axis cell lists and gaps of
+    passes.axis_list (check_scratch: a case's lists fit AXIS_CELLS)."""
+    return cuda.local.array((3, AXIS_CELLS), np.int64), cuda.local.array((3, AXIS_CELLS), np.float64)
+
+
 # --------------------------------------------------------------------------------------
 # kernels: loop shells, one thread per particle (or cell, or point particle)
 # --------------------------------------------------------------------------------------
@@ -80,8 +87,7 @@ def density_kernel(a0, a1, fields, out, grid, par, dim, hmax_all, lb):
     """The density pass (passes.density_particle)."""
     a = a0 + cuda.grid(1)
     if a < a1:
-        axt = cuda.local.array((3, AXIS_CELLS), np.int64)
-        axg = cuda.local.array((3, AXIS_CELLS), np.float64)
+        axt, axg = _scratch()
         dev.density_particle(a, fields, out, grid, par, dim, hmax_all, lb, axt, axg)
 
 
@@ -121,8 +127,7 @@ def rates_kernel(a0, a1, fields, out, grid, bodies, par, dim, hmax_all, lb, flag
     """The rates pass (passes.rates_particle)."""
     a = a0 + cuda.grid(1)
     if a < a1:
-        axt = cuda.local.array((3, AXIS_CELLS), np.int64)
-        axg = cuda.local.array((3, AXIS_CELLS), np.float64)
+        axt, axg = _scratch()
         dev.rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, axt, axg)
 
 
@@ -130,8 +135,7 @@ def gradient_kernel(a0, a1, fields, out, grid, par, dim, hmax_all, lb, flags):
     """The gradient pass (passes.gradient_particle)."""
     a = a0 + cuda.grid(1)
     if a < a1:
-        axt = cuda.local.array((3, AXIS_CELLS), np.int64)
-        axg = cuda.local.array((3, AXIS_CELLS), np.float64)
+        axt, axg = _scratch()
         dev.gradient_particle(a, fields, out, grid, par, dim, hmax_all, lb, flags, axt, axg)
 
 
@@ -186,8 +190,7 @@ def _tiles(shared, stage, own, pair, finish):
         if c >= c1 or cell_start[c] == cell_start[c + 1]:
             return
         t = cuda.threadIdx.x
-        axt = cuda.local.array((3, AXIS_CELLS), np.int64)
-        axg = cuda.local.array((3, AXIS_CELLS), np.float64)
+        axt, axg = _scratch()
         staged = shared()
         for base in range(cell_start[c], cell_start[c + 1], TILE):
             a = base + t
@@ -224,11 +227,14 @@ def _tiles(shared, stage, own, pair, finish):
 
 @cuda.jit(device=True, inline=True)
 def _core_shared():
-    """Staging arrays of pos, h and m, which every pair pass stages."""
+    """Staging arrays of pos, h, m and one more per-particle array (the density's and the rates'
+    kind, held as a float64, which compares exactly with the kind constants; the gradients'
+    rho)."""
     sp = cuda.shared.array((3, TILE), np.float64)
     sh = cuda.shared.array(TILE, np.float64)
     sm = cuda.shared.array(TILE, np.float64)
-    return sp, sh, sm
+    sx = cuda.shared.array(TILE, np.float64)
+    return sp, sh, sm, sx
 
 
 @cuda.jit(device=True, inline=True)
@@ -242,12 +248,6 @@ def _core_stage(pos, h, m, x, staged, b, s):
 
 
 # the density pass (passes.density_pair over staged neighbours): staged (pos, h, m, kind)
-@cuda.jit(device=True, inline=True)
-def _density_shared():
-    sp, sh, sm = _core_shared()
-    return sp, sh, sm, cuda.shared.array(TILE, np.int32)
-
-
 @cuda.jit(device=True, inline=True)
 def _density_stage(fields, staged, b, s, flags):
     pos, h, m, kind = fields
@@ -274,17 +274,11 @@ def _density_finish(a, sums, ad, fields, out, par, dim, flags):
     dev.density_store(a, sums, out)
 
 
-density_tiles_kernel = _tiles(_density_shared, _density_stage, _density_own, _density_pair, _density_finish)
+density_tiles_kernel = _tiles(_core_shared, _density_stage, _density_own, _density_pair, _density_finish)
 
 
 # the gradient pass (passes.gradient_pair over staged neighbours, gradient_own and gradient_finish
 # at the end): staged (pos, h, m, rho); without Korteweg no pairs
-@cuda.jit(device=True, inline=True)
-def _gradient_shared():
-    sp, sh, sm = _core_shared()
-    return sp, sh, sm, cuda.shared.array(TILE, np.float64)
-
-
 @cuda.jit(device=True, inline=True)
 def _gradient_stage(fields, staged, b, s, flags):
     _core_stage(fields[0], fields[2], fields[3], fields[4], staged, b, s)
@@ -315,15 +309,14 @@ def _gradient_finish(a, sums, ad, fields, out, par, dim, flags):
         out[5][a] = 0  # pairs
 
 
-gradient_tiles_kernel = _tiles(_gradient_shared, _gradient_stage, _gradient_own, _gradient_pair, _gradient_finish)
+gradient_tiles_kernel = _tiles(_core_shared, _gradient_stage, _gradient_own, _gradient_pair, _gradient_finish)
 
 
 # the rates pass (passes.rates_own, rates_pair over staged neighbours, rates_finish): staged
 # ((pos, h), (vel, m, kind, rho, T, chi, S, C)), chi only with grad-h and C only with Korteweg
 @cuda.jit(device=True, inline=True)
 def _rates_shared():
-    sp, sh, sm = _core_shared()
-    sk = cuda.shared.array(TILE, np.int32)
+    sp, sh, sm, sk = _core_shared()
     sv = cuda.shared.array((3, TILE), np.float64)
     sr = cuda.shared.array(TILE, np.float64)
     sT = cuda.shared.array(TILE, np.float64)
@@ -381,8 +374,7 @@ def buffer_kernel(a0, a1, fields, grid, par, dim, hmax_all, eps_k):
     """The open top's buffer (passes.buffer_particle)."""
     a = a0 + cuda.grid(1)
     if a < a1:
-        axt = cuda.local.array((3, AXIS_CELLS), np.int64)
-        axg = cuda.local.array((3, AXIS_CELLS), np.float64)
+        axt, axg = _scratch()
         dev.buffer_particle(a, fields, grid, par, dim, hmax_all, eps_k, axt, axg)
 
 
@@ -395,16 +387,14 @@ def freeze_kernel(a0, a1, kind, acc, dedt, q_wall, p_wall, p_top):
 def points_sample_kernel(p0, p1, pts, fluid, grid, par, dim, hmax_all, eps_k):
     p = p0 + cuda.grid(1)
     if p < p1:
-        axt = cuda.local.array((3, AXIS_CELLS), np.int64)
-        axg = cuda.local.array((3, AXIS_CELLS), np.float64)
+        axt, axg = _scratch()
         dev.points_sample_particle(p, pts, fluid, grid, par, dim, hmax_all, eps_k, axt, axg)
 
 
 def points_surface_kernel(p0, p1, pts, fluid, grid, par, dim, hs, hmax_all, wedge):
     p = p0 + cuda.grid(1)
     if p < p1:
-        axt = cuda.local.array((3, AXIS_CELLS), np.int64)
-        axg = cuda.local.array((3, AXIS_CELLS), np.float64)
+        axt, axg = _scratch()
         dev.points_surface_particle(p, pts, fluid, grid, par, dim, hs, hmax_all, wedge, axt, axg)
 
 
@@ -1070,20 +1060,7 @@ class CUDABackend(Backend):
     def book_sums(self, state, g) -> tuple:
         n = state.n
         d = self.d
-        _go(
-            "books",
-            0,
-            n,
-            d["kind"],
-            d["m"],
-            d["vel"],
-            d["q_wall"],
-            d["p_wall"],
-            d["p_top"],
-            d["p_solid"],
-            (float(g[0]), float(g[1]), float(g[2])),
-            self._books,
-        )
+        _go("books", 0, n, *B.take(d, B.BOOKS), (float(g[0]), float(g[1]), float(g[2])), self._books)
         return tuple(float(_sum(self._books[k][:n], init=0.0)) if n else 0.0 for k in range(5))
 
     def probe(self, state) -> tuple[float, float]:
@@ -1118,19 +1095,8 @@ class CUDABackend(Backend):
     def top_pending(self, state, domain, inflow: bool) -> int:
         n = state.n
         d = self.d
-        _go(
-            "top_flags",
-            0,
-            n,
-            d["pos"],
-            d["vel"],
-            d["kind"],
-            self.dim - 1,
-            float(domain.top_pos),
-            float(domain.top_pos + domain.buffer),
-            bool(inflow),
-            self._flags,
-        )
+        top, edge = float(domain.top_pos), float(domain.top_pos + domain.buffer)
+        _go("top_flags", 0, n, d["pos"], d["vel"], d["kind"], self.dim - 1, top, edge, bool(inflow), self._flags)
         return int(_max(self._flags[:n], init=0)) if n > 0 else 0
 
     # ---- the open top's exchange on the device (boundaries.open_top_exchange) -------------

@@ -54,9 +54,9 @@ def gradient_particle(a, fields, out, grid, par, dim, hmax_all, lb, flags, axt, 
     nax = par.normal_axis
     bound = (1.0, 1.0, 0.0, l1, l2, e0)
     reach = pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
+    walk = walk_start()
     src = (pos, h, m, rho)
     sums = (0.0, 0.0, 0.0, 0.0, 0)
-    walk = walk_start()
     while True:
         b0, b1, walk = walk_next(walk, pos[0, a], pos[1, a], pos[2, a], ha, bound, reach, 2, par, grid, axt, axg)
         if b0 < 0:

@@ -381,9 +381,7 @@ def rates_add(sums, t, geo):
     the short range's when the pair is in it, then the long range's."""
     ax, ay, az, de, dc, qw, pw, pt, ps, cnt = sums
     if geo.short:
-        ax += t.ax_s
-        ay += t.ay_s
-        az += t.az_s
+        ax, ay, az = ax + t.ax_s, ay + t.ay_s, az + t.az_s
         de += t.de_work
         dc += t.dc_gradh
         pw += t.p_wall
@@ -393,9 +391,7 @@ def rates_add(sums, t, geo):
         qw += t.q_wall
         pt += t.p_top_heat
     if geo.long:
-        ax += t.ax_l
-        ay += t.ay_l
-        az += t.az_l
+        ax, ay, az = ax + t.ax_l, ay + t.ay_l, az + t.az_l
         dc += t.dc_long
         pt += t.p_top_long
     return ax, ay, az, de, dc, qw, pw, pt, ps, cnt + 1
