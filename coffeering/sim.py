@@ -107,6 +107,8 @@ def build_params(case: Case, info: dict, domain=None) -> P.Params:
 
 #: rows of the liquid (from the wall) that a held contact line keeps at rest (Simulation._contact_line)
 HOLD_ROWS = 3.0
+#: what the contact line's check reads of the particles (on a GPU only these come to the host)
+LINE_ARRAYS = ("pos", "rho", "m", "T", "kind")
 
 
 @dataclass
@@ -478,7 +480,7 @@ class Simulation:
 
     def _contact_line(self, st) -> None:
         """Contact-angle hysteresis (config.ContactLine): every check_every steps the drop's angle
-        and contact radius are measured (measure.droplet_measures, on the host copy).  At or
+        and contact radius are measured (measure.droplet_measures, on a host copy of LINE_ARRAYS).  At or
         above the receding angle the line is held (pinned at the radius measured then); between
         the receding and the advancing angle the held radius only follows the liquid's edge
         inward (as the line's own liquid evaporates), above the advancing angle it follows it
@@ -493,7 +495,9 @@ class Simulation:
         dx = info["dx"]
         nax = self.domain.normal_axis
         if cl["checked_step"] < 0 or self.step - cl["checked_step"] >= cfg.check_every:
-            h = self.state
+            h = self._state
+            if self._host_stale:  # the rest of the host copy stays stale
+                self.backend.download(h, LINE_ARRAYS)
             n = h.n
             fluid = h.kind[:n] == P.KIND_FLUID
             m = droplet_measures(

@@ -125,6 +125,24 @@ def test_hold_stops_the_lines_liquid_and_returns_its_kinetic_energy():
     assert be.pin(st, (6.0, 0.0, 0.0, r_in, layer, 0.7, 0.0, 1)) == 0.0
 
 
+def test_hold_measures_the_distance_from_the_pin_axis_at_its_nearest_periodic_image():
+    # the block spans x = 3..9 of a box periodic in x with length 12; an axis at x = 11 lies
+    # 2 to 8 from the block directly and 2 to 4 across the periodic edge (x - 11 + 12)
+    st, be, par = _patched()
+    n = st.n
+    st.vel[:2, :n] = 1.0
+    st.rho[:n] = 1.39
+    r_in, layer = 4.5, 0.5
+    d = st.pos[0, :n] - 11.0
+    d = d - 12.0 * np.round(d / 12.0)  # the nearest image
+    held = (np.abs(d) >= r_in) & (st.pos[1, :n] < layer)
+    direct = (np.abs(st.pos[0, :n] - 11.0) >= r_in) & (st.pos[1, :n] < layer)
+    assert held.sum() > 0 and (direct & ~held).sum() > 0  # the two measures disagree here
+    ke = be.pin(st, (11.0, 0.0, 0.0, r_in, layer, 0.7, 0.0, 1))
+    assert ke == pytest.approx(0.5 * float(np.sum(st.m[:n][held] * 2.0)), rel=1e-14)
+    assert np.all(st.vel[:, :n][:, held] == 0.0) and np.all(st.vel[:2, :n][:, ~held] == 1.0)
+
+
 @pytest.mark.parametrize(
     "sets, words",
     [

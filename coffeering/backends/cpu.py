@@ -189,10 +189,10 @@ def _points_update(npts, pts, g, dt, t0, dim, geom, capture, noise):
 
 
 @njit(parallel=True, cache=False)
-def _pin(n, pos, vel, acc, rho, kind, m, out_ke, pin, dim):
+def _pin(n, arrays, out_ke, pin, dim, box):
     """The pinned contact line's hold (passes.pin_particle)."""
     for a in prange(n):
-        phys.pin_particle(a, pos, vel, acc, rho, kind, m, out_ke, pin, dim)
+        phys.pin_particle(a, arrays, out_ke, pin, dim, box)
 
 
 @njit(parallel=True, cache=False)
@@ -530,7 +530,7 @@ class CPUBackend(Backend):
         t0 = time.perf_counter()
         n = state.n
         ke = np.empty(n)
-        _pin(n, state.pos, state.vel, state.acc, state.rho, state.kind, state.m, ke, pin, self.dim)
+        _pin(n, B.take(vars(state), B.PIN), ke, pin, self.dim, self._box())
         self._tick("boundaries", t0)
         return float(ke.sum())
 

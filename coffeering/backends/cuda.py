@@ -608,11 +608,10 @@ def place_kernel(a0, a1, at, ids, pos, pid):
         pid[a] = ids[k]
 
 
-def pin_kernel(a0, a1, arrays, out_ke, pin, dim):
-    pos, vel, acc, rho, kind, m = arrays
+def pin_kernel(a0, a1, arrays, out_ke, pin, dim, box):
     a = a0 + cuda.grid(1)
     if a < a1:
-        dev.pin_particle(a, pos, vel, acc, rho, kind, m, out_ke, pin, dim)
+        dev.pin_particle(a, arrays, out_ke, pin, dim, box)
 
 
 def damp_kernel(a0, a1, vel, factor):
@@ -657,7 +656,7 @@ SIGNATURES = {
     "Tuple((int64, boolean, float64, boolean, float64, float64[::1], float64[::1], boolean[::1])), "
     "Tuple((boolean, float64, float64, float64, float64, boolean, boolean)), Tuple((boolean, int64, int64))",
     "pin": f"int64, int64, PIN, {_V}, Tuple((float64, float64, float64, float64, float64, float64, float64, int64)), "
-    "int64",
+    "int64, BOX",
     "child_place": f"int64, int64, {_M}, {_M}, {_I}, {_M}, float64[:, :, ::1], {_M}, {_M}, {_M}, int64, BOX",
     "child_velocity": f"int64, int64, {_M}, {_I}, {_M}, float64[:, :, ::1], {_M}, {_M}",
     "child_reduce": f"int64, int64, {_I}, {_M}, float64[:, :, ::1], {_V}, {_M}, float64, float64, float64, {_M}, {_M}",
@@ -1084,7 +1083,7 @@ class CUDABackend(Backend):
         if n == 0:
             return 0.0
         d = self.d
-        _go("pin", 0, n, B.take(d, B.PIN), self._scratch, pin, self.dim)
+        _go("pin", 0, n, B.take(d, B.PIN), self._scratch, pin, self.dim, self._box())
         ke = float(_sum(self._scratch[:n], init=0.0))
         self._tick("boundaries", t0)
         return ke

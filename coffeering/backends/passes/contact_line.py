@@ -3,29 +3,37 @@
 from __future__ import annotations
 
 from ...physics.params import KIND_FLUID
+from .neighbours import min_image
 
 
-def pin_particle(a, pos, vel, acc, rho, kind, m, out_ke, pin, dim):
+def pin_particle(a, arrays, out_ke, pin, dim, box):
     """A pinned contact line (wall.contact_line: hysteresis): a fluid particle of the wall layer
     (height below ``layer``) that is liquid (rho > rho_mid) and lies at least ``r_in`` from the pin
     axis along the wall (the ring of the line's liquid and anything beyond it) is held at rest by
     the wall's static friction: its velocity and acceleration are set to zero.  A held particle
     then does no work and none is done on it; out_ke[a] is the kinetic energy the hold took from
     it now (nonzero when it was caught moving), which the run books as wall work.
-    pin = (cx, cy, cz, r_in, layer, rho_mid, wall_pos, normal axis)."""
+    pin = (cx, cy, cz, r_in, layer, rho_mid, wall_pos, normal axis); ``arrays``: bundles.PIN;
+    ``box``: (lo, length, periodic), the distance from the axis taken at its nearest periodic
+    image."""
+    pos, vel, acc, rho, kind, m = arrays
+    lo, length, periodic = box
     cx, cy, cz, r_in, layer, rho_mid, wall_pos, nax = pin
     out_ke[a] = 0.0
     if kind[a] != KIND_FLUID or rho[a] <= rho_mid:
         return
+    ex = min_image(pos[0, a] - cx, length[0], periodic[0])
+    ey = min_image(pos[1, a] - cy, length[1], periodic[1])
+    ez = min_image(pos[2, a] - cz, length[2], periodic[2])
     if nax == 1:
         hgt = pos[1, a] - wall_pos
-        lat2 = (pos[0, a] - cx) ** 2
+        lat2 = ex**2
     elif nax == 2:
         hgt = pos[2, a] - wall_pos
-        lat2 = (pos[0, a] - cx) ** 2 + (pos[1, a] - cy) ** 2
+        lat2 = ex**2 + ey**2
     else:
         hgt = pos[0, a] - wall_pos
-        lat2 = (pos[1, a] - cy) ** 2 + (pos[2, a] - cz) ** 2
+        lat2 = ey**2 + ez**2
     if hgt >= layer or lat2 < r_in * r_in:
         return
     ke = 0.0

@@ -4,7 +4,6 @@ neighbours and its wall image, with the wall factor of the image (uniform or a w
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 from ...physics.boundary import wall_factor_patch
 from ...physics.compile import inline
@@ -14,7 +13,8 @@ from ...physics.params import (
     IMG_WALL,
     KIND_BUFFER,
 )
-from .neighbours import min_image, pair_bound, walk_next, walk_start
+from .neighbours import min_image, pair_bound, walk_cell, walk_image
+from .records import DensityTerms, WallPatch
 
 
 def density_particle(a, fields, out, grid, par, dim, hmax_all, lb, axt, axg):
@@ -36,18 +36,19 @@ def density_particle(a, fields, out, grid, par, dim, hmax_all, lb, axt, axg):
     reach = pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, lb[0], lb[1], lb[2])
     src = (pos, h, m, kind)
     sums = (0.0, 0.0, 0.0, 0.0, 0)
-    walk = walk_start()
-    while True:
-        b0, b1, walk = walk_next(walk, pos[0, a], pos[1, a], pos[2, a], ha, bound, reach, 2, par, grid, axt, axg)
-        if b0 < 0:
-            break
-        xq, yq, zq = walk.xq, walk.yq, walk.zq
-        cf = image_weight(walk.img, par)
-        pat = image_pattern(walk.img, par)
-        for b in range(b0, b1):
-            t = density_pair(a, b, b, src, xq, yq, zq, ha, cf, pat, length, periodic, mode, lfac, llen, dim)
-            if t.short or t.long:
-                sums = density_add(sums, t)
+    for img in range(2):
+        st = walk_image(img, pos[0, a], pos[1, a], pos[2, a], reach, par, grid, axt, axg)
+        cf = image_weight(img, par)
+        pat = image_pattern(img, par)
+        for j in range(st.ncx * st.ncy * st.ncz):
+            cell = walk_cell(j, st, ha, bound, grid, axt, axg)
+            if cell >= 0:
+                for b in range(cell_start[cell], cell_start[cell + 1]):
+                    t = density_pair(
+                        a, b, b, src, st.xq, st.yq, st.zq, ha, cf, pat, length, periodic, mode, lfac, llen, dim
+                    )
+                    if t.short or t.long:
+                        sums = density_add(sums, t)
     density_store(a, sums, out)
 
 
@@ -83,33 +84,6 @@ def density_store(a, sums, out):
 def image_weight(img, par):
     """The share of a wall image's cohesion (the wall-attraction factor w; 1 for a real pair)."""
     return par.wall_w if img == IMG_WALL else 1.0
-
-
-class WallPatch(NamedTuple):
-    """The wettability patch as the pair functions take it (image_pattern): on only for the wall's
-    images of a patterned wall (wall.pattern); its radius, the wall factors inside and outside,
-    the width of its edge, its centre (c0, c1, c2) and the wall's normal axis."""
-
-    on: bool
-    radius: float
-    w_in: float
-    w_out: float
-    width: float
-    c0: float
-    c1: float
-    c2: float
-    nax: int
-
-
-class DensityTerms(NamedTuple):
-    """density_pair's terms of the density sums, and whether the pair lies in each range."""
-
-    rho: float
-    rho_lr: float
-    drho_dh: float
-    zeta: float
-    short: bool
-    long: bool
 
 
 def image_pattern(img, par):

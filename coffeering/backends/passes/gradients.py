@@ -18,7 +18,7 @@ from ...physics.pairs import (
 from ...physics.params import (
     IMG_NONE,
 )
-from .neighbours import flip, pair_bound, separation, walk_next, walk_start
+from .neighbours import flip, pair_bound, separation, walk_cell, walk_image
 
 
 def gradient_particle(a, fields, out, grid, par, dim, hmax_all, lb, flags, axt, axg):
@@ -54,18 +54,18 @@ def gradient_particle(a, fields, out, grid, par, dim, hmax_all, lb, flags, axt, 
     nax = par.normal_axis
     bound = (1.0, 1.0, 0.0, l1, l2, e0)
     reach = pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
-    walk = walk_start()
     src = (pos, h, m, rho)
     sums = (0.0, 0.0, 0.0, 0.0, 0)
-    while True:
-        b0, b1, walk = walk_next(walk, pos[0, a], pos[1, a], pos[2, a], ha, bound, reach, 2, par, grid, axt, axg)
-        if b0 < 0:
-            break
-        xq, yq, zq, img = walk.xq, walk.yq, walk.zq, walk.img
-        for b in range(b0, b1):
-            sums = gradient_pair(
-                a, b, b, src, xq, yq, zq, img, ha, rhoa, nax, length, periodic, mode, lfac, llen, eps, dim, sums
-            )
+    for img in range(2):
+        st = walk_image(img, pos[0, a], pos[1, a], pos[2, a], reach, par, grid, axt, axg)
+        xq, yq, zq = st.xq, st.yq, st.zq
+        for j in range(st.ncx * st.ncy * st.ncz):
+            cell = walk_cell(j, st, ha, bound, grid, axt, axg)
+            if cell >= 0:
+                for b in range(cell_start[cell], cell_start[cell + 1]):
+                    sums = gradient_pair(
+                        a, b, b, src, xq, yq, zq, img, ha, rhoa, nax, length, periodic, mode, lfac, llen, eps, dim, sums
+                    )
     gradient_finish(a, sums, rhoa, out, par)
 
 

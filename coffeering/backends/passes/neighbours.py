@@ -178,55 +178,42 @@ def visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, k1, k2, c0, l
     return -1
 
 
-class Walk(NamedTuple):
-    """Where a gather's walk stands (walk_next): the query point's image (-1 before the first),
-    the next stencil position j, the stencil's per-axis counts, and the query point (the
-    particle itself, or its wall image)."""
+class Stencil(NamedTuple):
+    """One query point of a gather's walk (walk_image): the point (the particle itself, or its
+    wall image) and its per-axis cell counts (their lists in the scratch axt / axg)."""
 
-    img: int
-    j: int
-    ncx: int
-    ncy: int
-    ncz: int
     xq: float
     yq: float
     zq: float
+    ncx: int
+    ncy: int
+    ncz: int
 
 
 @inline
-def walk_start():
-    """A gather's walk before its first cell (walk_next)."""
-    return Walk(-1, 0, 0, 0, 0, 0.0, 0.0, 0.0)
-
-
-@inline
-def walk_next(walk, xa, ya, za, ha, bound, reach, images, par, grid, axt, axg):
-    """The gather's neighbour walk, one cell at a time: the cells within ``reach`` of the point
-    (xa, ya, za) whose particles may pair with it (visit_cell with the pair bound ``bound`` =
-    (k1, k2, c0, l1, l2, e0) at h = ha), then, with ``images`` = 2, those of its wall image
-    (image_query; skipped when the wall is out of reach).  Returns (b0, b1, walk): the
-    particles [b0, b1) of the next cell, and the walk (Walk: its query point and image are
-    those the cell's pairs are measured from); b0 = -1 when the walk is over.  The cells come
-    in the order of ``for j in range(ncx * ncy * ncz)`` over stencil_lists, the real particle's
-    first, so every sum is added in the same order wherever it is walked."""
-    img, j, ncx, ncy, ncz, xq, yq, zq = walk
+def walk_image(img, xa, ya, za, reach, par, grid, axt, axg):
+    """The gather's neighbour walk, image img of the point (xa, ya, za): 0 the point itself, 1 its
+    wall image (image_query).  Returns its Stencil, with no cells when the wall is out of reach;
+    a pass walks ``for img in range(2)`` (the Shepard gathers only the point itself), then
+    ``for j in range(ncx * ncy * ncz)`` over walk_cell, so every sum is added in the same order
+    wherever the walk runs.  (A walk written as one function that returns the next cell was
+    measured 5-7 % slower on two threads, none on one.)"""
     lo, length, periodic, csize, ncell, cell_start, hmax = grid
+    ok, xq, yq, zq = image_query(img, xa, ya, za, par.normal_axis, par, reach)
+    if not ok:
+        return Stencil(xq, yq, zq, 0, 0, 0)
+    ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
+    return Stencil(xq, yq, zq, ncx, ncy, ncz)
+
+
+@inline
+def walk_cell(j, st, ha, bound, grid, axt, axg):
+    """The cell at stencil position j of a walk's Stencil st, or -1 where visit_cell skips it
+    (empty, or beyond the pair bound ``bound`` = (k1, k2, c0, l1, l2, e0) at h = ha).  The
+    passes then loop over the cell's particles themselves: returning its range instead, empty
+    for a skipped cell, measured 4 % slower density and rates passes on two threads."""
     k1, k2, c0, l1, l2, e0 = bound
-    while True:
-        if img < 0 or j >= ncx * ncy * ncz:
-            img += 1
-            if img >= images:
-                return -1, -1, Walk(img, j, ncx, ncy, ncz, xq, yq, zq)
-            ok, xq, yq, zq = image_query(img, xa, ya, za, par.normal_axis, par, reach)
-            j = 0
-            ncx = ncy = ncz = 0
-            if ok:
-                ncx, ncy, ncz = stencil_lists(xq, yq, zq, reach, lo, csize, ncell, periodic, axt, axg)
-            continue
-        cell = visit_cell(j, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, k1, k2, c0, l1, l2, e0)
-        j += 1
-        if cell >= 0:
-            return cell_start[cell], cell_start[cell + 1], Walk(img, j, ncx, ncy, ncz, xq, yq, zq)
+    return visit_cell(j, st.ncx, st.ncy, grid[4], axt, axg, grid[5], grid[6], ha, k1, k2, c0, l1, l2, e0)
 
 
 @inline

@@ -21,7 +21,7 @@ from ...physics.particles import (
     thermal_velocity_variance,
 )
 from ...physics.transport import blend_phase
-from .neighbours import flip, separation, walk_next, walk_start, wrap_coordinate
+from .neighbours import flip, separation, walk_cell, walk_image, wrap_coordinate
 from .sample import shepard_gather
 
 
@@ -114,26 +114,26 @@ def surface_sum(x, y, z, fluid, grid, par, dim, hs, axt, axg):
     g1 = 0.0
     g2 = 0.0
     bound = (2.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # the point's own support, 2 hs
-    walk = walk_start()
-    while True:
-        b0, b1, walk = walk_next(walk, x, y, z, hs, bound, 2.0 * hs, 2, par, grid, axt, axg)
-        if b0 < 0:
-            break
-        xq, yq, zq, img = walk.xq, walk.yq, walk.zq, walk.img
-        for b in range(b0, b1):
-            if kind[b] == KIND_BUFFER:
-                continue
-            dx, dy, dz, r2 = separation(xq, yq, zq, pos, b, length, periodic)
-            if r2 < 4.0 * hs * hs:
-                dx, dy, dz = flip(img, nax, dx, dy, dz)
-                r = math.sqrt(r2)
-                w, dw = kernel_hyperbolic_w_dwdr(r, hs, dim)
-                rs += m[b] * w
-                if r > 0.0:
-                    fg = m[b] * dw / r
-                    g0 += fg * dx
-                    g1 += fg * dy
-                    g2 += fg * dz
+    for img in range(2):
+        st = walk_image(img, x, y, z, 2.0 * hs, par, grid, axt, axg)
+        xq, yq, zq = st.xq, st.yq, st.zq
+        for j in range(st.ncx * st.ncy * st.ncz):
+            cell = walk_cell(j, st, hs, bound, grid, axt, axg)
+            if cell >= 0:
+                for b in range(cell_start[cell], cell_start[cell + 1]):
+                    if kind[b] == KIND_BUFFER:
+                        continue
+                    dx, dy, dz, r2 = separation(xq, yq, zq, pos, b, length, periodic)
+                    if r2 < 4.0 * hs * hs:
+                        dx, dy, dz = flip(img, nax, dx, dy, dz)
+                        r = math.sqrt(r2)
+                        w, dw = kernel_hyperbolic_w_dwdr(r, hs, dim)
+                        rs += m[b] * w
+                        if r > 0.0:
+                            fg = m[b] * dw / r
+                            g0 += fg * dx
+                            g1 += fg * dy
+                            g2 += fg * dz
     return rs, g0, g1, g2
 
 

@@ -5,7 +5,6 @@ pressure work)."""
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 from ...physics.boundary import image_stress, mirror_tensor, noslip_factor, wall_image_temperature, wall_repulsion
 from ...physics.compile import inline
@@ -20,7 +19,8 @@ from ...physics.params import (
 )
 from ...physics.transport import blend_phase
 from .density import image_pair_factor, image_pattern, image_weight
-from .neighbours import flip, min_image, pair_bound, separation, walk_next, walk_start
+from .neighbours import flip, min_image, pair_bound, separation, walk_cell, walk_image
+from .records import ImageQuery, PairGeometry, RatesConstants, RatesOwn, RatesTerms
 
 
 def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, axt, axg):
@@ -48,107 +48,18 @@ def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, 
     bound = (1.0, 1.0, 0.0, lb[0], lb[1], lb[2])
     reach = pair_bound(ad.h, hmax_all, 1.0, 1.0, 0.0, lb[0], lb[1], lb[2])
     sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0)
-    walk = walk_start()
-    while True:
-        b0, b1, walk = walk_next(walk, pos[0, a], pos[1, a], pos[2, a], ad.h, bound, reach, 2, par, grid, axt, axg)
-        if b0 < 0:
-            break
-        q = ImageQuery(walk.xq, walk.yq, walk.zq, walk.img, image_weight(walk.img, par), image_pattern(walk.img, par))
-        for b in range(b0, b1):
-            geo = rates_range(a, b, b, pos, h, q, ad.h, cst, length, periodic)
-            if geo.ok:
-                t = rates_pair(a, b, b, geo, src, links, q, ad, cst, length, periodic, dim, flags)
-                sums = rates_add(sums, t, geo)
+    for img in range(2):
+        st = walk_image(img, pos[0, a], pos[1, a], pos[2, a], reach, par, grid, axt, axg)
+        q = ImageQuery(st.xq, st.yq, st.zq, img, image_weight(img, par), image_pattern(img, par))
+        for j in range(st.ncx * st.ncy * st.ncz):
+            cell = walk_cell(j, st, ad.h, bound, grid, axt, axg)
+            if cell >= 0:
+                for b in range(cell_start[cell], cell_start[cell + 1]):
+                    geo = rates_range(a, b, b, pos, h, q, ad.h, cst, length, periodic)
+                    if geo.ok:
+                        t = rates_pair(a, b, b, geo, src, links, q, ad, cst, length, periodic, dim, flags)
+                        sums = rates_add(sums, t, geo)
     rates_finish(a, sums, fields, out, par)
-
-
-class ImageQuery(NamedTuple):
-    """The point a rates or density pair is measured from: particle a itself (img = IMG_NONE) or
-    its wall image (IMG_WALL), the image's cohesive weight cf (image_weight) and the wall's
-    patch (image_pattern)."""
-
-    x: float
-    y: float
-    z: float
-    img: int
-    cf: float
-    pat: tuple
-
-
-class RatesConstants(NamedTuple):
-    """The parameters the rates pairs read (rates_constants)."""
-
-    alpha: float
-    beta: float
-    kbar: float
-    eps: float
-    lr_mode: int
-    lr_factor: float
-    lr_length: float
-    kappa_v: float
-    kappa_l: float
-    rho_v: float
-    rho_l: float
-    eta_v: float
-    eta_l: float
-    normal_axis: int
-    wall_t: float
-    noslip_beta: float
-
-
-class RatesOwn(NamedTuple):
-    """Particle a's own data in its rates pairs (rates_own)."""
-
-    vx: float
-    vy: float
-    vz: float
-    h: float
-    rho: float
-    T: float
-    kappa: float
-    S: tuple
-    chi: float
-    C: tuple
-    kind: int
-
-
-class PairGeometry(NamedTuple):
-    """A rates pair's geometry (rates_range): whether it takes part, the separation from a's
-    query point (the wall image's normal reversed), r^2, h_a + h_b, H_ab, and whether it lies in
-    the short and in the long range."""
-
-    ok: bool
-    dx: float
-    dy: float
-    dz: float
-    r2: float
-    sup: float
-    H: float
-    short: bool
-    long: bool
-
-
-class RatesTerms(NamedTuple):
-    """rates_pair's entries: the short-range force, work (thermal, cohesive grad-h, wall, top) and
-    the children's pressure work; the conduction (thermal, wall, top); the long-range force, work
-    and top work.  rates_add adds them in the order they arise."""
-
-    ax_s: float
-    ay_s: float
-    az_s: float
-    de_work: float
-    dc_gradh: float
-    p_wall: float
-    p_top_work: float
-    p_solid: float
-    de_heat: float
-    q_wall: float
-    p_top_heat: float
-    ax_l: float
-    ay_l: float
-    az_l: float
-    dc_long: float
-    p_top_long: float
 
 
 @inline

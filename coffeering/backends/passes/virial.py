@@ -4,8 +4,9 @@ same pair terms as the rates pass."""
 from __future__ import annotations
 
 from .density import image_pattern, image_weight
-from .neighbours import pair_bound, walk_next, walk_start
-from .rates import ImageQuery, rates_constants, rates_own, rates_pair, rates_range
+from .neighbours import pair_bound, walk_cell, walk_image
+from .rates import rates_constants, rates_own, rates_pair, rates_range
+from .records import ImageQuery
 
 
 def virial_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, axt, axg):
@@ -29,27 +30,25 @@ def virial_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags,
     bound = (1.0, 1.0, 0.0, lb[0], lb[1], lb[2])
     reach = pair_bound(ad.h, hmax_all, 1.0, 1.0, 0.0, lb[0], lb[1], lb[2])
     wxx = wyy = wzz = wxy = wxz = wyz = 0.0
-    walk = walk_start()
-    while True:
-        b0, b1, walk = walk_next(walk, pos[0, a], pos[1, a], pos[2, a], ad.h, bound, reach, 2, par, grid, axt, axg)
-        if b0 < 0:
-            break
-        img = walk.img
-        q = ImageQuery(walk.xq, walk.yq, walk.zq, img, image_weight(img, par), image_pattern(img, par))
-        for b in range(b0, b1):
-            geo = rates_range(a, b, b, pos, h, q, ad.h, cst, length, periodic)
-            if not geo.ok:
-                continue
-            t = rates_pair(a, b, b, geo, src, links, q, ad, cst, length, periodic, dim, pair_flags)
-            fx = (t.ax_s if geo.short else 0.0) + (t.ax_l if geo.long else 0.0)
-            fy = (t.ay_s if geo.short else 0.0) + (t.ay_l if geo.long else 0.0)
-            fz = (t.az_s if geo.short else 0.0) + (t.az_l if geo.long else 0.0)
-            wxx += geo.dx * fx
-            wyy += geo.dy * fy
-            wzz += geo.dz * fz
-            wxy += 0.5 * (geo.dx * fy + geo.dy * fx)
-            wxz += 0.5 * (geo.dx * fz + geo.dz * fx)
-            wyz += 0.5 * (geo.dy * fz + geo.dz * fy)
+    for img in range(2):
+        st, q = virial_query(img, pos[0, a], pos[1, a], pos[2, a], reach, par, grid, axt, axg)
+        for j in range(st.ncx * st.ncy * st.ncz):
+            cell = walk_cell(j, st, ad.h, bound, grid, axt, axg)
+            if cell >= 0:
+                for b in range(cell_start[cell], cell_start[cell + 1]):
+                    geo = rates_range(a, b, b, pos, h, q, ad.h, cst, length, periodic)
+                    if not geo.ok:
+                        continue
+                    t = rates_pair(a, b, b, geo, src, links, q, ad, cst, length, periodic, dim, pair_flags)
+                    fx = (t.ax_s if geo.short else 0.0) + (t.ax_l if geo.long else 0.0)
+                    fy = (t.ay_s if geo.short else 0.0) + (t.ay_l if geo.long else 0.0)
+                    fz = (t.az_s if geo.short else 0.0) + (t.az_l if geo.long else 0.0)
+                    wxx += geo.dx * fx
+                    wyy += geo.dy * fy
+                    wzz += geo.dz * fz
+                    wxy += 0.5 * (geo.dx * fy + geo.dy * fx)
+                    wxz += 0.5 * (geo.dx * fz + geo.dz * fx)
+                    wyz += 0.5 * (geo.dy * fz + geo.dz * fy)
     s = 0.5 * m[a]
     out[0, a] = s * wxx
     out[1, a] = s * wyy
@@ -57,3 +56,9 @@ def virial_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags,
     out[3, a] = s * wxy
     out[4, a] = s * wxz
     out[5, a] = s * wyz
+
+
+def virial_query(img, xa, ya, za, reach, par, grid, axt, axg):
+    """Image img of particle a's walk (walk_image) and its query as the rates pairs take it."""
+    st = walk_image(img, xa, ya, za, reach, par, grid, axt, axg)
+    return st, ImageQuery(st.xq, st.yq, st.zq, img, image_weight(img, par), image_pattern(img, par))
