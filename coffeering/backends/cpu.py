@@ -149,9 +149,11 @@ def _rates_pass(n, nchunk, fields, out, grid, bodies, par, dim, hmax_all, lb, fl
 def _virial_pass(n, fields, out, grid, bodies, par, dim, hmax_all, lb, flags):
     """passes.virial_particle for every particle (a validation's measurement, not a step's pass:
     each particle its own scratch)."""
-    for a in prange(n):
+    for i in prange(n):
         axt, axg = _scratch(grid)
-        phys.virial_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, axt, axg)
+        # a signed index: the parallel loop's own is unsigned, and a fluid-child pair picks one of
+        # a and a neighbour's (signed) index, which numba would unify to a float
+        phys.virial_particle(np.int64(i), fields, out, grid, bodies, par, dim, hmax_all, lb, flags, axt, axg)
 
 
 @njit(parallel=True, cache=False)

@@ -124,7 +124,8 @@ def rates_range(a, b, bs, pos, h, q, ha, cst, length, periodic):
     Hab = long_range_pair(ha, hb, cst.lr_mode, cst.lr_factor, cst.lr_length)
     in_short = r2 < sup * sup
     in_long = r2 < 4.0 * Hab * Hab
-    return PairGeometry(in_short or in_long, dx, dy, dz, r2, sup, Hab, in_short, in_long)
+    # 1.0 *: one type (float64) on every exit; in float32 runs h, and so sup, are float32
+    return PairGeometry(in_short or in_long, dx, dy, dz, r2, 1.0 * sup, 1.0 * Hab, in_short, in_long)
 
 
 @inline
