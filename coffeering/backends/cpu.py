@@ -372,7 +372,7 @@ class CPUBackend(Backend):
         bX, bR = self._bodies_arrays()
         _virial_pass(
             n,
-            (state.pos, state.vel, state.h, state.m, state.kind, state.rho, state.T, state.chi, state.S, state.C),
+            B.take(vars(state), B.RATES_IN),
             out,
             self._grid_tuple(),
             (state.body, bX, bR, state.ref),
