@@ -7,7 +7,7 @@ advancing 100 degrees) and reflect with a free line.  Prints, per run, the depos
 distance from the axis over the pinned contact radius and how many deposited before the end,
 and writes the numbers to JSON.  About 2.5-3 minutes per run on 2 cores.
 
-    python scripts/wall_contact_study.py [--diameter 8] [--dx 0.25] [--runs NAME ...] [--out DIR]
+    python scripts/wall_contact_study.py [--diameter 8] [--dx 0.25] [--receding 45] [--runs NAME ...] [--out DIR]
 
 (--dx 0.5 and 0.125 with --runs hysteresis_stick: the resolution study of the deposit.)
 """
@@ -38,11 +38,14 @@ def deposit_profile(path: Path, bins: int = 6, span: float = 1.2) -> dict:
         t = g["time"][()]
         R = g["contact_radius"][()]
         pinned = g["pinned"][()]
+        V = g["volume"][()]
         cx = float(g["centroid"][0][0])
         d = f["deposits"]
         r = np.abs(d["position"][()][:, 0] - cx)
         when = d["time"][()]
     R0 = float(R[np.argmax(pinned > 0)] if pinned.any() else R[0])
+    on = np.flatnonzero(pinned > 0)
+    off = on[-1] + 1 if on.size and on[-1] + 1 < t.size else None  # the last release
     hist, edges = np.histogram(r / R0, bins=bins, range=(0.0, span))
     return {
         "R_reference": R0,
@@ -53,6 +56,8 @@ def deposit_profile(path: Path, bins: int = 6, span: float = 1.2) -> dict:
         "deposited_before_end": int(np.sum(when < t[-1] - 1e-9)),
         "t_end": float(t[-1]),
         "R_end": float(R[-1]),
+        "t_release": float(t[off]) if off is not None else None,
+        "volume_left_at_release": float(V[off] / V[0]) if off is not None else None,
     }
 
 
@@ -60,6 +65,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--diameter", type=float, default=8.0)
     ap.add_argument("--dx", type=float, default=0.25)
+    ap.add_argument("--receding", type=float, default=45.0, help="receding angle, degrees (hysteresis runs)")
     ap.add_argument("--runs", nargs="+", choices=list(RUNS), default=list(RUNS))
     ap.add_argument("--out", type=Path, default=Path("wall_contact_study"))
     args = ap.parse_args()
@@ -70,23 +76,27 @@ def main() -> None:
         cl = (
             {"model": "free"}
             if line == "free"
-            else {"model": "hysteresis", "receding_angle": 45.0, "advancing_angle": 100.0}
+            else {"model": "hysteresis", "receding_angle": args.receding, "advancing_angle": 100.0}
         )
         data = pinned_case(args.dx, args.diameter, 0.2, cl, 8.0, name=name, points=60).model_dump()
         data["particles"]["points"]["wall_contact"] = contact
-        path = args.out / f"{name}_D{args.diameter:g}_dx{args.dx:g}.h5"
+        tag = f"_r{args.receding:g}" if line == "hysteresis" else ""
+        path = args.out / f"{name}{tag}_D{args.diameter:g}_dx{args.dx:g}.h5"
         for old in (path, path.with_name(path.stem + ".ckpt.h5")):
             old.unlink(missing_ok=True)  # this script's own output folder
         summary = run_case(Case.model_validate(data), path, progress=False)
         results[name] = {**deposit_profile(path), "wall_seconds": summary["wall_seconds"], "dx": args.dx}
+        if line == "hysteresis":
+            results[name]["receding_angle"] = args.receding
         r = results[name]
         print(
             f"{name}: deposits per {r['bin_edges_over_R'][1]:.1f} R_pin bin {r['deposits_per_bin']} "
             f"(+{r['beyond']} beyond), {r['deposited_before_end']} of {r['deposited']} before the end "
-            f"(t = {r['t_end']:.3g}), {summary['wall_seconds']:.0f} s",
+            f"(t = {r['t_end']:.3g}), released at t = {r['t_release']} with {r['volume_left_at_release']} "
+            f"of the volume, {summary['wall_seconds']:.0f} s",
             flush=True,
         )
-    js = args.out / f"wall_contact_study_D{args.diameter:g}_dx{args.dx:g}.json"
+    js = args.out / f"wall_contact_study_D{args.diameter:g}_dx{args.dx:g}_r{args.receding:g}.json"
     js.write_text(json.dumps(results, indent=2))
     print(f"wrote {js}")
 
