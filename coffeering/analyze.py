@@ -141,10 +141,19 @@ def analyze_run(run: dict, bins: int = 20, windows: int = 5) -> dict:
         "histogram": {"edges": edges.tolist(), "counts": counts.tolist(), "density": density.tolist(), "unit": unit},
         "ring": ring,
         "windows": per_window,
-        "droplet": {
-            k: np.asarray(drop[k]).tolist() for k in ("time", "volume", "contact_radius", "contact_angle") if k in drop
-        },
+        "droplet": _droplet_series(drop, dim),
     }
+
+
+def _droplet_series(drop: dict, dim: int) -> dict:
+    """The drop's series, with ``cap_angle``: the angle of the circular cap that has the liquid's
+    volume on the measured contact radius (measure.cap_angle), beside the fitted one."""
+    from .measure import cap_angle
+
+    out = {k: np.asarray(drop[k]).tolist() for k in ("time", "volume", "contact_radius", "contact_angle") if k in drop}
+    if "volume" in out and "contact_radius" in out:
+        out["cap_angle"] = [cap_angle(dim, v, r) for v, r in zip(out["volume"], out["contact_radius"], strict=True)]
+    return out
 
 
 def _morphology(run: dict, times, out: Path, stem: str) -> list[str]:
@@ -255,9 +264,12 @@ def write_figures(run: dict, res: dict, out: Path, stem: str, times) -> list[str
     if d:
         fig, axs = plt.subplots(1, 3, figsize=(10, 3))
         for ax, k in zip(axs, ("volume", "contact_radius", "contact_angle"), strict=True):
-            ax.plot(d["time"], d[k])
+            ax.plot(d["time"], d[k], label="fitted" if k == "contact_angle" else None)
             ax.set_xlabel("time")
             ax.set_ylabel(k.replace("_", " "))
+        if "cap_angle" in d:
+            axs[2].plot(d["time"], d["cap_angle"], label="cap of the volume on R")
+            axs[2].legend(fontsize=7)
         _save(fig, out, f"{stem}_droplet.png", files)
     files += _morphology(run, times, out, stem)
     return files

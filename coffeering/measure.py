@@ -46,6 +46,40 @@ def fit_sphere(pts: np.ndarray) -> tuple[np.ndarray, float]:
     return c, R
 
 
+def cap_size(dim: int, radius: float, theta: float) -> float:
+    """The area (2D: a circular segment) or volume (3D: a spherical cap) of a drop of contact
+    radius ``radius`` and contact angle ``theta`` (radians, 0 < theta < pi):
+    2D R^2 (theta - sin theta cos theta) / sin^2 theta,
+    3D (pi R^3 / 3)(2 + cos theta)(1 - cos theta)^2 / sin^3 theta."""
+    s, c = math.sin(theta), math.cos(theta)
+    if dim == 2:
+        return radius**2 * (theta - s * c) / (s * s)
+    return math.pi * radius**3 * (2.0 + c) * (1.0 - c) ** 2 / (3.0 * s**3)
+
+
+def cap_angle(dim: int, size: float, radius: float) -> float:
+    """The contact angle (degrees) of the circular cap whose base has radius ``radius`` and whose
+    area (2D) or volume (3D) is ``size``: the inverse of cap_size (monotonic in theta), by
+    bisection.  A check on the fitted angle that needs no interface points: when the drop is a few
+    spacings high the fit has few points to go by, while the liquid's size and its reach along
+    the wall are still measured.  The runs' ``volume`` is the liquid's mass over its initial
+    density, so for a drop warmed by the wall (less dense) this angle reads a little low (2D, small
+    angles: by the density ratio, 12 % from T = 0.6 to 0.79).  NaN where the size or radius is not
+    positive."""
+    if not (size > 0.0 and radius > 0.0 and math.isfinite(size) and math.isfinite(radius)):
+        return float("nan")
+    lo, hi = 1e-9, math.pi - 1e-9
+    if size >= cap_size(dim, radius, hi):
+        return 180.0
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        if cap_size(dim, radius, mid) < size:
+            lo = mid
+        else:
+            hi = mid
+    return math.degrees(0.5 * (lo + hi))
+
+
 def droplet_measures(
     pos: np.ndarray,
     rho: np.ndarray,

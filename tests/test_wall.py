@@ -141,6 +141,31 @@ def test_circle_fit_and_contact_angle_of_a_synthetic_cap():
     assert math.degrees(math.acos(-c[1] / r)) == pytest.approx(theta, rel=1e-10)
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("theta", [5.0, 30.0, 75.0, 90.0, 140.0, 175.0])
+def test_cap_angle_inverts_the_size_of_a_circular_cap(dim, theta):
+    """cap_angle against caps measured by quadrature (the part above the wall of the circle of
+    radius Rc whose centre sits Rc cos(theta) below it, integrated in vertical chords, so the
+    overhang of an angle above 90 degrees counts): the angle back to 1e-6 degrees."""
+    from coffeering.measure import cap_angle, cap_size
+
+    R = 3.0
+    th = math.radians(theta)
+    Rc = R / math.sin(th)
+    yc = -Rc * math.cos(th)
+    x = np.linspace(0.0, Rc, 400001)
+    half = np.sqrt(np.maximum(Rc * Rc - x * x, 0.0))
+    height = np.maximum(yc + half - np.maximum(yc - half, 0.0), 0.0)
+    f = 2.0 * height if dim == 2 else 2.0 * math.pi * x * height
+    size = float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(x)))
+    assert cap_size(dim, R, th) == pytest.approx(size, rel=1e-6)
+    assert cap_angle(dim, size, R) == pytest.approx(theta, abs=1e-6)
+    if theta == 90.0:  # a half disc, a hemisphere
+        assert size == pytest.approx(math.pi * R * R / 2 if dim == 2 else 2 * math.pi * R**3 / 3, rel=1e-6)
+    assert math.isnan(cap_angle(dim, 0.0, R)) and math.isnan(cap_angle(dim, size, 0.0))
+    assert cap_angle(dim, 1e30, R) == 180.0  # larger than any cap on that base
+
+
 def test_droplet_measures_of_a_lattice_cap():
     from coffeering.cases.base import Domain
 
