@@ -147,11 +147,14 @@ def analyze_run(run: dict, bins: int = 20, windows: int = 5) -> dict:
 
 def _droplet_series(drop: dict, dim: int) -> dict:
     """The drop's series, with ``cap_angle``: the angle of the circular cap that has the liquid's
-    volume on the measured contact radius (measure.cap_angle), beside the fitted one."""
+    volume on the measured contact radius (measure.cap_angle; the run's own measure, from the
+    liquid's SPH volume), beside the fitted one."""
     from .measure import cap_angle
 
-    out = {k: np.asarray(drop[k]).tolist() for k in ("time", "volume", "contact_radius", "contact_angle") if k in drop}
-    if "volume" in out and "contact_radius" in out:
+    keys = ("time", "volume", "contact_radius", "contact_angle", "cap_angle")
+    out = {k: np.asarray(drop[k]).tolist() for k in keys if k in drop}
+    if "cap_angle" not in out and "volume" in out and "contact_radius" in out:
+        # a run file from before the measure: from the volume at the initial liquid density
         out["cap_angle"] = [cap_angle(dim, v, r) for v, r in zip(out["volume"], out["contact_radius"], strict=True)]
     return out
 

@@ -208,6 +208,13 @@ class ContactLine(Model):
     advancing_angle: float | None = F(
         None, "above this contact angle a pinned line advances (hysteresis)", "degree", gt=0, lt=180
     )
+    angle: Literal["fit", "cap"] = F(
+        "fit",
+        "the angle the check compares: fit, the circle or sphere fitted to the interface above "
+        "2 dx (the droplet measures' contact_angle); cap, the cap that holds the liquid's volume on "
+        "the contact radius (cap_angle; reads true where a flat drop leaves the fit only its apex)",
+        "1",
+    )
     check_every: int = F(10, "steps between the contact-angle measurements that decide pinned or not", "1", ge=1)
     band: float = F(1.0, "width of the held ring of wall-layer liquid, inside the contact radius", "dx", gt=0)
 

@@ -14,6 +14,9 @@ mean of the binodal densities at the initial temperature (the middle of the diff
   to the interface particles (density between 25 % and 75 % of the way from rho_v to rho_l) more
   than 2 dx above the wall; theta = arccos(-y_c / R) with y_c the fitted centre's height above
   the wall (90 degrees when the centre sits on the wall);
+* ``cap_angle`` (degrees): the angle of the circular cap that holds the liquid's SPH volume
+  (sum of m/rho over the liquid) on ``contact_radius`` (cap_angle): a check on the fit that needs
+  no interface points, for drops only a few spacings high;
 * ``mean_temperature`` of the liquid (mass-weighted) and ``wall_layer_temperature`` (its wall
   layer);
 * ``vapour_pressure``: the volume-weighted mean vdW pressure of all the vapour in the box (it
@@ -110,6 +113,7 @@ def droplet_measures(
             centroid=[nan] * dim,
             contact_radius=nan,
             contact_angle=nan,
+            cap_angle=nan,
             mean_temperature=nan,
             wall_layer_temperature=nan,
             n_interface=0,
@@ -140,6 +144,8 @@ def droplet_measures(
     else:
         out["contact_radius"] = 0.0
         out["wall_layer_temperature"] = nan
+    # the liquid's own SPH volume (sum of m/rho: at the density it has, not the initial one)
+    out["cap_angle"] = cap_angle(dim, float(np.sum(m[liq] / rho[liq])), out["contact_radius"])
     lo_b = rho_v + 0.25 * (rho_l - rho_v)
     hi_b = rho_v + 0.75 * (rho_l - rho_v)
     band = (rho > lo_b) & (rho < hi_b) & (pos[nax] - ywall > 2.0 * dx)

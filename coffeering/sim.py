@@ -511,7 +511,7 @@ class Simulation:
                 info["rho_v_binodal"],
                 info["rho_l"],
             )
-            theta, R = m["contact_angle"], m["contact_radius"]
+            theta, R = m["cap_angle" if cfg.angle == "cap" else "contact_angle"], m["contact_radius"]
             cl["checked_step"] = self.step
             cl["angle"], cl["measured_radius"] = float(theta), float(R)
             if math.isfinite(theta) and math.isfinite(R) and R > 0:

@@ -187,6 +187,7 @@ def test_hold_measures_the_distance_from_the_pin_axis_at_its_nearest_periodic_im
             ],
             "receding_angle",
         ),
+        (["wall.contact_line.angle=tangent"], "angle"),
         (["wall.pattern={radius: 0, inside: 1.5, outside: 0.6}"], "radius"),
         (["wall.pattern={radius: -2, inside: 1.5, outside: 0.6}"], "radius"),
         (["wall.pattern={radius: .inf, inside: 1.5, outside: 0.6}"], "radius"),
@@ -207,3 +208,28 @@ def test_bad_contact_line_and_pattern_values_are_one_line_errors(sets, words, tm
         app, ["run", str(cfg), "--out", str(tmp_path / "x.h5"), *sum((["--set", s] for s in sets), [])]
     )
     assert r.exit_code == 2 and "Traceback" not in r.output
+
+
+@pytest.mark.parametrize("angle", ["fit", "cap"])
+def test_the_line_check_compares_the_angle_it_is_told_to(angle):
+    """wall.contact_line.angle: the check reads the fitted angle or the cap angle of the droplet
+    measures of the state it checks, and pins at the radius they measure."""
+    from coffeering.config import Case
+    from coffeering.sim import Simulation
+    from coffeering.validation.wall import sessile_case
+
+    d = sessile_case(0.5, 8.0, 0.2, "hydrophilic", relax_steps=0, height_factor=3.0).model_dump(mode="json")
+    d["case"]["initial_contact_angle"] = 60.0
+    d["wall"]["contact_line"] = {
+        "model": "hysteresis",
+        "receding_angle": 10.0,
+        "advancing_angle": 170.0,
+        "angle": angle,
+    }
+    sim = Simulation(Case.model_validate(d))
+    m = sim.droplet()
+    assert abs(m["cap_angle"] - m["contact_angle"]) > 0.1  # the two measures differ here, so the test can tell
+    sim._contact_line(sim._state)
+    cl = sim.contact_line
+    assert cl["angle"] == m["cap_angle" if angle == "cap" else "contact_angle"]
+    assert cl["pinned"] and cl["radius"] == m["contact_radius"]

@@ -185,6 +185,8 @@ def test_droplet_measures_of_a_lattice_cap():
     out = droplet_measures(pos, rho, m, np.full(rho.size, 0.6), dom, dx, 1.3, 0.02, 1.3)
     assert out["contact_angle"] == pytest.approx(60.0, abs=3.0)
     assert out["contact_radius"] == pytest.approx(R * math.sin(math.radians(60)), abs=dx)
+    # the cap that holds the liquid's SPH volume on that radius: the same 60 degrees
+    assert out["cap_angle"] == pytest.approx(60.0, abs=3.0)
     assert out["centroid"][0] == pytest.approx(20.0, abs=1e-9)
     # volume: the liquid mass (above the threshold) over rho_l; the cap's area within its band
     assert out["volume"] == pytest.approx(float(np.sum(rho > 0.66)) * dx * dx, rel=1e-12)

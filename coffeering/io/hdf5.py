@@ -20,7 +20,7 @@ Layout of ``run.h5`` (every array in the dimensionless units of docs/model.md §
     /deposits/, /escapes/  point particles as they deposit on the wall / escape through the top,
                            appended (and flushed) when it happens: id, time, position (d)
     /droplet/              cases with a wall, one row per totals record (measure.py): time,
-                           liquid_mass, volume, contact_radius, contact_angle, centroid (d),
+                           liquid_mass, volume, contact_radius, contact_angle, cap_angle, centroid (d),
                            mean_temperature, wall_layer_temperature, vapour_pressure,
                            ambient_pressure, pinned (1 while a hysteresis contact line is pinned)
 
@@ -82,6 +82,7 @@ DROPLET_FIELDS = (
     "volume",
     "contact_radius",
     "contact_angle",
+    "cap_angle",
     "centroid",
     "mean_temperature",
     "wall_layer_temperature",
@@ -241,6 +242,8 @@ class RunWriter:
     def _append(self, group: str, fields, vectors, row: dict) -> None:
         g = self.f[group]
         for name in fields:
+            if name not in g:  # a run resumed into a file written before the field existed
+                continue
             ds = g[name]
             k = ds.shape[0]
             ds.resize(k + 1, axis=0)
