@@ -65,10 +65,11 @@ def cap_angle(dim: int, size: float, radius: float) -> float:
     area (2D) or volume (3D) is ``size``: the inverse of cap_size (monotonic in theta), by
     bisection.  A check on the fitted angle that needs no interface points: when the drop is a few
     spacings high the fit has few points to go by, while the liquid's size and its reach along
-    the wall are still measured.  The runs' ``volume`` is the liquid's mass over its initial
-    density, so for a drop warmed by the wall (less dense) this angle reads a little low (2D, small
-    angles: by the density ratio, 12 % from T = 0.6 to 0.79).  NaN where the size or radius is not
-    positive."""
+    the wall are still measured.  droplet_measures hands it the liquid's SPH volume; given a run
+    file's ``volume`` column instead (the liquid's mass over its initial density: analyze's
+    fallback for files without ``cap_angle``), a drop warmed by the wall, being less dense, reads
+    a little low (2D, small angles: by the density ratio, 12 % from T = 0.6 to 0.79).  NaN where
+    the size or radius is not positive."""
     if not (size > 0.0 and radius > 0.0 and math.isfinite(size) and math.isfinite(radius)):
         return float("nan")
     lo, hi = 1e-9, math.pi - 1e-9

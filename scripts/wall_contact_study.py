@@ -2,10 +2,11 @@
 
 Runs the 2D drop of `validate pinned_evaporation` (dx = 0.25, hydrophilic wall, superheat 0.2,
 a 75-degree cap; D = 8 by default) with 60 point particles to the end of evaporation, for
-``particles.points.wall_contact`` stick and reflect with contact-angle hysteresis (receding 45,
-advancing 100 degrees) and reflect with a free line.  Prints, per run, the deposits in bins of
-distance from the axis over the pinned contact radius and how many deposited before the end,
-and writes the numbers to JSON.  About 2.5-3 minutes per run on 2 cores.
+``particles.points.wall_contact`` stick and reflect with contact-angle hysteresis (receding
+``--receding``, default 45, advancing 100 degrees) and reflect with a free line.  Prints, per
+run, the deposits in bins of distance from the axis over the pinned contact radius, how many
+deposited before the end and when the line last let go, and writes the numbers to JSON.  About
+2.5-3 minutes per run on 2 cores (dx = 0.25).
 
     python scripts/wall_contact_study.py [--diameter 8] [--dx 0.25] [--receding 45] [--runs NAME ...] [--out DIR]
 
