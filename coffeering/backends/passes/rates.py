@@ -145,7 +145,6 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
     bodies are now compiled without it, cpu.phys)."""
     axs = ays = azs = dew = dcs = pw = ptw = ps = deq = qw = ptq = axl = ayl = azl = dcl = ptl = 0.0
     vel, m, kind, rho, T, chi, S, C = src
-    gpos, body, bX, bR, ref = links
     korteweg, conduction, grad_h = flags
     xq, yq, zq, img, cf, pat = q
     vxa, vya, vza, ha, rhoa, Ta, kappa_a, Sa, chia, Ca, kinda = ad
@@ -215,15 +214,7 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
             if img == IMG_NONE and (kinda == KIND_RIGID or kindb == KIND_RIGID):
                 # fluid-child: no-slip extrapolation into the body; the fluid
                 # particle takes all the heat (a child's e changes by conduction only)
-                fi = a if kindb == KIND_RIGID else b
-                ci = b if fi == a else a
-                B = body[ci]
-                cx = min_image(gpos[0, fi] - bX[0, B], length[0], periodic[0])
-                cy = min_image(gpos[1, fi] - bX[1, B], length[1], periodic[1])
-                cz = min_image(gpos[2, fi] - bX[2, B], length[2], periodic[2])
-                # the child's depth below its body's surface, R_B - |r0_c|
-                depth = bR[B] - math.sqrt(ref[0, ci] ** 2 + ref[1, ci] ** 2 + ref[2, ci] ** 2)
-                bf = noslip_factor(math.sqrt(cx * cx + cy * cy + cz * cz) - bR[B], depth, nbeta)
+                bf = child_noslip(a, b, kindb, links, length, periodic, nbeta)
                 share = 1.0
             f = (f[0] + bf * fv[0], f[1] + bf * fv[1], f[2] + bf * fv[2], f[3] + share * bf * fv[3])
         axs = f[0]
@@ -285,6 +276,27 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
             # rho~ of the box leaves the buffer out: this force is external
             ptl = w * (vxa * f[0] + vya * f[1] + vza * f[2])
     return RatesTerms(axs, ays, azs, dew, dcs, pw, ptw, ps, deq, qw, ptq, axl, ayl, azl, dcl, ptl)
+
+
+def child_noslip(a, b, kindb, links, length, periodic, nbeta):
+    """The no-slip factor bf of a fluid-child pair (a fluid particle and a rigid body's child, one of
+    them at a, the other at b; kindb: b's kind): Morris, Fox & Zhu's extrapolation of the body's
+    velocity to the child, physics.boundary.noslip_factor, from the fluid particle's distance to
+    the body's surface and the child's depth below it.  links = (pos, body, bX, bR, ref).
+
+    Not inlined into rates_pair (no @inline): a pair of a fluid particle and a child is rare, and
+    with this branch written inline the rates pass of a drop without bodies ran 5-7 % slower on
+    one thread (docs/performance.md)."""
+    gpos, body, bX, bR, ref = links
+    fi = a if kindb == KIND_RIGID else b
+    ci = b if fi == a else a
+    B = body[ci]
+    cx = min_image(gpos[0, fi] - bX[0, B], length[0], periodic[0])
+    cy = min_image(gpos[1, fi] - bX[1, B], length[1], periodic[1])
+    cz = min_image(gpos[2, fi] - bX[2, B], length[2], periodic[2])
+    # the child's depth below its body's surface, R_B - |r0_c|
+    depth = bR[B] - math.sqrt(ref[0, ci] ** 2 + ref[1, ci] ** 2 + ref[2, ci] ** 2)
+    return noslip_factor(math.sqrt(cx * cx + cy * cy + cz * cz) - bR[B], depth, nbeta)
 
 
 @inline
