@@ -7,4 +7,9 @@ grid:
   wall.superheat: [0.1, 0.2, 0.3]
 cases:
   - name: hydrophobic_0.1
-    set: {wall.wettability: hydrophobic}
+    # the hydrophobic wall and its contact line (configs/hydrophobic_0.1_2d.yaml: water on a
+    # fluoropolymer recedes at about 95 degrees)
+    set:
+      wall.wettability: hydrophobic
+      wall.contact_line.receding_angle: 95
+      wall.contact_line.advancing_angle: 140

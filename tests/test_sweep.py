@@ -83,18 +83,21 @@ def test_sweep_file_errors_are_one_line(tmp_path):
 
 
 def test_the_study_sweep_file_holds_the_four_2d_cases():
+    """Each of the sweep's cases is the study's 2D config of that name, field by field (the sweep
+    once ran the hydrophobic case with the hydrophilic wall's receding angle)."""
     from pathlib import Path
 
+    from coffeering.config import load_case
     from coffeering.sweep import load_sweep
 
-    spec, cases = load_sweep(Path(__file__).resolve().parents[1] / "configs" / "sweep_study_2d.yaml")
-    got = {name: (c.wall.superheat, c.wall.wettability) for name, c in cases}
-    assert got == {
-        "superheat_0.1": (0.1, "hydrophilic"),
-        "superheat_0.2": (0.2, "hydrophilic"),
-        "superheat_0.3": (0.3, "hydrophilic"),
-        "hydrophobic_0.1": (0.1, "hydrophobic"),
-    }
+    configs = Path(__file__).resolve().parents[1] / "configs"
+    spec, cases = load_sweep(configs / "sweep_study_2d.yaml")
+    assert [name for name, _ in cases] == ["superheat_0.1", "superheat_0.2", "superheat_0.3", "hydrophobic_0.1"]
+    for name, case in cases:
+        ref = load_case(configs / f"{name}_2d.yaml").model_dump()
+        got = case.model_dump()
+        ref.pop("name"), got.pop("name")
+        assert got == ref, name
 
 
 def test_sweep_without_dask_says_how_to_install_it(tmp_path, monkeypatch):
