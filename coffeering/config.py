@@ -395,9 +395,9 @@ class PointParticlesConfig(Model):
     )
     wedge: bool = F(
         True,
-        "with confine: a particle the liquid holds where the liquid beneath it is thinner than "
-        "its diameter (the summation density one diameter above the wall is below the phases' mid "
-        "density: the wedge at the contact line) is jammed against the wall and deposits there",
+        "with confine: a particle the liquid holds within its diameter of the wall, where the liquid "
+        "is thinner than that diameter (the summation density one diameter above the wall is below the "
+        "phases' mid density: the wedge at the contact line), is jammed against the wall and deposits there",
         "1",
     )
 

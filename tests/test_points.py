@@ -287,3 +287,40 @@ def test_confinement_returns_held_particles_and_releases_or_deposits_stranded_on
     assert pts.state[1] == SUSPENDED and not pts.liquid[1]
     assert pts.state[2] == DEPOSITED and pts.pos[1, 2] == pytest.approx(0.125) and pts.event_time[2] == 0.0
     assert pts.state[3] == SUSPENDED and pts.pos[1, 3] == pytest.approx(y3, abs=1e-3)
+
+
+def test_the_wedge_takes_particles_in_thin_liquid_at_the_wall_not_under_an_overhang():
+    """particles.points.wedge on a whole drop resting on the wall (180 degrees, as the study cases
+    start): a held particle in the overhang beyond the footprint, whose probe one diameter above the
+    wall finds the vapour under the drop's edge, stays suspended (it is not in any wedge: it used to
+    be sent down onto the wall); a held particle within a diameter of the wall deposits where the
+    probe finds no liquid, and not where it does."""
+    from coffeering.validation.wall import sessile_case
+
+    case = sessile_case(0.5, 8.0, 0.0, "neutral", isothermal=True, relax_steps=0, height_factor=3.0)
+    data = case.model_dump()
+    data["case"]["initial_contact_angle"] = 180.0
+    data["particles"]["points"] = {"count": 3, "diameter": 0.25, "seed": 0}
+    sim = Simulation(Case.model_validate(data))
+    pts, st, be = sim.points, sim.state, sim.backend
+    assert pts.wedge and pts.confine and not pts.reflect
+    cx = sim.info["centre"][0]
+    n = st.n
+    liq = st.rho[:n] > pts.rho_mid
+    x, y = st.pos[0, :n], st.pos[1, :n]
+    side = liq & (np.abs(x - cx) > 2.9) & (np.abs(x - cx) < 3.6)
+    i = np.flatnonzero(side)[np.argmin(y[side])]  # the lowest liquid particle of the overhang
+    bottom = float(y[liq & (np.abs(x - cx) < 0.3)].min())
+    pts.pos[:, 0] = [x[i], y[i] + 0.25, 0.0]  # in the overhang, over the vapour under the edge
+    pts.pos[:, 1] = [cx, 0.24, 0.0]  # within a diameter of the wall, above the adhesion height 0.225
+    pts.pos[:, 2] = [cx, 0.24, 0.0]
+    pts.liquid[:] = True
+    be.points_sample(st, pts)
+    assert y[i] - 0.25 > 1.0 and bottom < 0.5  # an overhang indeed, and liquid on the wall at the axis
+    assert pts.rho_s[0] >= pts.rho_mid and pts.rho_w[0] < pts.rho_mid  # held, and vapour beneath
+    assert pts.rho_w[2] >= pts.rho_mid  # the liquid at the axis is thicker than the particle
+    pts.rho_w[1] = 0.0  # as if the liquid there had thinned below the particle's diameter
+    be.points_update(pts, 1e-6, 0.0, sim.domain)
+    assert pts.state[0] == SUSPENDED
+    assert pts.state[1] == DEPOSITED and pts.pos[1, 1] == pytest.approx(0.125)
+    assert pts.state[2] == SUSPENDED

@@ -158,9 +158,9 @@ def points_update_particle(p, pts, g, dt, t0, dim, geom, capture, noise):
     now finds rho_s < rho_mid is first put back on the liquid's surface (surface_return) and
     moves with the fluid there; if no surface is within its kernel's reach the liquid has gone:
     within ``release`` of the wall it is left there, deposited (at this step's start), elsewhere
-    it is free and drifts with the vapour.  With ``wedge``, a held particle whose wedge probe
-    (points_surface_particle) finds the liquid beneath it thinner than its diameter deposits on
-    the wall beneath it (at this step's start).
+    it is free and drifts with the vapour.  With ``wedge``, a held particle within its diameter of
+    the wall whose wedge probe (points_surface_particle) finds the liquid there thinner than that
+    diameter deposits on the wall beneath it (at this step's start).
 
     With ``reflect`` the wall repels instead of holding: a particle's path that would bring it
     into contact (height below its radius) is mirrored at the contact height, its normal velocity
@@ -197,7 +197,12 @@ def points_update_particle(p, pts, g, dt, t0, dim, geom, capture, noise):
                 if wall and ppos[nax, p] - wall_pos <= release:
                     _deposit(p, ppos, pvel, pstate, pevent_t, nax, wall_pos, r_p, t0)
                     return
-        if wall and liquid[p] and (ppos[nax, p] - wall_pos <= stick or (wedge and rho_w[p] < rho_mid)):
+        # the wedge: the liquid beneath is thinner than the particle (its probe, d_p above the wall,
+        # finds no liquid) and the particle is in it (its centre within d_p of the wall). Without
+        # the second condition a particle in the overhang of a drop steeper than 90 degrees, above
+        # the vapour under the drop's edge, was sent down through that vapour onto the wall
+        hgt = ppos[nax, p] - wall_pos
+        if wall and liquid[p] and (hgt <= stick or (wedge and hgt <= d_p[p] and rho_w[p] < rho_mid)):
             _deposit(p, ppos, pvel, pstate, pevent_t, nax, wall_pos, r_p, t0)
             return
     if rho_f[p] > 0.0:
