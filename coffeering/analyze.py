@@ -4,13 +4,14 @@ For each run file: the radial histogram of the deposit about the drop's initial 
 wall plane; periodic-aware), normalised per unit length in 2D (both sides of the centre counted
 together, so a uniform deposit of n per unit length reads n) or per unit area in 3D; deposits per
 time window and their mean distance from the centroid; the deposit map coloured by deposition
-time; volume, contact radius and contact angle against time; the ring measures (peak radius,
-ring width as the full width at half maximum around the peak, ring-to-centre ratio: the peak's
-density over the mean density within half the peak radius); counts suspended / deposited /
-escaped; and morphology figures of chosen snapshots (fluid coloured by density, vapour below the
-threshold hidden, point particles drawn; a slice through the centre in 3D).  With several runs:
-total deposited against mean deposition range, and the histograms overlaid, each labelled by
-its case.
+time; volume, contact radius and contact angle against time; the ring measures (peak radius, also
+over the largest contact radius the drop reached; ring width as the full width at half maximum
+around the peak; ring-to-centre ratio: the peak's density over the mean density within half the
+peak radius); counts suspended / deposited / escaped; where the particles still suspended are at
+each snapshot (their median distance from the axis, also over the contact radius then); and
+morphology figures of chosen snapshots (fluid coloured by density, vapour below the threshold
+hidden, point particles drawn; a slice through the centre in 3D).  With several runs: total
+deposited against mean deposition range, and the histograms overlaid, each labelled by its case.
 """
 
 from __future__ import annotations
@@ -53,6 +54,13 @@ def load_run(path: Path) -> dict:
             for group in ("deposits", "escapes", "droplet"):
                 run[group] = {k: f[group][k][()] for k in f[group]} if group in f else {}
             run["snapshot_times"] = [float(f["snapshots"][n].attrs["time"]) for n in names]
+            # where the suspended point particles are at each snapshot (the carried_out series)
+            run["suspended_positions"] = [
+                f["snapshots"][n]["points"]["position"][()][f["snapshots"][n]["points"]["state"][()] == 0]
+                if "points" in f["snapshots"][n]
+                else np.zeros((0, dim))
+                for n in names
+            ]
             last = f["snapshots"][names[-1]]
             run["final_states"] = last["points"]["state"][()] if "points" in last else np.zeros(0, np.int8)
             run["n_points"] = int(run["final_states"].size)
@@ -94,7 +102,7 @@ def analyze_run(run: dict, bins: int = 20, windows: int = 5) -> dict:
         unit = "per unit area"
     density = counts / measure
     centres = 0.5 * (edges[1:] + edges[:-1])
-    ring = {"peak_radius": None, "ring_width": None, "ring_to_centre": None}
+    ring = {"peak_radius": None, "ring_width": None, "ring_to_centre": None, "peak_over_max_contact_radius": None}
     if counts.sum() > 0:
         k = int(np.argmax(density))
         half = 0.5 * density[k]
@@ -129,20 +137,46 @@ def analyze_run(run: dict, bins: int = 20, windows: int = 5) -> dict:
         "escaped": int(np.sum(states == 2)),
         "total": int(states.size),
     }
+    series = _droplet_series(drop, dim)
+    r_max = max(series.get("contact_radius", [0.0]) or [0.0])
+    if ring["peak_radius"] is not None and r_max > 0:
+        ring["peak_over_max_contact_radius"] = ring["peak_radius"] / r_max
     return {
         "name": run["name"],
         "path": run["path"],
         "dim": dim,
         "centroid": centre.tolist(),
         "initial_contact_radius": r0,
+        "max_contact_radius": r_max if r_max > 0 else None,
         "counts": counts_state,
         "total_deposited": int(len(r)),
         "mean_range": float(r.mean()) if r.size else None,
         "histogram": {"edges": edges.tolist(), "counts": counts.tolist(), "density": density.tolist(), "unit": unit},
         "ring": ring,
         "windows": per_window,
-        "droplet": _droplet_series(drop, dim),
+        "droplet": series,
+        "suspended": _suspended_series(run, centre, series),
     }
+
+
+def _suspended_series(run: dict, centre: np.ndarray, series: dict) -> dict:
+    """Where the particles still suspended are, snapshot by snapshot: their number and their
+    median and mean distance from the axis (the initial centroid, in the wall plane), also over
+    the contact radius at that time (interpolated from the drop's series; null without one).
+    Whether the flow carries them out to the line while it holds (a ring in the making) or the
+    receding surface gathers them in shows here before any has deposited."""
+    t = np.asarray(run["snapshot_times"], float)
+    have_r = len(series.get("time", [])) > 0 and len(series.get("contact_radius", [])) > 0
+    R = np.interp(t, series["time"], series["contact_radius"]) if have_r else np.full(t.size, np.nan)
+    out = {"time": t.tolist(), "count": [], "median_distance": [], "mean_distance": [], "median_over_R": []}
+    for pos, Rt in zip(run["suspended_positions"], R, strict=True):
+        d = _planar_distance(np.asarray(pos, float).reshape(-1, run["dim"]), centre, run["box"], run["dim"])
+        out["count"].append(int(d.size))
+        med = float(np.median(d)) if d.size else None
+        out["median_distance"].append(med)
+        out["mean_distance"].append(float(d.mean()) if d.size else None)
+        out["median_over_R"].append(med / float(Rt) if med is not None and np.isfinite(Rt) and Rt > 0 else None)
+    return out
 
 
 def _droplet_series(drop: dict, dim: int) -> dict:
@@ -274,6 +308,18 @@ def write_figures(run: dict, res: dict, out: Path, stem: str, times) -> list[str
             axs[2].plot(d["time"], d["cap_angle"], label="cap of the volume on R")
             axs[2].legend(fontsize=7)
         _save(fig, out, f"{stem}_droplet.png", files)
+    s = res["suspended"]
+    if any(c > 0 for c in s["count"]):
+        fig, ax = plt.subplots(figsize=(5, 3.4))
+        nan = lambda v: [np.nan if x is None else x for x in v]  # noqa: E731
+        ax.plot(s["time"], nan(s["median_distance"]), label="median distance")
+        if d and "contact_radius" in d:
+            ax.plot(d["time"], d["contact_radius"], "k--", lw=0.8, label="contact radius")
+        ax.set_xlabel("time")
+        ax.set_ylabel("distance from the axis")
+        ax.legend(fontsize=7)
+        ax.set_title(f"{res['name']}: suspended particles")
+        _save(fig, out, f"{stem}_suspended.png", files)
     files += _morphology(run, times, out, stem)
     return files
 

@@ -174,9 +174,11 @@ def test_analyze_writes_every_output(tmp_path):
     """analyze on a run with deposits (the run above, rebuilt small) and on two runs at once."""
     import json as _json
 
+    import h5py
     from typer.testing import CliRunner
 
     from coffeering.cli import app
+    from coffeering.io.hdf5 import run_header
     from coffeering.runner import run_case
     from coffeering.validation.wall import sessile_case
 
@@ -206,6 +208,21 @@ def test_analyze_writes_every_output(tmp_path):
         dr = np.diff(h["edges"])
         assert np.sum(np.array(h["density"]) * 2 * dr) == pytest.approx(c["deposited"])
         assert sum(w["deposited"] for w in run["windows"]) == c["deposited"]
+        # the suspended particles' series, against the last snapshot read here directly
+        s = run["suspended"]
+        assert len(s["time"]) == len(s["count"]) == len(s["median_over_R"])
+        with h5py.File(run["path"], "r") as f:
+            last = f["snapshots"][sorted(f["snapshots"])[-1]]
+            box = np.asarray(run_header(run["path"])["info"]["box"], float)
+            keep = last["points"]["state"][()] == 0
+            dxs = last["points"]["position"][()][keep, 0] - run["centroid"][0]
+            dxs -= box[0] * np.round(dxs / box[0])
+            R_last = np.interp(s["time"][-1], run["droplet"]["time"], run["droplet"]["contact_radius"])
+        assert s["count"][-1] == c["suspended"] == int(keep.sum())
+        if keep.any():
+            assert s["median_distance"][-1] == pytest.approx(float(np.median(np.abs(dxs))), rel=1e-12)
+            assert s["median_over_R"][-1] == pytest.approx(float(np.median(np.abs(dxs))) / R_last, rel=1e-12)
+        assert run["max_contact_radius"] == pytest.approx(max(run["droplet"]["contact_radius"]))
         for f in run["figures"]:
             assert (out / f).stat().st_size > 0
     assert (out / "compare.png").exists()
