@@ -7,7 +7,8 @@ time window and their mean distance from the centroid; the deposit map coloured 
 time; volume, contact radius and contact angle against time; the ring measures (peak radius, also
 over the largest contact radius the drop reached; ring width as the full width at half maximum
 around the peak; ring-to-centre ratio: the peak's density over the mean density within half the
-peak radius); counts suspended / deposited / escaped; where the particles still suspended are at
+peak radius; the edge share, the deposit's share within 15 % of that radius, beside an even
+coat's); counts suspended / deposited / escaped; where the particles still suspended are at
 each snapshot (their median distance from the axis, also over the contact radius then); and
 morphology figures of chosen snapshots (fluid coloured by density, vapour below the threshold
 hidden, point particles drawn; a slice through the centre in 3D).  With several runs: total
@@ -102,7 +103,15 @@ def analyze_run(run: dict, bins: int = 20, windows: int = 5) -> dict:
         unit = "per unit area"
     density = counts / measure
     centres = 0.5 * (edges[1:] + edges[:-1])
-    ring = {"peak_radius": None, "ring_width": None, "ring_to_centre": None, "peak_over_max_contact_radius": None}
+    ring = {
+        "peak_radius": None,
+        "ring_width": None,
+        "ring_to_centre": None,
+        "peak_over_max_contact_radius": None,
+        "edge_share": None,
+        "edge_share_even_coat": None,
+        "edge_share_error": None,
+    }
     if counts.sum() > 0:
         k = int(np.argmax(density))
         half = 0.5 * density[k]
@@ -141,6 +150,16 @@ def analyze_run(run: dict, bins: int = 20, windows: int = 5) -> dict:
     r_max = max(series.get("contact_radius", [0.0]) or [0.0])
     if ring["peak_radius"] is not None and r_max > 0:
         ring["peak_over_max_contact_radius"] = ring["peak_radius"] / r_max
+    if r.size and r_max > 0:
+        # a count, not a bin's peak: the share of the deposit within 15 % of the largest contact
+        # radius, beside what an even coat of that footprint puts there (the outer 15 % of its
+        # length in 2D, of its area in 3D) and the binomial standard error of that share.  With a
+        # hundred particles the peak of twenty bins is mostly noise; this is not.
+        x = r / r_max
+        even = 0.15 if dim == 2 else 1.0 - 0.85**2
+        ring["edge_share"] = float(np.mean((x >= 0.85) & (x <= 1.15)))
+        ring["edge_share_even_coat"] = even
+        ring["edge_share_error"] = float(math.sqrt(even * (1.0 - even) / r.size))
     return {
         "name": run["name"],
         "path": run["path"],

@@ -223,6 +223,13 @@ def test_analyze_writes_every_output(tmp_path):
             assert s["median_distance"][-1] == pytest.approx(float(np.median(np.abs(dxs))), rel=1e-12)
             assert s["median_over_R"][-1] == pytest.approx(float(np.median(np.abs(dxs))) / R_last, rel=1e-12)
         assert run["max_contact_radius"] == pytest.approx(max(run["droplet"]["contact_radius"]))
+        if c["deposited"]:
+            with h5py.File(run["path"], "r") as f:
+                dxd = f["deposits"]["position"][()][:, 0] - run["centroid"][0]
+            dxd -= box[0] * np.round(dxd / box[0])
+            x = np.abs(dxd) / run["max_contact_radius"]
+            assert run["ring"]["edge_share"] == pytest.approx(np.mean((x >= 0.85) & (x <= 1.15)), abs=1e-12)
+            assert run["ring"]["edge_share_even_coat"] == pytest.approx(0.15)
         for f in run["figures"]:
             assert (out / f).stat().st_size > 0
     assert (out / "compare.png").exists()

@@ -316,6 +316,12 @@ def deposition_pattern(quick: bool, out: Path) -> dict:
             "tolerance": ">= 2 (hysteresis)",
         }
         table[f"{key}: deposited"] = {"value": v["counts"]["deposited"], "reference": 60, "tolerance": "reported"}
+        # the count beside the bins' peak: with 60 particles the peak of 12 bins is mostly noise
+        table[f"{key}: share within 15 % of the largest contact radius"] = {
+            "value": v["ring"].get("edge_share"),
+            "reference": v["ring"].get("edge_share_even_coat"),
+            "tolerance": f"reported (an even coat's; binomial error {v['ring'].get('edge_share_error') or 0:.3f})",
+        }
     return {
         "passed": bool(passed),
         "metrics": {"runs": out_rows, "pinned_radius": R_pin, "receding_angle": th_r},
