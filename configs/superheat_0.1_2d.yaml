@@ -44,7 +44,7 @@ particles:
 body:
   gravity: standard
 run:
-  t_end: 20.0   # a ceiling: stop_liquid_fraction ends the run (dry at t = 2.1 at superheat 0.3, 5.6 at 0.2, 10-15 at 0.1; docs/user-guide.md)
+  t_end: 20.0   # a ceiling; stop_liquid_fraction ends the run: dry at t = 2.1 (superheat 0.3), 5.6 (0.2), 9.5 (hydrophobic); the superheat-0.1 drop slows to a stall, V/V0 0.28 at t = 15 (docs/user-guide.md)
   stop_liquid_fraction: 0.05
 output:
   every_time: 0.05
