@@ -55,13 +55,14 @@ def load_run(path: Path) -> dict:
             for group in ("deposits", "escapes", "droplet"):
                 run[group] = {k: f[group][k][()] for k in f[group]} if group in f else {}
             run["snapshot_times"] = [float(f["snapshots"][n].attrs["time"]) for n in names]
-            # where the suspended point particles are at each snapshot (the carried_out series)
-            run["suspended_positions"] = [
-                f["snapshots"][n]["points"]["position"][()][f["snapshots"][n]["points"]["state"][()] == 0]
-                if "points" in f["snapshots"][n]
-                else np.zeros((0, dim))
-                for n in names
-            ]
+            # where the suspended point particles are at each snapshot (analyze_run's "suspended")
+            run["suspended_positions"] = []
+            for n in names:
+                g = f["snapshots"][n]
+                pts = g["points"] if "points" in g else None
+                run["suspended_positions"].append(
+                    pts["position"][()][pts["state"][()] == 0] if pts is not None else np.zeros((0, dim))
+                )
             last = f["snapshots"][names[-1]]
             run["final_states"] = last["points"]["state"][()] if "points" in last else np.zeros(0, np.int8)
             run["n_points"] = int(run["final_states"].size)
@@ -147,7 +148,9 @@ def analyze_run(run: dict, bins: int = 20, windows: int = 5) -> dict:
         "total": int(states.size),
     }
     series = _droplet_series(drop, dim)
-    r_max = max(series.get("contact_radius", [0.0]) or [0.0])
+    # the drop's measures are NaN where no drop was found: those rows do not count
+    radii = np.asarray(series.get("contact_radius", []), float)
+    r_max = float(np.nanmax(radii)) if np.isfinite(radii).any() else 0.0
     if ring["peak_radius"] is not None and r_max > 0:
         ring["peak_over_max_contact_radius"] = ring["peak_radius"] / r_max
     if r.size and r_max > 0:

@@ -59,7 +59,7 @@ def main() -> None:
     st.T[:n] = T
     st.e[:n] = case.cv() * T
     sim.push()
-    sim.backend.temperature(sim._state)
+    sim.backend.temperature(st)
     b = case.vdw().binodal(a.T)
     h = 0.5 * rows * dx
     mu = case.fluid.eta_liquid
