@@ -186,9 +186,9 @@ class ContactLine(Model):
     """How the drop's contact line moves on the wall.  ``free``: as the fluid's forces move it (no
     hysteresis).  ``hysteresis``: contact-angle hysteresis as a kinematic condition on the line
     (coffeering's model; docs/user-guide.md, "Contact line"): every ``check_every`` steps the drop's
-    contact angle is measured (the droplet measures' circle/sphere fit).  At or above the
-    receding angle the line is held: the liquid particles of the two lowest rows (height below
-    2 dx) within ``band`` spacings inside the held radius, and any beyond it, are kept at rest
+    contact angle is measured (the droplet measures' circle/sphere fit, or its cap: ``angle``).  At or above the
+    receding angle the line is held: the liquid particles of the three lowest rows (height below
+    3 dx, sim.HOLD_ROWS) within ``band`` spacings inside the held radius, and any beyond it, are kept at rest
     (the wall's static friction; the kinetic energy it takes is booked as wall work).  Between
     the receding and the advancing angle the held radius stays where the line pinned, following
     the liquid's edge only inward as the line's own liquid evaporates; above the advancing angle
