@@ -109,6 +109,17 @@ class Initial(Model):
         ge=0,
     )
     relax_damping: float = F(0.02, "velocity damping per relaxation step (v <- (1 - d) v)", "1", ge=0, lt=1)
+    disorder: float = F(
+        0.0,
+        "displace each liquid particle from its lattice point by a uniform random offset in "
+        "+-disorder on every axis, before the relaxation: the particles start disordered, as a "
+        "liquid is, instead of on a lattice (a lattice at rest keeps anisotropic stresses: "
+        "docs/validation.md, surface_tension); 0: on the lattice",
+        "dx",
+        ge=0,
+        le=0.25,
+    )
+    disorder_seed: int = F(0, "seed of the disorder's random offsets (the same offsets every run)", "1", ge=0)
 
     @model_validator(mode="after")
     def _positive(self):

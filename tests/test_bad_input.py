@@ -101,6 +101,8 @@ def test_a_sweep_case_cannot_leave_its_directory(tmp_path, case_name):
         ("run.steps='10'", "run.steps"),
         ("name=3", "name"),
         ("numerics.cfl=-.inf", "numerics.cfl"),
+        ("initial.disorder=0.3", "initial.disorder"),
+        ("initial.disorder=-0.1", "initial.disorder"),
     ],
 )
 def test_non_finite_and_coerced_values_are_refused_by_name(assignment, field):

@@ -89,3 +89,29 @@ def test_overrides(tmp_path):
 def test_slab_box_must_match_dimension():
     with pytest.raises(Exception, match="lengths for dim"):
         Case.model_validate({"dim": 3, "case": {"kind": "slab", "box": [10, 20]}})
+
+
+def test_disorder_moves_each_liquid_particle_within_its_bound_and_repeats_by_seed():
+    import numpy as np
+
+    from coffeering.cases import build_case
+
+    base = {"dim": 2, "case": {"kind": "slab", "dx": 0.5, "box": [12.0, 30.0], "thickness": 6.0}}
+
+    def built(**initial):
+        b = build_case(Case.model_validate({**base, "initial": initial}))
+        return b.state.pos[:2, : b.info["n_liquid"]].copy(), b.state.pos[:2, b.info["n_liquid"] :].copy(), b
+
+    lat, vap, b = built()
+    d = 0.2
+    dis, vap_d, _ = built(disorder=d)
+    L = np.asarray(b.info["box"], float)[:, None]
+    step = dis - lat
+    step -= L * np.round(step / L)  # a particle wrapped through the periodic boundary
+    assert np.all(np.abs(step) <= d * 0.5 + 1e-12)  # +-disorder dx on every axis
+    assert np.all((dis >= 0.0) & (dis < L))
+    # a uniform offset in +-a has standard deviation a / sqrt(3); 2 x 300 draws: within 10 %
+    assert np.std(step) == pytest.approx(d * 0.5 / np.sqrt(3.0), rel=0.1)
+    assert np.array_equal(vap_d, vap)  # the vapour stays on its lattice
+    assert np.array_equal(built(disorder=d)[0], dis)
+    assert not np.array_equal(built(disorder=d, disorder_seed=1)[0], dis)

@@ -20,6 +20,22 @@ from .geometry import particle_mass, resolve_densities, vapour_spacing
 from .lattice import lattice_points
 
 
+def disordered(case, points: np.ndarray, domain: Domain) -> np.ndarray:
+    """The liquid's lattice points displaced by initial.disorder (uniform in +-disorder dx per axis,
+    seeded by initial.disorder_seed), wrapped back into the box on its periodic axes; unchanged
+    at disorder 0."""
+    d = case.initial.disorder
+    if d <= 0.0 or len(points) == 0:
+        return points
+    rng = np.random.default_rng(case.initial.disorder_seed)
+    out = points + rng.uniform(-d, d, points.shape) * case.case.dx
+    for ax in range(points.shape[1]):
+        if domain.periodic[ax]:
+            lo, L = float(domain.lo[ax]), float(domain.length[ax])
+            out[:, ax] = lo + np.mod(out[:, ax] - lo, L)
+    return out
+
+
 def _finish(
     case,
     liquid: np.ndarray,
@@ -32,6 +48,7 @@ def _finish(
     extra: dict,
 ) -> Built:
     dim = case.dim
+    liquid = disordered(case, liquid, domain)
     pos = np.concatenate([liquid, vapour], axis=0)
     eps = case.numerics.smoothing_factor
     h = np.concatenate([np.full(len(liquid), eps * case.case.dx), np.full(len(vapour), eps * s_v)])
@@ -142,7 +159,7 @@ def build_periodic_box(case) -> Built:
     counts = [max(2, round(L / c.dx)) for L in c.box]
     box = np.array([k * c.dx for k in counts], float)
     domain = Domain.periodic_box(box, dim)
-    pts = lattice_points(np.zeros(dim), box, counts)
+    pts = disordered(case, lattice_points(np.zeros(dim), box, counts), domain)
     m = particle_mass(case, rho)
     eps = case.numerics.smoothing_factor
     vel = None
