@@ -28,17 +28,38 @@ def pressure_tensor_sum(sim: Simulation) -> tuple[np.ndarray, np.ndarray]:
     return diag, st.m[:n] / st.rho[:n]
 
 
+#: the liquid of the films and drops starts disordered (initial.disorder, in dx): particles at rest
+#: keep the lattice they start on, and a lattice holds stresses a liquid cannot.  On the lattice
+#: a film's sigma grew with its thickness (31,279 / 32,240 / 33,722 at 4 / 8 / 16 thick, T = 0.6:
+#: the box fixes the lattice's spacing along the film and its bulk kept P_T below P_N by ~370),
+#: and a drop's core pressure varied across it (D = 32: Delta p 2,496 within 0.2 R, 2,216 within
+#: 0.7 R).  Disordered by 0.2 dx: 33,653 / 33,230 at 8 / 16 thick, the drops' core uniform.
+DISORDER = 0.2
+
+
+def _disordered(case: Case) -> Case:
+    data = case.model_dump()
+    data["initial"]["disorder"] = DISORDER
+    return Case.model_validate(data)
+
+
 def film_tension(T: float, dim: int, dx: float, steps: int, samples: int = 10, rows: int = 16) -> dict:
     """sigma = (L_N / 2)(P_N - P_T) of a periodic box holding a flat film (two interfaces),
-    P the box's pressure tensor (virial + kinetic), averaged over the second half of the run."""
-    case = slab_case(T, dim, dx, rows=rows, steps=steps)
+    P the box's pressure tensor (virial + kinetic), averaged over the second half of the run.
+    Also kappa, the film's bulk SPH density over its number density (the particles in the middle
+    half of the film over that slab's volume): the SPH volumes m / rho of this liquid are 1 / kappa
+    of the volume each particle fills (the kernel's self term), which the drops' core pressure
+    needs (drop_pressures)."""
+    case = _disordered(slab_case(T, dim, dx, rows=rows, steps=steps))
     sim = Simulation(case)
     box = np.asarray(sim.info["box"], float)
     nax = dim - 1
     area = float(np.prod(box[:nax]))
+    mid = 0.5 * (sim.info["rho_l_binodal"] + sim.info["rho_v_binodal"])
+    half = 0.25 * rows * dx  # the middle half of the film
     sim.run(steps=steps // 2)
     chunk = max(1, (steps - sim.step) // samples)
-    sig = []
+    sig, kap = [], []
     while sim.step < steps:
         sim.run(steps=min(chunk, steps - sim.step))
         diag, _ = pressure_tensor_sum(sim)
@@ -46,6 +67,14 @@ def film_tension(T: float, dim: int, dx: float, steps: int, samples: int = 10, r
         pn = tot[nax]
         pt = float(np.mean(tot[:nax]))
         sig.append((pn - pt) / (2.0 * area))  # V (P_N - P_T) / (2 A) = (L_N / 2)(P_N - P_T)
+        st = sim.state
+        n = st.n
+        z = st.pos[nax, :n]
+        zc = periodic_mean(z[st.rho[:n] > mid], box[nax])
+        dz = z - zc
+        dz -= box[nax] * np.round(dz / box[nax])
+        core = np.abs(dz) < half
+        kap.append(float(np.mean(st.rho[:n][core]) / (np.sum(st.m[:n][core]) / (area * 2.0 * half))))
     return {
         "T": T,
         "dim": dim,
@@ -54,6 +83,8 @@ def film_tension(T: float, dim: int, dx: float, steps: int, samples: int = 10, r
         "sigma": float(np.mean(sig)),
         "sigma_std": float(np.std(sig)),
         "samples": sig,
+        "kappa": float(np.mean(kap)),
+        "kappa_std": float(np.std(kap)),
         "n_particles": int(sim.state.n),
     }
 
@@ -74,14 +105,16 @@ def drop_case(T: float, dim: int, dx: float, D: float, steps: int) -> Case:
     )
 
 
-def drop_pressures(T: float, dim: int, dx: float, D: float, steps: int, samples: int = 10) -> dict:
+def drop_pressures(T: float, dim: int, dx: float, D: float, steps: int, samples: int = 10, kappa: float = 1.0) -> dict:
     """The pressure jump of a free drop: inside, the virial pressure of the particles within half
     the equimolar radius of the centre (the per-particle half shares of each pair: exact in a
-    uniform region); outside, the box's mean pressure (the virial theorem makes the box's
-    pressure the outside pressure whatever the drop); the equimolar radius from the box's mass,
-    R_e^(d) = (M - rho_v V) / (c_d (rho_l - rho_v)) with the core's and the far vapour's mean
-    densities (c_d = pi in 2D, 4 pi / 3 in 3D).  Averaged over the second half of the run."""
-    case = drop_case(T, dim, dx, D, steps)
+    uniform region, over the volume they fill: their SPH volumes m / rho times ``kappa``, the
+    liquid's SPH density over its number density, film_tension); outside, the box's mean pressure
+    (the virial theorem makes the box's pressure the outside pressure whatever the drop); the
+    equimolar radius from the box's mass, R_e^(d) = (M - rho_v V) / (c_d (rho_l - rho_v)) with
+    the core's and the far vapour's mean densities (c_d = pi in 2D, 4 pi / 3 in 3D).  Averaged
+    over the second half of the run."""
+    case = _disordered(drop_case(T, dim, dx, D, steps))
     sim = Simulation(case)
     L = np.asarray(sim.info["box"], float)
     V = float(np.prod(L))
@@ -108,7 +141,7 @@ def drop_pressures(T: float, dim: int, dx: float, D: float, steps: int, samples:
         rho_v = float(np.mean(st.rho[:n][far])) if far.any() else float(sim.info["rho_v_binodal"])
         M = float(np.sum(st.m[:n]))
         Re = ((M - rho_v * V) / (cd * (rho_l - rho_v))) ** (1.0 / dim)
-        p_in = float(np.sum(diag[:dim, core]) / (dim * np.sum(vol[core])))
+        p_in = float(np.sum(diag[:dim, core]) / (dim * kappa * np.sum(vol[core])))
         p_out = float(np.sum(diag[:dim]) / (dim * V))
         rows.append((Re, p_in, p_out, rho_l, rho_v))
     a = np.array(rows)
@@ -128,6 +161,7 @@ def drop_pressures(T: float, dim: int, dx: float, D: float, steps: int, samples:
         "rho_l_core": float(a[:, 3].mean()),
         "rho_v_far": float(a[:, 4].mean()),
         "sigma_laplace": dp * Re / (dim - 1),
+        "kappa": kappa,
         "n_particles": int(sim.state.n),
     }
 
@@ -143,10 +177,10 @@ def surface_tension(quick: bool, out: Path) -> dict:
     linear in R_e with slope 1 / sigma_L.  Pass: sigma_L within 5 % of the film's at each
     temperature.  dx = 0.5, drops D = 16, 24, 32; quick (CI): T = 0.6, 1,000 steps (after the 1,000
     relaxation steps; the film's sigma moved by 0.15 % from 1,000 to 2,000, the drops' Delta p R_e by
-    0.5-1.4 %); full: T = 0.6 and 0.7, 6,000 steps.  Smaller drops are not a cheaper quick: at D = 12,
-    16, 20 each drop's Delta p R_e came out 36,950 / 34,800 / 35,270 (not monotone in R), so the
-    fit's slope is set by the noise (it gave sigma_L 2.5 % from the film's, a pass the larger drops
-    do not support)."""
+    0.5-1.4 %, on the lattice); full: T = 0.6 and 0.7, 6,000 steps.  The liquid starts disordered
+    (DISORDER); on the lattice the drops' Delta p R_e came out 12-15 % above the film's sigma.
+    Smaller drops are not a cheaper quick: on the lattice at D = 12, 16, 20 each drop's Delta p R_e
+    came out 36,950 / 34,800 / 35,270 (not monotone in R), so the fit's slope was set by the noise."""
     dx = 0.5
     steps_film, steps_drop = (1000, 1000) if quick else (6000, 6000)
     temps = (0.6,) if quick else (0.6, 0.7)
@@ -154,7 +188,7 @@ def surface_tension(quick: bool, out: Path) -> dict:
     rows = []
     for T in temps:
         film = film_tension(T, 2, dx, steps_film)
-        drops = [drop_pressures(T, 2, dx, D, steps_drop) for D in sizes]
+        drops = [drop_pressures(T, 2, dx, D, steps_drop, kappa=film["kappa"]) for D in sizes]
         Re = np.array([d["R_e"] for d in drops])
         dp = np.array([d["dp"] for d in drops])
         slope, intercept = np.polyfit(Re, 1.0 / dp, 1)  # 1/dp = (R_e - delta) / sigma
@@ -233,6 +267,7 @@ def surface_tension(quick: bool, out: Path) -> dict:
                     for d in r["drops"]
                 ],
                 "film_sigma_std": r["film"]["sigma_std"],
+                "kappa": r["film"]["kappa"],
             }
             for r in rows
         },
