@@ -165,6 +165,9 @@ class Simulation:
     threads: int | None = None
     t: float = field(init=False, default=0.0)
     _relaxing: bool = field(init=False, default=False)
+    #: the vapour's spinodal density at the initial temperature: the held line's barrier acts on
+    #: every particle denser than it (passes.pin_particle); computed at the first hold
+    _rho_bar: float = field(init=False, default=-1.0)
     bodies: object = field(init=False, default=None)
     step: int = field(init=False, default=0)
     dt: float = field(init=False, default=0.0)
@@ -531,6 +534,8 @@ class Simulation:
                     cl["pinned"] = False
                     cl["releases"] += 1
         if cl["pinned"]:
+            if self._rho_bar < 0.0:
+                self._rho_bar = float(self.case.vdw().spinodal(self.case.initial.temperature)[0])
             c = cl["centre"]
             r_in = cl["radius"] - (0.5 + cfg.band) * dx
             # the three lowest rows of the liquid (lattice rows at dx/2, 3 dx/2, 5 dx/2): with only
@@ -546,6 +551,9 @@ class Simulation:
                 float(0.5 * (info["rho_l_binodal"] + info["rho_v_binodal"])),
                 float(self.domain.wall_pos),
                 int(nax),
+                float(cl["radius"]),
+                float((HOLD_ROWS + 1.0) * dx),
+                float(self._rho_bar),
             )
             self.budget.wall_work -= self.backend.pin(st, pin)
 

@@ -103,6 +103,10 @@ def test_patch_edge_force_is_the_gradient_of_the_image_cohesion():
     assert checked == 8
 
 
+#: a held radius beyond every particle: the pin tuple's barrier acts on none (the hold alone)
+NO_LINE = 1e9
+
+
 def test_hold_stops_the_lines_liquid_and_returns_its_kinetic_energy():
 
     st, be, par = _patched()
@@ -116,13 +120,44 @@ def test_hold_stops_the_lines_liquid_and_returns_its_kinetic_energy():
     held = (np.abs(x) >= r_in) & (y < layer)
     ke = 0.5 * float(np.sum(st.m[:n][held] * np.sum(st.vel[:2, :n][:, held] ** 2, axis=0)))
     vel0 = st.vel[:, :n].copy()
-    got = be.pin(st, (6.0, 0.0, 0.0, r_in, layer, 0.7, 0.0, 1))
+    got = be.pin(st, (6.0, 0.0, 0.0, r_in, layer, 0.7, 0.0, 1, NO_LINE, layer, 0.7))
     assert held.sum() > 3 and got == pytest.approx(ke, rel=1e-14)
     assert np.all(st.vel[:, :n][:, held] == 0.0) and np.all(st.acc[:, :n][:, held] == 0.0)
     assert np.array_equal(st.vel[:, :n][:, ~held], vel0[:, ~held]) and np.all(st.acc[:2, :n][:, ~held] == 1.0)
     st.rho[:n] = 0.5  # vapour is never held
     st.vel[:, :n] = vel0
-    assert be.pin(st, (6.0, 0.0, 0.0, r_in, layer, 0.7, 0.0, 1)) == 0.0
+    assert be.pin(st, (6.0, 0.0, 0.0, r_in, layer, 0.7, 0.0, 1, NO_LINE, layer, 0.7)) == 0.0
+
+
+def test_barrier_keeps_liquid_and_interface_beyond_the_line_off_the_dry_wall():
+    # beyond the held radius r_line and below top, a particle denser than rho_bar (the vapour
+    # spinodal: liquid or interface) loses only its wall-ward velocity and acceleration; one
+    # moving up, one inside r_line, one above top and the vapour keep theirs
+    st, be, par = _patched()
+    n = st.n
+    rng = np.random.default_rng(2)
+    st.vel[:2, :n] = rng.normal(0.0, 1.0, (2, n))
+    st.acc[:2, :n] = rng.normal(0.0, 1.0, (2, n))
+    st.rho[:n] = rng.choice([0.05, 0.5, 1.39], n)  # vapour, interface, liquid
+    x = np.abs(st.pos[0, :n] - 6.0)
+    y = st.pos[1, :n]
+    r_in, layer, rho_mid, r_line, top, rho_bar = 1.0, 0.5, 0.7, 1.5, 2.0, 0.16
+    held = (st.rho[:n] > rho_mid) & (y < layer) & (x >= r_in)
+    barred = (st.rho[:n] > rho_bar) & ~held & (y < top) & (x >= r_line)
+    vel0, acc0 = st.vel[:, :n].copy(), st.acc[:, :n].copy()
+    down = barred & (vel0[1] < 0.0)
+    ke = 0.5 * float(np.sum(st.m[:n][held] * np.sum(vel0[:2, held] ** 2, axis=0)))
+    ke += 0.5 * float(np.sum(st.m[:n][down] * vel0[1, down] ** 2))
+    got = be.pin(st, (6.0, 0.0, 0.0, r_in, layer, rho_mid, 0.0, 1, r_line, top, rho_bar))
+    assert down.sum() > 3 and (barred & ~down).sum() > 3 and got == pytest.approx(ke, rel=1e-14)
+    assert np.all(st.vel[1, :n][barred] == np.maximum(vel0[1, barred], 0.0))
+    assert np.all(st.acc[1, :n][barred] == np.maximum(acc0[1, barred], 0.0))
+    assert np.array_equal(st.vel[0, :n][barred], vel0[0, barred]) and np.array_equal(
+        st.acc[0, :n][barred], acc0[0, barred]
+    )
+    free = ~held & ~barred
+    assert free.sum() > 3 and np.array_equal(st.vel[:, :n][:, free], vel0[:, free])
+    assert np.array_equal(st.acc[:, :n][:, free], acc0[:, free])
 
 
 def test_hold_measures_the_distance_from_the_pin_axis_at_its_nearest_periodic_image():
@@ -138,7 +173,7 @@ def test_hold_measures_the_distance_from_the_pin_axis_at_its_nearest_periodic_im
     held = (np.abs(d) >= r_in) & (st.pos[1, :n] < layer)
     direct = (np.abs(st.pos[0, :n] - 11.0) >= r_in) & (st.pos[1, :n] < layer)
     assert held.sum() > 0 and (direct & ~held).sum() > 0  # the two measures disagree here
-    ke = be.pin(st, (11.0, 0.0, 0.0, r_in, layer, 0.7, 0.0, 1))
+    ke = be.pin(st, (11.0, 0.0, 0.0, r_in, layer, 0.7, 0.0, 1, NO_LINE, layer, 0.7))
     assert ke == pytest.approx(0.5 * float(np.sum(st.m[:n][held] * 2.0)), rel=1e-14)
     assert np.all(st.vel[:, :n][:, held] == 0.0) and np.all(st.vel[:2, :n][:, ~held] == 1.0)
 

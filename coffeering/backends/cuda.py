@@ -655,7 +655,8 @@ SIGNATURES = {
     "points_update": f"int64, int64, POINT_UPDATE, {_V}, float64, float64, int64, "
     "Tuple((int64, boolean, float64, boolean, float64, float64[::1], float64[::1], boolean[::1])), "
     "Tuple((boolean, float64, float64, float64, float64, boolean, boolean)), Tuple((boolean, int64, int64))",
-    "pin": f"int64, int64, PIN, {_V}, Tuple((float64, float64, float64, float64, float64, float64, float64, int64)), "
+    "pin": f"int64, int64, PIN, {_V}, "
+    "Tuple((float64, float64, float64, float64, float64, float64, float64, int64, float64, float64, float64)), "
     "int64, BOX",
     "child_place": f"int64, int64, {_M}, {_M}, {_I}, {_M}, float64[:, :, ::1], {_M}, {_M}, {_M}, int64, BOX",
     "child_velocity": f"int64, int64, {_M}, {_I}, {_M}, float64[:, :, ::1], {_M}, {_M}",

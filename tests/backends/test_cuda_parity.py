@@ -32,8 +32,9 @@ def pin_ring(sim):
     info = sim.info
     c = list(info.get("centre", [0.0, 0.0, 0.0])) + [0.0, 0.0, 0.0]
     mid = 0.5 * (info["rho_l_binodal"] + info["rho_v_binodal"])
+    # and its barrier beyond 0.4 D, up to 4 dx, on everything denser than a tenth of the mid density
     return (float(c[0]), float(c[1]), float(c[2]), 0.3 * info.get("diameter", 4.0), 2.0 * info["dx"], mid,
-            float(sim.domain.wall_pos), sim.case.dim - 1)
+            float(sim.domain.wall_pos), sim.case.dim - 1, 0.4 * info.get("diameter", 4.0), 4.0 * info["dx"], 0.1 * mid)
 
 def check(which, steps):
     global cpu, gpu, worst
