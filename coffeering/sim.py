@@ -551,7 +551,9 @@ class Simulation:
                 float(0.5 * (info["rho_l_binodal"] + info["rho_v_binodal"])),
                 float(self.domain.wall_pos),
                 int(nax),
-                float(cl["radius"]),
+                # the barrier keeps the dry wall dry while the line is held; above the advancing
+                # angle the line advances by liquid coming down beyond it, so then there is none
+                math.inf if cl["angle"] > cfg.advancing_angle else float(cl["radius"]),
                 float((HOLD_ROWS + 1.0) * dx),
                 float(self._rho_bar),
             )

@@ -268,3 +268,27 @@ def test_the_line_check_compares_the_angle_it_is_told_to(angle):
     cl = sim.contact_line
     assert cl["angle"] == m["cap_angle" if angle == "cap" else "contact_angle"]
     assert cl["pinned"] and cl["radius"] == m["contact_radius"]
+
+
+@pytest.mark.parametrize("advancing", [20.0, 170.0])
+def test_the_barrier_is_off_while_the_line_advances(advancing):
+    """Above the advancing angle the line advances by liquid coming down beyond it: the hold's
+    barrier radius is then infinite; at or below it, the held radius."""
+    from coffeering.config import Case
+    from coffeering.sim import Simulation
+    from coffeering.validation.wall import sessile_case
+
+    d = sessile_case(0.5, 8.0, 0.2, "hydrophilic", relax_steps=0, height_factor=3.0).model_dump(mode="json")
+    d["case"]["initial_contact_angle"] = 60.0
+    d["wall"]["contact_line"] = {"model": "hysteresis", "receding_angle": 10.0, "advancing_angle": advancing}
+    sim = Simulation(Case.model_validate(d))
+    seen = []
+    pin = sim.backend.pin
+    sim.backend.pin = lambda st, p: seen.append(p) or pin(st, p)
+    sim._contact_line(sim._state)
+    cl = sim.contact_line
+    assert cl["pinned"] and len(seen) == 1
+    if cl["angle"] > advancing:
+        assert advancing == 20.0 and seen[0][8] == float("inf")
+    else:
+        assert advancing == 170.0 and seen[0][8] == cl["radius"]

@@ -13,10 +13,11 @@ def pin_particle(a, arrays, out_ke, pin, dim, box):
     the wall's static friction: its velocity and acceleration are set to zero.  A held particle
     then does no work and none is done on it; out_ke[a] is the kinetic energy the hold took from
     it now (nonzero when it was caught moving), which the run books as wall work.
-    The dry wall beyond the line stays dry: a fluid particle denser than the vapour's spinodal
-    (``rho_bar``: liquid, or the interface between the phases) that lies farther than ``r_line``
-    from the axis and lower than ``top`` may not move towards the wall (its wall-ward velocity and
-    acceleration are taken, their kinetic energy booked the same way).  Without it the drop's
+    The dry wall beyond the line stays dry (the run passes r_line = inf while the line advances):
+    a fluid particle denser than the vapour's spinodal (``rho_bar``: liquid, or the interface
+    between the phases) that lies farther than ``r_line`` from the axis and lower than ``top`` may
+    not move towards the wall (its wall-ward velocity and acceleration are taken, their kinetic
+    energy booked the same way).  Without it the drop's
     interface particles slid out over the held rows onto the wall beyond the line, where their
     wall images raised their density above rho_mid, and the line stepped outward by two spacings.
     pin = (cx, cy, cz, r_in, layer, rho_mid, wall_pos, normal axis, r_line, top, rho_bar);
