@@ -29,7 +29,9 @@ from coffeering.config import Case
 from coffeering.sim import Simulation
 from coffeering.validation.fluid import slab_case
 
-#: sigma of this fluid's film at T = 0.6 and 0.7 (dx = 0.5, 6,000 steps; docs/model.md, section 3)
+#: sigma of this fluid's film at T = 0.6 and 0.7 (dx = 0.5, 6,000 steps, on the lattice: the values the
+#: user guide's Marangoni numbers were computed with; started disordered the film gives 33,298 and
+#: 26,040, docs/model.md section 3, so d sigma / dT is 3 % steeper)
 SIGMA_06, SIGMA_07 = 32607.0, 25563.0
 
 
