@@ -11,7 +11,7 @@ import numpy as np
 from ..config import Case
 from ..sim import Simulation
 from . import register
-from .fluid import _figure, periodic_mean, slab_case
+from .fluid import _figure, periodic_mean, slab_bulk, slab_case
 
 
 def pressure_tensor_sum(sim: Simulation) -> tuple[np.ndarray, np.ndarray]:
@@ -55,7 +55,6 @@ def film_tension(T: float, dim: int, dx: float, steps: int, samples: int = 10, r
     box = np.asarray(sim.info["box"], float)
     nax = dim - 1
     area = float(np.prod(box[:nax]))
-    mid = 0.5 * (sim.info["rho_l_binodal"] + sim.info["rho_v_binodal"])
     half = 0.25 * rows * dx  # the middle half of the film
     sim.run(steps=steps // 2)
     chunk = max(1, (steps - sim.step) // samples)
@@ -67,14 +66,9 @@ def film_tension(T: float, dim: int, dx: float, steps: int, samples: int = 10, r
         pn = tot[nax]
         pt = float(np.mean(tot[:nax]))
         sig.append((pn - pt) / (2.0 * area))  # V (P_N - P_T) / (2 A) = (L_N / 2)(P_N - P_T)
-        st = sim.state
-        n = st.n
-        z = st.pos[nax, :n]
-        zc = periodic_mean(z[st.rho[:n] > mid], box[nax])
-        dz = z - zc
-        dz -= box[nax] * np.round(dz / box[nax])
-        core = np.abs(dz) < half
-        kap.append(float(np.mean(st.rho[:n][core]) / (np.sum(st.m[:n][core]) / (area * 2.0 * half))))
+        _, _, d, rho = slab_bulk(sim)  # d: each particle's distance from the film's middle plane
+        core = d < half
+        kap.append(float(np.mean(rho[core]) / (np.sum(sim.state.m[: sim.state.n][core]) / (area * 2.0 * half))))
     return {
         "T": T,
         "dim": dim,
