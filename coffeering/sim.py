@@ -19,6 +19,7 @@ Using the predicted v*, e* in step 6 keeps the energy error of the velocity-depe
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -165,9 +166,6 @@ class Simulation:
     threads: int | None = None
     t: float = field(init=False, default=0.0)
     _relaxing: bool = field(init=False, default=False)
-    #: the vapour's spinodal density at the initial temperature: the held line's barrier acts on
-    #: every particle denser than it (passes.pin_particle); computed at the first hold
-    _rho_bar: float = field(init=False, default=-1.0)
     bodies: object = field(init=False, default=None)
     step: int = field(init=False, default=0)
     dt: float = field(init=False, default=0.0)
@@ -481,6 +479,12 @@ class Simulation:
             and self.t >= 0.0
         )
 
+    @functools.cached_property
+    def _vapour_spinodal(self) -> float:
+        """The vapour's spinodal density at the initial temperature: the held line's barrier acts on
+        every particle denser than it (passes.pin_particle)."""
+        return float(self.case.vdw().spinodal(self.case.initial.temperature)[0])
+
     def _contact_line(self, st) -> None:
         """Contact-angle hysteresis (config.ContactLine): every check_every steps the drop's angle
         and contact radius are measured (measure.droplet_measures, on a host copy of LINE_ARRAYS).  At or
@@ -534,8 +538,6 @@ class Simulation:
                     cl["pinned"] = False
                     cl["releases"] += 1
         if cl["pinned"]:
-            if self._rho_bar < 0.0:
-                self._rho_bar = float(self.case.vdw().spinodal(self.case.initial.temperature)[0])
             c = cl["centre"]
             r_in = cl["radius"] - (0.5 + cfg.band) * dx
             # the three lowest rows of the liquid (lattice rows at dx/2, 3 dx/2, 5 dx/2): with only
@@ -555,7 +557,7 @@ class Simulation:
                 # angle the line advances by liquid coming down beyond it, so then there is none
                 math.inf if cl["angle"] > cfg.advancing_angle else float(cl["radius"]),
                 float((HOLD_ROWS + 1.0) * dx),
-                float(self._rho_bar),
+                self._vapour_spinodal,
             )
             self.budget.wall_work -= self.backend.pin(st, pin)
 
