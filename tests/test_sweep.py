@@ -201,8 +201,11 @@ def test_a_sweep_survives_a_killed_worker_with_bit_identical_files(tmp_path, vic
         except (OSError, ValueError, KeyError):
             return 0.0
 
+    # Which worker is busy is read from their CPU use as soon as the short case is done (the long
+    # one is then about a sixth through), not at the kill's moment: a 0.3 s sample taken that
+    # late let the long case finish before the kill on a fast machine.
     deadline = time.time() + 300
-    while time.time() < deadline and not (fraction("short") >= 0.99 and fraction("long") >= at):
+    while time.time() < deadline and fraction("short") < 0.99:
         time.sleep(0.02)
     workers = [c for c in psutil.Process(p.pid).children(recursive=True) if "spawn_main" in " ".join(c.cmdline())]
     assert len(workers) == 2, workers
@@ -210,6 +213,8 @@ def test_a_sweep_survives_a_killed_worker_with_bit_identical_files(tmp_path, vic
         w.cpu_percent(None)
     time.sleep(0.3)
     busy = sorted(workers, key=lambda w: w.cpu_percent(None))
+    while time.time() < deadline and fraction("long") < at:
+        time.sleep(0.02)
     assert fraction("long") < 1.0, "the long case ended before the kill"
     (busy[-1] if victim == "busy" else busy[0]).kill()
     _, err = p.communicate(timeout=600)
