@@ -598,6 +598,31 @@ class DropletOnWallCase(Model):
     )
 
 
+class FilmOnWallCase(Model):
+    """A flat liquid film covering the heated wall, periodic sides, open top: the evaporating film
+    (no contact line; `coffeering validate latent_heat`)."""
+
+    kind: Literal["film_on_wall"] = "film_on_wall"
+    dx: float = F(0.25, "liquid lattice spacing", "L* = 2.81 nm", gt=0)
+    width: float = F(
+        24.0,
+        "box length along the wall, on each axis along it (snapped to the lattice; at least twice the "
+        "vapour's interaction reach, about 2 x 9.6 at the default vapour)",
+        "L* = 2.81 nm",
+        gt=0,
+    )
+    height: float = F(24.0, "box height, wall to open top (snapped to the lattice)", "L* = 2.81 nm", gt=0)
+    thickness: float = F(3.0, "liquid film thickness (snapped to the lattice)", "L* = 2.81 nm", gt=0)
+
+    @model_validator(mode="after")
+    def _fits(self):
+        if self.thickness >= 0.5 * self.height:
+            raise ValueError(
+                f"thickness ({self.thickness:g}) must be below half the height ({self.height:g}): the vapour needs room"
+            )
+        return self
+
+
 class PeriodicBoxCase(Model):
     """A periodic box filled with one fluid on a lattice (flows past fixed bodies)."""
 
@@ -612,7 +637,9 @@ class PeriodicBoxCase(Model):
     )
 
 
-CaseGeometry = Annotated[Union[SlabCase, DropCase, DropletOnWallCase, PeriodicBoxCase], Field(discriminator="kind")]
+CaseGeometry = Annotated[
+    Union[SlabCase, DropCase, DropletOnWallCase, FilmOnWallCase, PeriodicBoxCase], Field(discriminator="kind")
+]
 
 
 class Case(Model):
@@ -715,7 +742,8 @@ def _format_loc(loc) -> str:
     out = []
     for p in parts:
         if (
-            p in ("float", "int", "bool", "str", "VapourRatio", "drop", "slab", "droplet_on_wall", "periodic_box")
+            p in ("float", "int", "bool", "str", "VapourRatio", "drop", "slab", "periodic_box")
+            or p in ("droplet_on_wall", "film_on_wall")
             or p.startswith("literal[")
             or p.startswith("function-")
         ):
@@ -877,16 +905,17 @@ def load_case(path: str | Path | None, overrides: list[str] | None = None) -> Ca
 
 def unused_sections(case: Case) -> str | None:
     """Why a case file sets what its kind does not use (the wall and the open top exist only for
-    droplet_on_wall: a value set there would be silently ignored), or None.  Checked for case files
-    and --set, not for cases built in code (unit tests pair a wall's parameters with a bare box)."""
-    if isinstance(case.case, DropletOnWallCase):
+    droplet_on_wall and film_on_wall: a value set there would be silently ignored), or None.  Checked
+    for case files and --set, not for cases built in code (unit tests pair a wall's parameters with a
+    bare box)."""
+    if isinstance(case.case, (DropletOnWallCase, FilmOnWallCase)):
         return None
     for label, section, default in (("wall", case.wall, Wall()), ("top", case.top, OpenTop())):
         if section != default:
             changed = [k for k in type(section).model_fields if getattr(section, k) != getattr(default, k)]
             return (
-                f"{label}.{changed[0]}: case.kind {case.case.kind} has no {label} (only droplet_on_wall has "
-                f"one); remove the {label} section"
+                f"{label}.{changed[0]}: case.kind {case.case.kind} has no {label} (only droplet_on_wall and "
+                f"film_on_wall have one); remove the {label} section"
             )
     return None
 

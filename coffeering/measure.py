@@ -203,6 +203,9 @@ def sim_measures(sim) -> dict:
         info["rho_v_binodal"],
         info["rho_l"],
     )
+    if "film_thickness" in info:  # a film covers the whole wall: it has no contact line to measure
+        for k in ("contact_radius", "contact_angle", "cap_angle"):
+            out[k] = float("nan")
     box = st.kind[:n] == 0
     out["vapour_pressure"] = vapour_pressure(st.rho[:n], st.T[:n], st.m[:n], out["threshold"], sim.case.fluid, box)
     if sim.domain.top:

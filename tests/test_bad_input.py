@@ -281,7 +281,7 @@ def test_an_impossible_point_count_is_refused_at_once():
 
 
 @pytest.mark.parametrize(
-    "config", ["drop_2d_small.yaml", "superheat_0.1_2d.yaml", "slab_2d_small.yaml", "droplet_3d.yaml"]
+    "config", ["drop_2d_small.yaml", "superheat_0.1_2d.yaml", "slab_2d_small.yaml", "droplet_3d.yaml", "film_2d.yaml"]
 )
 def test_the_size_estimate_is_the_built_case_s_to_a_few_percent(config):
     """The estimate from the geometry against the particles the builder makes (the droplet's is an

@@ -60,6 +60,14 @@ def _estimate(case) -> dict:
         liquid = v_drop / dx**dim
         vapour = max(0.0, Lb**dim - v_drop) / s_v**dim
         drivers = "case.diameter, case.box_factor, case.dx"
+    elif kind == "film_on_wall":
+        Lb = max(2, round(c.width / dx)) * dx
+        Lh = max(2, round(c.height / dx)) * dx
+        liquid = Lb ** (dim - 1) * c.thickness / dx**dim
+        nvb = max(1, round(Lb / s_v)) if math.isfinite(s_v) else 1
+        nvh = max(1, round(Lh / s_v)) if math.isfinite(s_v) else 1
+        vapour = float(nvb ** (dim - 1) * (nvh + 2))  # the buffer's layers (about two) included
+        drivers = "case.width, case.height, case.thickness, case.dx"
     else:  # droplet_on_wall: the builder's lattice counts; the cap's bounding ball bounds its liquid
         Lb = max(2, round(c.box_factor * c.diameter / dx)) * dx
         Lh = max(2, round(c.height_factor * c.diameter / dx)) * dx
