@@ -49,6 +49,13 @@ def _check(name: str, data: dict) -> None:
         (film,) = [p for p in data["points"] if p["T"] == 0.6 and p["dim"] == 2]
         assert film["mode"] == "fixed" and film["steps"] == 3000
         assert abs(film["err_l"]) < 0.02 and abs(film["err_v"]) < 0.10
+    elif name == "latent_heat":
+        # the film evaporated over its window with the wall covered, and the books closed (the
+        # ratio itself is the fluid's: 0.84 quick, docs/validation.md)
+        w = data["metrics"]["window"]
+        assert w["mass_evaporated"] > 0 and w["wall_layer_liquid_fraction"] == 1.0
+        assert 0.5 < w["ratio"] < 1.5
+        assert abs(data["metrics"]["energy_closure_relative_to_wall_heat"]) < 0.01
     if name in MUST_PASS:
         assert data["passed"], name
 
@@ -117,3 +124,39 @@ def test_validate_all_runs_every_case_and_writes_the_report(tmp_path, monkeypatc
         assert "A stand-in case" in report
     assert f"**{sum(cases.values())} of {len(cases)} cases pass**" in report
     assert f"coffeering {__version__}" in report and "cores" in report
+
+
+def test_the_heat_balance_of_a_film_that_loses_bulk_liquid_is_its_latent_heat():
+    """heat_balance on two made-up records: liquid particles at the bulk liquid's specific energy
+    u_l(T), of which k become vapour, and a wall heat of k m L(T): the liquid's own change is then
+    only the mass it lost, and Q_net = m_e L to round-off."""
+    import numpy as np
+
+    from coffeering.validation.evaporation import film_case, heat_balance
+
+    fluid = film_case(True).vdw()
+    T, n, k, m = 0.78, 40, 7, 0.3
+    b = fluid.binodal(T)
+    u_l = fluid.internal_energy(b.rho_l, T)
+    mid = 0.5 * (b.rho_l + b.rho_v)
+    one = {
+        "t": 0.0,
+        "pid": np.arange(n),
+        "rho": np.full(n, b.rho_l),
+        "m": np.full(n, m),
+        "T": np.full(n, T),
+        "kind": np.zeros(n, np.int8),
+        "y": np.linspace(0.1, 3.0, n),
+        "e": np.full(n, u_l),
+        "wall_heat": 10.0,
+    }
+    two = {key: (v.copy() if isinstance(v, np.ndarray) else v) for key, v in one.items()}
+    two["t"] = 1.0
+    two["rho"][-k:] = b.rho_v  # the top k are vapour now, at whatever energy
+    two["e"][-k:] = 1.23e4
+    two["wall_heat"] = 10.0 + k * m * b.latent_heat
+    hb = heat_balance(one, two, fluid, mid, dx=0.25)
+    assert hb["mass_evaporated"] == pytest.approx(k * m, rel=1e-14)
+    assert hb["T_surface"] == pytest.approx(T, rel=1e-14)
+    assert hb["ratio"] == pytest.approx(1.0, abs=1e-12)
+    assert hb["wall_layer_liquid_fraction"] == 1.0

@@ -168,4 +168,4 @@ def write_report(results: list[dict], out: Path, quick: bool) -> Path:
 # (coexistence, conservation, drop_stability), particles (flow_past_sphere, deposition_pattern,
 # brownian), surface (surface_tension), wall (contact_angle, sessile_evaporation, droplet_flow,
 # pinned_evaporation, evaporation_flux)
-from . import fluid, particles, surface, wall  # noqa: E402, F401
+from . import evaporation, fluid, particles, surface, wall  # noqa: E402, F401

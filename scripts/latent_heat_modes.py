@@ -1,0 +1,59 @@
+"""The latent-heat balance of `coffeering validate latent_heat` for each cohesive-range mode: the
+same evaporating film (2D, dx = 0.25, superheat 0.2; coffeering.validation.evaporation.film_case),
+run once per `numerics.long_range.mode`, and its Q_net / (m_e L) over the steady window.  Where the
+model's vapour at coexistence is off the binodal (`validate coexistence`), the heat a unit of
+evaporated mass takes is off the vdW latent heat too: this prints how far, mode by mode.
+
+    python scripts/latent_heat_modes.py [--modes fixed hybrid adaptive] [--width 48] [--out latent_heat_modes.json]
+
+The adaptive and hybrid ranges grow with the vapour's smoothing length, so their box must be
+about twice as wide as the fixed mode's (--width 48: about 2,300 liquid particles; some 10 minutes
+per mode on 2 cores).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from coffeering.config import Case
+from coffeering.validation.evaporation import film_case, film_heat
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--modes", nargs="+", default=["fixed", "hybrid", "adaptive"])
+    ap.add_argument("--width", type=float, default=48.0, help="box length along the wall")
+    ap.add_argument("--t-end", type=float, default=2.4)
+    ap.add_argument("--out", default="latent_heat_modes.json")
+    a = ap.parse_args()
+    rows = []
+    for mode in a.modes:
+        d = film_case(False).model_dump()
+        d["case"]["width"] = a.width
+        d["run"]["t_end"] = a.t_end
+        d["numerics"]["long_range"]["mode"] = mode
+        t0 = time.perf_counter()
+        fh = film_heat(Case.model_validate(d), every=50)
+        w = fh["whole"]
+        row = {
+            "mode": mode,
+            "ratio": w.get("ratio"),
+            "thirds": [th.get("ratio") for th in fh["thirds"]],
+            "window": w.get("t"),
+            "mass_evaporated": w.get("mass_evaporated"),
+            "T_surface": w.get("T_surface"),
+            "latent_heat": w.get("latent_heat"),
+            "energy_closure_relative_to_wall_heat": fh["closure"]["energy_closure_relative_to_wall_heat"],
+            "wall_seconds": time.perf_counter() - t0,
+        }
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    Path(a.out).write_text(json.dumps({"width": a.width, "t_end": a.t_end, "rows": rows}, indent=1))
+    print(f"wrote {a.out}")
+
+
+if __name__ == "__main__":
+    main()
