@@ -4,11 +4,12 @@ run once per `numerics.long_range.mode`, and its Q_net / (m_e L) over the steady
 model's vapour at coexistence is off the binodal (`validate coexistence`), the heat a unit of
 evaporated mass takes is off the vdW latent heat too: this prints how far, mode by mode.
 
-    python scripts/latent_heat_modes.py [--modes fixed hybrid adaptive] [--width 48] [--out latent_heat_modes.json]
+    python scripts/latent_heat_modes.py [--modes fixed hybrid adaptive] [--width 64] [--out latent_heat_modes.json]
 
 The adaptive and hybrid ranges grow with the vapour's smoothing length, so their box must be
-about twice as wide as the fixed mode's (--width 48: about 2,300 liquid particles; some 10 minutes
-per mode on 2 cores).
+wider than the fixed mode's: at 48 the hybrid range reached 24.3 and the run stopped (a mode that
+fails is recorded with its error).  The fixed mode at 48 (2,300 liquid particles) took 17 minutes
+on 2 cores beside another job.
 """
 
 from __future__ import annotations
@@ -19,13 +20,14 @@ import time
 from pathlib import Path
 
 from coffeering.config import Case
+from coffeering.errors import SimulationError
 from coffeering.validation.evaporation import film_case, film_heat
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--modes", nargs="+", default=["fixed", "hybrid", "adaptive"])
-    ap.add_argument("--width", type=float, default=48.0, help="box length along the wall")
+    ap.add_argument("--width", type=float, default=64.0, help="box length along the wall")
     ap.add_argument("--t-end", type=float, default=2.4)
     ap.add_argument("--out", default="latent_heat_modes.json")
     a = ap.parse_args()
@@ -36,7 +38,12 @@ def main() -> None:
         d["run"]["t_end"] = a.t_end
         d["numerics"]["long_range"]["mode"] = mode
         t0 = time.perf_counter()
-        fh = film_heat(Case.model_validate(d), every=50)
+        try:
+            fh = film_heat(Case.model_validate(d), every=50)
+        except SimulationError as exc:  # e.g. the range outgrew the box: recorded, and on to the next mode
+            rows.append({"mode": mode, "failed": str(exc), "wall_seconds": time.perf_counter() - t0})
+            print(json.dumps(rows[-1]), flush=True)
+            continue
         w = fh["whole"]
         row = {
             "mode": mode,
