@@ -224,7 +224,15 @@ def _morphology(run: dict, times, out: Path, stem: str) -> list[str]:
     plt = _plt()
     written = []
     dim = run["dim"]
-    thr = 0.5 * (run["info"]["rho_l_binodal"] + run["info"]["rho_v_binodal"])
+    info = run["info"]
+    thr = 0.5 * (info["rho_l_binodal"] + info["rho_v_binodal"])
+    if "diameter" in info:  # a drop: framed about its axis, 1.5 D wide and D tall
+        centre = np.asarray(info["centre"], float)
+        half, top = 0.75 * float(info["diameter"]), float(info["diameter"])
+    else:  # a film (film_on_wall): the whole width, up to 2.5 film thicknesses
+        box = np.asarray(info["box"], float)
+        centre = 0.5 * box
+        half, top = 0.5 * float(box[0]), 2.5 * float(info["film_thickness"])
     with h5py.File(run["path"], "r") as f:
         names = complete_snapshots(f)
         snap_t = np.array([f["snapshots"][n].attrs["time"] for n in names])
@@ -235,13 +243,12 @@ def _morphology(run: dict, times, out: Path, stem: str) -> list[str]:
             kind = g["kind"][()]
             keep = (rho > thr) & (kind == 0)
             if dim == 3:  # a slice through the centre, normal to y
-                c = np.asarray(run["info"]["centre"])
-                keep &= np.abs(pos[:, 1] - c[1]) < run["info"]["dx"]
+                c = centre
+                keep &= np.abs(pos[:, 1] - c[1]) < info["dx"]
                 xs, ys = pos[:, 0], pos[:, 2]
             else:
                 xs, ys = pos[:, 0], pos[:, 1]
-            D = float(run["info"]["diameter"])
-            cx = float(np.asarray(run["info"]["centre"])[0])
+            cx = float(centre[0])
             fig, ax = plt.subplots(figsize=(6.4, 3.4))
             sc = ax.scatter(xs[keep], ys[keep], c=rho[keep], s=6, cmap="Blues", vmin=thr)
             if "bodies" in g:
@@ -250,7 +257,7 @@ def _morphology(run: dict, times, out: Path, stem: str) -> list[str]:
                 for k in range(len(br)):
                     r = float(br[k])
                     if dim == 3:
-                        off = abs(bc[k, 1] - np.asarray(run["info"]["centre"])[1])
+                        off = abs(bc[k, 1] - centre[1])
                         if off >= r:
                             continue
                         r = float(np.sqrt(r * r - off * off))
@@ -261,15 +268,15 @@ def _morphology(run: dict, times, out: Path, stem: str) -> list[str]:
                 st = g["points"]["state"][()]
                 pk = np.ones(len(pp), bool)
                 if dim == 3:
-                    pk = np.abs(pp[:, 1] - c[1]) < 2 * run["info"]["dx"]
+                    pk = np.abs(pp[:, 1] - c[1]) < 2 * info["dx"]
                 py = pp[:, 2] if dim == 3 else pp[:, 1]
                 for code, col, lab in ((0, "orange", "suspended"), (1, "red", "deposited")):
                     s = pk & (st == code)
                     ax.scatter(pp[s, 0], py[s], s=4, c=col, label=lab)
                 ax.legend(fontsize=7, loc="upper right")
             fig.colorbar(sc, ax=ax, label="density")
-            ax.set_xlim(cx - 0.75 * D, cx + 0.75 * D)
-            ax.set_ylim(0.0, D)
+            ax.set_xlim(cx - half, cx + half)
+            ax.set_ylim(0.0, top)
             ax.set_aspect("equal")
             ax.set_title(f"{run['name']}, t = {float(g.attrs['time']):.3g}")
             _save(fig, out, f"{stem}_morphology_t{float(g.attrs['time']):.3g}.png", written)
@@ -329,6 +336,9 @@ def write_figures(run: dict, res: dict, out: Path, stem: str, times) -> list[str
         if "cap_angle" in d:
             axs[2].plot(d["time"], d["cap_angle"], label="cap of the volume on R")
             axs[2].legend(fontsize=7)
+        for ax, k in zip(axs[1:], ("contact_radius", "contact_angle"), strict=True):
+            if not np.isfinite(np.asarray(d[k], float)).any():  # a film (film_on_wall)
+                ax.text(0.5, 0.5, "no contact line", ha="center", va="center", transform=ax.transAxes)
         _save(fig, out, f"{stem}_droplet.png", files)
     s = res["suspended"]
     if any(c > 0 for c in s["count"]):

@@ -65,3 +65,7 @@ def test_a_film_run_records_its_liquid_and_no_contact_line(tmp_path):
         for k in ("contact_radius", "contact_angle", "cap_angle"):
             assert np.all(np.isnan(d[k][()])), k  # a film has no contact line
         assert f["totals"]["wall_heat"][-1] > 0
+    # analyze frames a film by its box, not by a drop it does not have
+    r = runner.invoke(app, ["analyze", str(out), "--out", str(tmp_path / "an")])
+    assert r.exit_code == 0, r.output
+    assert list((tmp_path / "an").glob("film_2d_morphology_t*.png"))
