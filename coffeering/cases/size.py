@@ -37,6 +37,17 @@ def estimate(case) -> dict:
         }
 
 
+def _wall_box_vapour(case, Lb: float, Lh: float, s_v: float) -> float:
+    """The vapour lattice of a wall case's box (cases/wall_cases._on_wall's counts), Lb along the
+    wall and Lh up to the open top, with the buffer's layers above it."""
+    dim = case.dim
+    nvb = max(1, round(Lb / s_v)) if math.isfinite(s_v) else 1
+    nvh = max(1, round(Lh / s_v)) if math.isfinite(s_v) else 1
+    sv = ((Lb / nvb) ** (dim - 1) * (Lh / nvh)) ** (1.0 / dim)
+    nbuf = max(1, math.ceil(case.top.buffer_factor * case.numerics.smoothing_factor * sv / (Lh / nvh)))
+    return float(nvb ** (dim - 1) * (nvh + nbuf))
+
+
 def _estimate(case) -> dict:
     from .geometry import cap_geometry, particle_mass, resolve_densities, vapour_spacing
 
@@ -64,20 +75,14 @@ def _estimate(case) -> dict:
         Lb = max(2, round(c.width / dx)) * dx
         Lh = max(2, round(c.height / dx)) * dx
         liquid = Lb ** (dim - 1) * c.thickness / dx**dim
-        nvb = max(1, round(Lb / s_v)) if math.isfinite(s_v) else 1
-        nvh = max(1, round(Lh / s_v)) if math.isfinite(s_v) else 1
-        vapour = float(nvb ** (dim - 1) * (nvh + 2))  # the buffer's layers (about two) included
+        vapour = _wall_box_vapour(case, Lb, Lh, s_v)  # the film's share of it not taken off
         drivers = "case.width, case.height, case.thickness, case.dx"
     else:  # droplet_on_wall: the builder's lattice counts; the cap's bounding ball bounds its liquid
         Lb = max(2, round(c.box_factor * c.diameter / dx)) * dx
         Lh = max(2, round(c.height_factor * c.diameter / dx)) * dx
         R, _ = cap_geometry(c.diameter, c.initial_contact_angle)
         liquid = _unit_ball(dim) * R**dim / dx**dim
-        nvb = max(1, round(Lb / s_v)) if math.isfinite(s_v) else 1
-        nvh = max(1, round(Lh / s_v)) if math.isfinite(s_v) else 1
-        sv = ((Lb / nvb) ** (dim - 1) * (Lh / nvh)) ** (1.0 / dim)
-        nbuf = max(1, math.ceil(case.top.buffer_factor * case.numerics.smoothing_factor * sv / (Lh / nvh)))
-        vapour = float(nvb ** (dim - 1) * (nvh + nbuf))  # the hole the drop leaves in it not taken off
+        vapour = _wall_box_vapour(case, Lb, Lh, s_v)  # the hole the drop leaves in it not taken off
         drivers = "case.diameter, case.box_factor, case.height_factor, case.dx"
     n = liquid + vapour
     if not math.isfinite(n):

@@ -23,12 +23,15 @@ from .geometry import cap_geometry, particle_mass, resolve_densities, vapour_spa
 from .lattice import lattice_points
 
 
-def _on_wall(case, dens, m, nb: int, nh: int, liquid_top: float, in_liquid, v_liquid: float, extra: dict):
-    """The liquid lattice below ``liquid_top`` kept where ``in_liquid(points)`` holds, the vapour
+def _on_wall(case, nb: int, nh: int, liquid_top: float, in_liquid, v_liquid: float, extra: dict, size_field: str):
+    """The liquid lattice below ``liquid_top`` kept where ``in_liquid(points, 0)`` holds, the vapour
     lattice outside the liquid (``in_liquid`` of the points grown by half a vapour spacing) and the
-    buffer above the open top, in a box of nb spacings along the wall and nh up to the top."""
+    buffer above the open top, in a box of nb spacings along the wall and nh up to the top.  A
+    liquid of fewer than 4 particles is refused, naming ``size_field``."""
     dim = case.dim
     dx = case.case.dx
+    dens = resolve_densities(case)
+    m = particle_mass(case, dens["rho_l"])
     Lb = nb * dx
     Lh = nh * dx
     box = np.array([Lb] * (dim - 1) + [Lh], float)
@@ -37,7 +40,7 @@ def _on_wall(case, dens, m, nb: int, nh: int, liquid_top: float, in_liquid, v_li
     pts = lattice_points(np.zeros(dim), hi, counts)
     liquid = pts[in_liquid(pts, 0.0)]
     if len(liquid) < 4:
-        raise ConfigError("the liquid holds fewer than 4 particles at this dx: a larger drop or film, or a smaller dx")
+        raise ConfigError(f"{size_field}: the liquid holds fewer than 4 particles at this dx")
     s_v = vapour_spacing(case, m, dens["rho_v"])
     nvb = max(1, round(Lb / s_v))
     nvh = max(1, round(Lh / s_v))
@@ -78,8 +81,6 @@ def _on_wall(case, dens, m, nb: int, nh: int, liquid_top: float, in_liquid, v_li
 def build_droplet_on_wall(case):
     c = case.case
     dim = case.dim
-    dens = resolve_densities(case)
-    m = particle_mass(case, dens["rho_l"])
     dx = c.dx
     nb = max(2, round(c.box_factor * c.diameter / dx))
     nh = max(2, round(c.height_factor * c.diameter / dx))
@@ -99,28 +100,14 @@ def build_droplet_on_wall(case):
     def in_drop(p, grow):
         return np.sum((p - centre) ** 2, axis=1) < (R + grow) ** 2
 
-    try:
-        return _on_wall(
-            case,
-            dens,
-            m,
-            nb,
-            nh,
-            yc + R,
-            in_drop,
-            v_drop,
-            {"centre": centre.tolist(), "diameter": c.diameter, "drop_volume": v_drop},
-        )
-    except ConfigError as exc:
-        raise ConfigError(f"case.diameter: {exc}") from None
+    extra = {"centre": centre.tolist(), "diameter": c.diameter, "drop_volume": v_drop}
+    return _on_wall(case, nb, nh, yc + R, in_drop, v_drop, extra, "case.diameter")
 
 
 @register_case("film_on_wall")
 def build_film_on_wall(case):
     c = case.case
     dim = case.dim
-    dens = resolve_densities(case)
-    m = particle_mass(case, dens["rho_l"])
     dx = c.dx
     nb = max(2, round(c.width / dx))
     nh = max(2, round(c.height / dx))
@@ -133,7 +120,5 @@ def build_film_on_wall(case):
         return p[:, -1] < top + grow
 
     v_film = (nb * dx) ** (dim - 1) * top
-    try:
-        return _on_wall(case, dens, m, nb, nh, top, in_film, v_film, {"film_thickness": top, "film_volume": v_film})
-    except ConfigError as exc:
-        raise ConfigError(f"case.thickness: {exc}") from None
+    extra = {"film_thickness": top, "film_volume": v_film}
+    return _on_wall(case, nb, nh, top, in_film, v_film, extra, "case.thickness")

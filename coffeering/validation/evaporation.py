@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..config import Case
+from ..physics.params import KIND_FLUID
 from . import register
 from .fluid import _figure
 
@@ -64,6 +65,11 @@ def film_records(case: Case, every: int) -> dict:
     return {"records": recs, "info": sim.info, "closure": sim.closure()}
 
 
+def _liquid(rec: dict, mid: float) -> np.ndarray:
+    """The fluid particles of a record denser than ``mid``: the liquid."""
+    return (rec["rho"] > mid) & (rec["kind"] == KIND_FLUID)
+
+
 def heat_balance(a: dict, b: dict, fluid, mid: float, dx: float) -> dict:
     """Between two records a and b of the film: the wall's heat Q, the change of the liquid's
     energy E_L = sum of m e over the particles denser than ``mid`` (the liquid, with its side of
@@ -73,10 +79,7 @@ def heat_balance(a: dict, b: dict, fluid, mid: float, dx: float) -> dict:
     Delta E_L less what its lost mass took away at the bulk liquid's specific energy u_l (the vdW
     value; the model's bulk liquid holds it to 0.1 %).  For a flat film the interface and its
     excess energy stay the same, so Q_net = m_e L(T_i) is what thermodynamics asks."""
-    from ..physics.params import KIND_FLUID
-
-    la = (a["rho"] > mid) & (a["kind"] == KIND_FLUID)
-    lb = (b["rho"] > mid) & (b["kind"] == KIND_FLUID)
+    la, lb = _liquid(a, mid), _liquid(b, mid)
     e_a = float(np.sum(a["m"][la] * a["e"][la]))
     e_b = float(np.sum(b["m"][lb] * b["e"][lb]))
     m_e = float(a["m"][la].sum() - b["m"][lb].sum())
@@ -100,14 +103,12 @@ def film_heat(case: Case, every: int) -> dict:
     """Run the film and measure its heat balance (heat_balance) over the steady part of the run:
     from when the liquid has lost a tenth of its mass at t = 0.1 (after the film has warmed) to
     35 % of its start left or the end; and over that window's three thirds."""
-    from ..physics.params import KIND_FLUID
-
     run = film_records(case, every)
     recs = run["records"]
     info = run["info"]
     fluid = case.vdw()
     mid = 0.5 * (info["rho_l_binodal"] + info["rho_v_binodal"])
-    mass = np.array([float(r["m"][(r["rho"] > mid) & (r["kind"] == KIND_FLUID)].sum()) for r in recs])
+    mass = np.array([float(r["m"][_liquid(r, mid)].sum()) for r in recs])
     t = np.array([r["t"] for r in recs])
     m0 = mass[0]
     # the film's top row reads as vapour within the first 0.05 (a surface particle's SPH density is
