@@ -194,17 +194,23 @@ WETTABILITY_PRESETS = {"hydrophilic": 1.5, "neutral": 1.0, "hydrophobic": 0.6}
 
 
 class ContactLine(Model):
-    """How the drop's contact line moves on the wall.  ``free``: as the fluid's forces move it (no
-    hysteresis).  ``hysteresis``: contact-angle hysteresis as a kinematic condition on the line
-    (coffeering's model; docs/user-guide.md, "Contact line"): every ``check_every`` steps the drop's
-    contact angle is measured (the droplet measures' circle/sphere fit, or its cap: ``angle``).  At or above the
-    receding angle the line is held: the liquid particles of the three lowest rows (height below
-    3 dx, sim.HOLD_ROWS) within ``band`` spacings inside the held radius, and any beyond it, are kept at rest
-    (the wall's static friction; the kinetic energy it takes is booked as wall work).  Between
-    the receding and the advancing angle the held radius stays where the line pinned, following
-    the liquid's edge only inward as the line's own liquid evaporates; above the advancing angle
-    it follows the edge outward too (the line advances); below the receding angle the line is
-    released and recedes, and pins again where it is once the angle is back up."""
+    """How the drop's contact line moves on the wall (docs/user-guide.md, "Contact line").  ``free``:
+    as the fluid's forces move it (no hysteresis).  ``hysteresis``: contact-angle hysteresis between
+    ``receding_angle`` and ``advancing_angle``, by one of two mechanisms (``pinning``).
+    ``wettability`` (default): a wetted wall is more wetting than a dry one — the wall the liquid has
+    covered (within the largest contact radius measured so far, every ``check_every`` steps) takes the
+    wall factor whose drop rests at the receding angle, the dry wall beyond the factor of the
+    advancing angle, with a smooth step between (the wettability patch's); the line then sits on the
+    step while its angle lies between the two (Gibbs' criterion), advances over dry wall above the
+    advancing angle and recedes over wetted wall below the receding one.  A force, not a
+    constraint: the image cohesion of the two factors (the energy the moving step gives the fluid is
+    booked as wall work).  ``hold``: a kinematic condition — while the measured angle (fit or cap:
+    ``angle``) is at or above the receding angle the liquid particles of the three lowest rows
+    (height below 3 dx, sim.HOLD_ROWS) within ``band`` spacings inside the held radius, and any beyond
+    it, are kept at rest (the kinetic energy it takes is booked as wall work); the held radius
+    follows the liquid's edge only inward between the angles, outward too above the advancing angle;
+    below the receding angle the line is released, and pins again where it is once the angle is back
+    up."""
 
     model: Literal["free", "hysteresis"] = F(
         "free",
@@ -226,8 +232,30 @@ class ContactLine(Model):
         "the contact radius (cap_angle; reads true where a flat drop leaves the fit only its apex)",
         "1",
     )
-    check_every: int = F(10, "steps between the contact-angle measurements that decide pinned or not", "1", ge=1)
-    band: float = F(1.0, "width of the held ring of wall-layer liquid, inside the contact radius", "dx", gt=0)
+    pinning: Literal["wettability", "hold"] = F(
+        "wettability",
+        "how the line is held. wettability: the wall the liquid has covered takes the factor whose drop "
+        "rests at receding_angle, the dry wall the factor of advancing_angle (their isothermal angles at "
+        "T = 0.6, coffeering.wetting), with a smooth step at the largest contact radius so far, so the "
+        "line sits on the step between the two angles (Gibbs' criterion) and recedes over wetted wall; "
+        "hold: the line's liquid in the lowest three rows is kept at rest while the angle is at or above "
+        "receding_angle",
+        "1",
+    )
+    check_every: int = F(
+        10,
+        "steps between the contact-angle and contact-radius measurements (hold: that decide pinned or not; "
+        "wettability: that move the wetted edge out)",
+        "1",
+        ge=1,
+    )
+    band: float = F(1.0, "hold: width of the held ring of wall-layer liquid, inside the contact radius", "dx", gt=0)
+
+    def factors(self) -> tuple[float, float]:
+        """pinning wettability: the wetted and the dry wall's factors (receding, advancing)."""
+        from .wetting import factor_for_angle
+
+        return factor_for_angle(self.receding_angle), factor_for_angle(self.advancing_angle)
 
     @model_validator(mode="after")
     def _angles(self):
@@ -702,6 +730,15 @@ class Case(Model):
             raise ValueError("wall.pattern is centred on the drop's axis: it needs case.kind droplet_on_wall")
         if self.wall.contact_line.model != "free" and not isinstance(self.case, DropletOnWallCase):
             raise ValueError("wall.contact_line.model hysteresis needs a drop on the wall (case.kind droplet_on_wall)")
+        cl = self.wall.contact_line
+        if cl.model == "hysteresis" and cl.pinning == "wettability":
+            if self.wall.pattern is not None:
+                raise ValueError(
+                    "wall.contact_line pinning wettability sets the wall's factor itself: remove wall.pattern "
+                    "(or use pinning: hold)"
+                )
+            if self.fluid.korteweg > 0:
+                raise ValueError("wall.contact_line pinning wettability needs fluid.korteweg = 0 (as wall.pattern)")
         if self.particles.points.count > 0 and not isinstance(self.case, DropletOnWallCase):
             raise ValueError("particles.points: point particles need a drop on a wall (case.kind droplet_on_wall)")
         T_w = self.initial.temperature + self.wall.superheat

@@ -39,6 +39,16 @@ if TYPE_CHECKING:
     from .state import State
 
 
+def initial_footprint(case: Case, info: dict, domain) -> float:
+    """The built drop's contact radius as the droplet measures define it (the lowest lattice row's
+    chord of the drop's sphere, at height dx/2, plus dx/2): where the wetted footprint of
+    wall.contact_line pinning wettability starts."""
+    dx = info["dx"]
+    r = 0.5 * info["diameter"]
+    z = domain.wall_pos + 0.5 * dx - info["centre"][case.dim - 1]
+    return math.sqrt(max(r * r - z * z, 0.0)) + 0.5 * dx
+
+
 def build_params(case: Case, info: dict, domain=None) -> P.Params:
     """The parameter record the loop shells read (physics/params.py)."""
     f = case.fluid
@@ -82,11 +92,18 @@ def build_params(case: Case, info: dict, domain=None) -> P.Params:
             wall_w=case.wall.factor(),
         )
         pat = case.wall.pattern
-        if pat is not None:
+        cl = case.wall.contact_line
+        wetting = cl.model == "hysteresis" and cl.pinning == "wettability"
+        if pat is not None or wetting:
             fields["pattern"] = True
-            fields["pat_radius"] = pat.radius
-            fields["pat_in"], fields["pat_out"] = pat.factors()
-            fields["pat_width"] = pat.width if pat.width is not None else 0.5 * info["dx"]
+            if wetting:  # the wetted footprint (Simulation._wet_edge moves its edge out)
+                fields["pat_radius"] = initial_footprint(case, info, domain)
+                fields["pat_in"], fields["pat_out"] = cl.factors()
+                fields["pat_width"] = 0.5 * info["dx"]
+            else:
+                fields["pat_radius"] = pat.radius
+                fields["pat_in"], fields["pat_out"] = pat.factors()
+                fields["pat_width"] = pat.width if pat.width is not None else 0.5 * info["dx"]
             centre = info.get("centre", 0.5 * (domain.lo + domain.length)[: case.dim])
             for d in range(case.dim):
                 fields[f"pat_c{d}"] = centre[d]
@@ -301,6 +318,7 @@ class Simulation:
             "checked_step": -1,
             "pins": 0,
             "releases": 0,
+            "edge_set": False,  # pinning wettability: the wetted edge has been put at a measured radius
         }
         built = build_case(case)
         self.domain = built.domain
@@ -521,6 +539,9 @@ class Simulation:
             theta, R = m["cap_angle" if cfg.angle == "cap" else "contact_angle"], m["contact_radius"]
             cl["checked_step"] = self.step
             cl["angle"], cl["measured_radius"] = float(theta), float(R)
+            if cfg.pinning == "wettability":
+                self._wet_edge(st, float(R))
+                return
             if math.isfinite(theta) and math.isfinite(R) and R > 0:
                 held = theta >= cfg.receding_angle
                 if held and not cl["pinned"]:
@@ -537,6 +558,8 @@ class Simulation:
                 elif cl["pinned"]:
                     cl["pinned"] = False
                     cl["releases"] += 1
+        if cfg.pinning == "wettability":
+            return
         if cl["pinned"]:
             c = cl["centre"]
             r_in = cl["radius"] - (0.5 + cfg.band) * dx
@@ -560,6 +583,39 @@ class Simulation:
                 self._vapour_spinodal,
             )
             self.budget.wall_work -= self.backend.pin(st, pin)
+
+    def _wet_edge(self, st, R: float) -> None:
+        """pinning wettability: the wetted footprint's edge (the pattern's radius) moves out to a
+        measured contact radius beyond it, and never in (a receding line leaves wetted wall); the
+        first check of the run puts it at the radius it measures (until then it lies where
+        build_params estimated the built drop's footprint, initial_footprint).  The
+        change of the wall's factor under the particles there changes their cohesive energy at
+        fixed positions and thermal energy, by sum m (u_new - u_old) over the box; the wall does
+        that work, so it is booked as wall work (a density pass with the new record gives u_new).
+        /droplet/pinned records whether the line is on the edge (within a spacing of it)."""
+        cl = self.contact_line
+        dx = self.info["dx"]
+        edge = float(self.par.pat_radius)
+        cl["radius"] = edge
+        cl["pinned"] = bool(math.isfinite(R) and R >= edge - dx)
+        if not (math.isfinite(R) and R > 0 and (R > edge or not cl["edge_set"])):
+            return
+        cl["edge_set"] = True
+        be = self.backend
+        h = self._state
+        be.download(h, ("u", "m", "kind"))
+        n = h.n
+        box = h.kind[:n] != P.KIND_BUFFER
+        before = float(np.sum(h.m[:n][box] * h.u[:n][box]))
+        self.par = P.replace(self.par, pat_radius=R)
+        # the same positions and h: only the long-range sums (the wall images' factors) change
+        be.density(st, update_h=False, iterations=1)
+        be.temperature(st, "predicted")  # as the step had it before (the rates used it)
+        be.download(h, ("u",))
+        after = float(np.sum(h.m[:n][box] * h.u[:n][box]))
+        self.budget.wall_work += after - before
+        cl["radius"] = R
+        cl["pinned"] = True
 
     def _book_rates(self, dt_half: float) -> None:
         """Add half a step of the boundary fluxes of the current rates to the budget (the kicks

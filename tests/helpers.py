@@ -52,8 +52,9 @@ STEPS = 60
 
 def tiny_case_file(path, every=10, ckpt=5):
     """A 2D drop on a heated wall with an open top, 20 point particles (Brownian) and one body, and
-    a hysteresis contact line that pins at its first check (every part of the state a checkpoint
-    must carry), 180 particles, 60 steps."""
+    a hysteresis contact line (pinning wettability) whose 90-degree drop advances past its
+    advancing angle, so the wetted edge and the parameter record it lives in change during the run
+    (every part of the state a checkpoint must carry), 180 particles, 60 steps."""
     import yaml
 
     from coffeering.validation.wall import sessile_case
@@ -66,8 +67,8 @@ def tiny_case_file(path, every=10, ckpt=5):
     d["particles"]["rigid"] = [{"count": 1, "diameter": 1.5}]
     d["wall"]["contact_line"] = {
         "model": "hysteresis",
-        "receding_angle": 5.0,
-        "advancing_angle": 175.0,
+        "receding_angle": 47.0,
+        "advancing_angle": 69.0,
         "check_every": 7,
     }
     d["run"] = {"steps": STEPS, "t_end": None}

@@ -222,6 +222,16 @@ def test_hold_measures_the_distance_from_the_pin_axis_at_its_nearest_periodic_im
             ],
             "receding_angle",
         ),
+        (
+            [
+                "wall.contact_line.model=hysteresis",
+                "wall.contact_line.receding_angle=60",
+                "wall.contact_line.advancing_angle=100",
+                "wall.pattern={radius: 3, inside: 1.5, outside: 0.6}",
+            ],
+            "remove wall.pattern",
+        ),
+        (["wall.contact_line.pinning=glue"], "pinning"),
         (["wall.contact_line.angle=tangent"], "angle"),
         (["wall.pattern={radius: 0, inside: 1.5, outside: 0.6}"], "radius"),
         (["wall.pattern={radius: -2, inside: 1.5, outside: 0.6}"], "radius"),
@@ -257,6 +267,7 @@ def test_the_line_check_compares_the_angle_it_is_told_to(angle):
     d["case"]["initial_contact_angle"] = 60.0
     d["wall"]["contact_line"] = {
         "model": "hysteresis",
+        "pinning": "hold",
         "receding_angle": 10.0,
         "advancing_angle": 170.0,
         "angle": angle,
@@ -280,7 +291,12 @@ def test_the_barrier_is_off_while_the_line_advances(advancing):
 
     d = sessile_case(0.5, 8.0, 0.2, "hydrophilic", relax_steps=0, height_factor=3.0).model_dump(mode="json")
     d["case"]["initial_contact_angle"] = 60.0
-    d["wall"]["contact_line"] = {"model": "hysteresis", "receding_angle": 10.0, "advancing_angle": advancing}
+    d["wall"]["contact_line"] = {
+        "model": "hysteresis",
+        "pinning": "hold",
+        "receding_angle": 10.0,
+        "advancing_angle": advancing,
+    }
     sim = Simulation(Case.model_validate(d))
     seen = []
     pin = sim.backend.pin
@@ -292,3 +308,67 @@ def test_the_barrier_is_off_while_the_line_advances(advancing):
         assert advancing == 20.0 and seen[0][8] == float("inf")
     else:
         assert advancing == 170.0 and seen[0][8] == cl["radius"]
+
+
+def test_the_young_relation_of_the_image_cohesion():
+    """w = 1 + cos(theta): a mirror (w = 1) is 90 degrees, no attraction 180, twice a mirror complete
+    wetting; the inverse returns the angle; angles outside (0, 180) are refused."""
+    from coffeering.wetting import angle_for_factor, factor_for_angle
+
+    assert factor_for_angle(90.0) == pytest.approx(1.0, abs=1e-15)
+    assert factor_for_angle(60.0) == pytest.approx(1.5, abs=1e-15)
+    assert factor_for_angle(120.0) == pytest.approx(0.5, abs=1e-15)
+    for theta in (5.0, 15.0, 47.0, 95.0, 140.0, 175.0):
+        assert angle_for_factor(factor_for_angle(theta)) == pytest.approx(theta, abs=1e-9)
+    assert angle_for_factor(2.5) == 0.0 and angle_for_factor(-0.1) == 180.0
+    for theta in (0.0, 180.0, -5.0):
+        with pytest.raises(ValueError, match="is not a contact angle"):
+            factor_for_angle(theta)
+
+
+def _wetting_sim(receding=50.0, advancing=60.0, dx=0.5):
+    from coffeering.sim import Simulation
+    from coffeering.validation.wall import sessile_case
+
+    d = sessile_case(dx, 8.0, 0.2, "hydrophilic", relax_steps=0, height_factor=3.0).model_dump(mode="json")
+    d["case"]["initial_contact_angle"] = 75.0
+    d["wall"]["contact_line"] = {"model": "hysteresis", "receding_angle": receding, "advancing_angle": advancing}
+    return Simulation(Case.model_validate(d))
+
+
+def test_the_wetted_footprint_starts_at_the_drops_contact_radius_with_the_two_angles_factors():
+    from coffeering.wetting import factor_for_angle
+
+    sim = _wetting_sim()
+    par = sim.par
+    assert par.pattern and par.pat_in == factor_for_angle(50.0) and par.pat_out == factor_for_angle(60.0)
+    # before the first check: the lowest lattice row's chord of the drop's sphere, plus dx/2
+    assert abs(par.pat_radius - sim.droplet()["contact_radius"]) < 2 * sim.info["dx"]
+    sim.run(steps=1)  # the first check puts the edge at the contact radius it measures
+    assert sim.contact_line["edge_set"]
+    assert sim.par.pat_radius == sim.contact_line["measured_radius"] == sim.contact_line["radius"]
+
+
+def test_moving_the_wetted_edge_out_books_the_energy_it_gives_the_fluid_as_wall_work():
+    """The edge moves out under liquid: the image cohesion there changes (the wall's factor goes
+    from the dry one to the wetted one) at fixed positions and thermal energy; the change of the
+    box's energy is booked as wall work, to rounding."""
+    sim = _wetting_sim()
+    sim.run(steps=5)
+    st = sim.state
+    e0, w0 = sim.totals()["total_energy"], sim.budget.wall_work
+    edge = sim.par.pat_radius
+    sim.backend.temperature(sim._state, "predicted")  # as at the check inside a step
+    sim._wet_edge(sim._state, edge + 1.0)
+    assert sim.par.pat_radius == edge + 1.0 and sim.contact_line["radius"] == edge + 1.0
+    sim.backend.temperature(sim._state)
+    sim._host_stale = True
+    e1 = sim.totals()["total_energy"]
+    booked = sim.budget.wall_work - w0
+    # the wetted factor is the larger: the liquid over the new wetted ring is bound more strongly
+    assert booked < 0 and abs(booked) > 1e-6 * abs(e0)
+    assert e1 - e0 == pytest.approx(booked, rel=1e-9)
+    assert np.all(np.isfinite(st.u[: st.n]))
+    # a measured radius inside the edge leaves it where it is (a receding line leaves wetted wall)
+    sim._wet_edge(sim._state, edge)
+    assert sim.par.pat_radius == edge + 1.0 and not sim.contact_line["pinned"]

@@ -584,7 +584,8 @@ def pinned_series(path: Path) -> dict:
     from ..io.hdf5 import complete_snapshots, read_droplet
 
     d = read_droplet(path)
-    rec = {k: np.asarray(d[k], float).tolist() for k in ("time", "volume", "contact_radius", "contact_angle", "pinned")}
+    keys = ("time", "volume", "contact_radius", "contact_angle", "cap_angle", "pinned")
+    rec = {k: np.asarray(d[k], float).tolist() for k in keys}
     rec["v0"] = rec["volume"][0]
     ev = {"time": [], "r": [], "height": [], "mass": [], "contact_radius": []}
     with h5py.File(path, "r") as f:
@@ -619,15 +620,22 @@ def pinned_series(path: Path) -> dict:
     return rec
 
 
-def pinning_phases(rec: dict, receding: float, dx: float, window: float = 5.0, v_stop: float = 0.3) -> dict:
+def pinning_phases(
+    rec: dict, receding: float, dx: float, window: float = 5.0, v_stop: float = 0.3, angle: str = "cap_angle"
+) -> dict:
     """Split a hysteresis run into the pinned phase (from the first pin to the first release) and
     the receding phase after it (until the volume falls below v_stop of its start, where the
     drop's last particles no longer make a contact line), and measure each: the contact radius's
     largest departure from its value at the pin, the angle at the release, and in the receding
-    phase the radius's fall and the angles' median and spread."""
+    phase the radius's fall and the angles' median and spread.  The angle is the cap angle (the
+    circular cap that holds the liquid's volume on the contact radius; ``angle``): the drop is
+    only a few spacings high by the time it recedes, where the fitted angle sees little but the
+    apex and reads high (docs/user-guide.md, "A receding angle of water on glass").  With pinning
+    wettability the pinned flag says the line is within a spacing of its wetted edge, so the
+    release is the line's first step in and what tests the pinning is the angle then."""
     t = np.array(rec["time"])
     R = np.array(rec["contact_radius"])
-    th = np.array(rec["contact_angle"])
+    th = np.array(rec[angle])
     pin = np.array(rec["pinned"]) > 0.5
     v = np.array(rec["volume"]) / rec["v0"]
     out = {"pinned_at_all": bool(pin.any())}
@@ -702,12 +710,13 @@ def pinned_evaporation(quick: bool, out: Path) -> dict:
     for key, r in runs.items():
         t = np.array(r["time"])
         (line,) = axs[0].plot(t, r["contact_radius"], label=key)
-        axs[1].plot(t, r["contact_angle"], color=line.get_color())
+        axs[1].plot(t, r["cap_angle"], color=line.get_color())
+        axs[1].plot(t, r["contact_angle"], color=line.get_color(), lw=0.6, ls=":")
         axs[2].plot(t, np.array(r["volume"]) / r["v0"], color=line.get_color())
         if key.startswith("hysteresis"):
             axs[1].axhline(float(key.split("_")[1]), color=line.get_color(), ls="--", lw=0.8)
     axs[0].set_ylabel("contact radius R")
-    axs[1].set_ylabel("contact angle (deg)")
+    axs[1].set_ylabel("cap angle (deg; dotted: fitted)")
     axs[1].set_ylim(0, 180)
     axs[2].set_ylabel("V / V0")
     for a in axs:

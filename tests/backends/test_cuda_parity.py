@@ -52,8 +52,8 @@ def check(which, steps):
         d["particles"]["rigid"] = [{"count": 1, "diameter": 1.5}]
         if which == "wall":  # the patch's image pairs, and the hysteresis line pinned from the first check
             d["wall"]["pattern"] = {"radius": 2.0, "inside": 1.5, "outside": 0.6}
-            d["wall"]["contact_line"] = {"model": "hysteresis", "receding_angle": 5.0, "advancing_angle": 175.0,
-                                         "check_every": 1}
+            d["wall"]["contact_line"] = {"model": "hysteresis", "pinning": "hold", "receding_angle": 5.0,
+                                         "advancing_angle": 175.0, "check_every": 1}
         if which == "korteweg":
             d["fluid"]["korteweg"] = 0.5
             d["numerics"]["long_range"] = {"mode": "adaptive", "factor": 2.0, "grad_h": True}
