@@ -24,6 +24,9 @@ wall:
   wettability: hydrophobic
   contact_line:               # contact-angle hysteresis (docs/user-guide.md, "Contact line")
     model: hysteresis
+    # the hold (pinning: hold), with which the study runs in docs/validation.md were made; the
+    # wettability mechanism (the default since 2026-12-18) has not been run on these cases yet
+    pinning: hold
     # receding angle: water on a fluoropolymer (PTFE-like) surface recedes at about 90-100
     # degrees (Extrand & Kumagai 1997, J Colloid Interface Sci 191:378, water on polymers); 95
     # here.  Advancing angle 140: just above the 131 degrees this wall's isothermal drop rests at

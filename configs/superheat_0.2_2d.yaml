@@ -24,6 +24,9 @@ wall:
   wettability: hydrophilic
   contact_line:               # contact-angle hysteresis (docs/user-guide.md, "Contact line")
     model: hysteresis
+    # the hold (pinning: hold), with which the study runs in docs/validation.md were made; the
+    # wettability mechanism (the default since 2026-12-18) has not been run on these cases yet
+    pinning: hold
     # receding angle: water on clean glass or oxidised silicon recedes at low angles, typically
     # 5-20 degrees (Deegan et al. 1997, Nature 389:827: on glass the line stays pinned almost to
     # dryness); 15 is taken here.  Advancing angle: a real drop pins when its angle has fallen to
