@@ -40,13 +40,12 @@ if TYPE_CHECKING:
 
 
 def initial_footprint(case: Case, info: dict, domain) -> float:
-    """The built drop's contact radius as the droplet measures define it (the lowest lattice row's
-    chord of the drop's sphere, at height dx/2, plus dx/2): where the wetted footprint of
-    wall.contact_line pinning wettability starts."""
+    """Where the built drop's lowest row ends (its chord of the drop's sphere at height dx/2): where
+    the wetted footprint of wall.contact_line pinning wettability starts (Simulation._wet_edge)."""
     dx = info["dx"]
     r = 0.5 * info["diameter"]
     z = domain.wall_pos + 0.5 * dx - info["centre"][case.dim - 1]
-    return math.sqrt(max(r * r - z * z, 0.0)) + 0.5 * dx
+    return math.sqrt(max(r * r - z * z, 0.0))
 
 
 def build_params(case: Case, info: dict, domain=None) -> P.Params:
@@ -585,10 +584,16 @@ class Simulation:
             self.budget.wall_work -= self.backend.pin(st, pin)
 
     def _wet_edge(self, st, R: float) -> None:
-        """pinning wettability: the wetted footprint's edge (the pattern's radius) moves out to a
-        measured contact radius beyond it, and never in (a receding line leaves wetted wall); the
-        first check of the run puts it at the radius it measures (until then it lies where
-        build_params estimated the built drop's footprint, initial_footprint).  The
+        """pinning wettability: the wetted footprint's edge (the pattern's radius) is the outermost
+        wall-layer liquid particle the line has had, R - dx/2 for a measured contact radius R (the
+        droplet measures add half a spacing to that particle's distance).  It moves out only when
+        that particle lies more than half a spacing beyond the edge, and never in (a receding line
+        leaves wetted wall).  A line at rest sits on the step, its outermost particle within about
+        a third of a spacing of the step's middle either way: an edge moved out to every
+        measured radius (R itself) crept outward, 3.97 to 4.54 in 0.06 time units on the
+        pinned_evaporation drop below its advancing angle.  The first check of the run puts the edge
+        at the particle it finds (until then it lies where build_params estimated the built drop's
+        footprint, initial_footprint).  The
         change of the wall's factor under the particles there changes their cohesive energy at
         fixed positions and thermal energy, by sum m (u_new - u_old) over the box; the wall does
         that work, so it is booked as wall work (a density pass with the new record gives u_new).
@@ -597,10 +602,13 @@ class Simulation:
         dx = self.info["dx"]
         edge = float(self.par.pat_radius)
         cl["radius"] = edge
-        cl["pinned"] = bool(math.isfinite(R) and R >= edge - dx)
-        if not (math.isfinite(R) and R > 0 and (R > edge or not cl["edge_set"])):
+        ok = math.isfinite(R) and R > 0
+        outer = R - 0.5 * dx  # the outermost wall-layer liquid particle
+        cl["pinned"] = bool(ok and outer >= edge - dx)
+        if not (ok and (outer > edge + 0.5 * dx or not cl["edge_set"])):
             return
         cl["edge_set"] = True
+        R = outer
         be = self.backend
         h = self._state
         be.download(h, ("u", "m", "kind"))

@@ -8,7 +8,8 @@ run, the deposits in bins of distance from the axis over the pinned contact radi
 deposited before the end and when the line last let go, and writes the numbers to JSON.  About
 2.5-3 minutes per run on 2 cores (dx = 0.25).
 
-    python scripts/wall_contact_study.py [--diameter 8] [--dx 0.25] [--receding 45] [--runs NAME ...] [--out DIR]
+    python scripts/wall_contact_study.py [--diameter 8] [--dx 0.25] [--receding 45] [--pinning wettability|hold]
+        [--runs NAME ...] [--out DIR]
 
 (--dx 0.5 and 0.125 with --runs hysteresis_stick: the resolution study of the deposit.)
 """
@@ -67,6 +68,12 @@ def main() -> None:
     ap.add_argument("--diameter", type=float, default=8.0)
     ap.add_argument("--dx", type=float, default=0.25)
     ap.add_argument("--receding", type=float, default=45.0, help="receding angle, degrees (hysteresis runs)")
+    ap.add_argument(
+        "--pinning",
+        choices=("wettability", "hold"),
+        default="wettability",
+        help="the hysteresis mechanism (wall.contact_line.pinning; the user guide's runs before 2026-12-18: hold)",
+    )
     ap.add_argument("--runs", nargs="+", choices=list(RUNS), default=list(RUNS))
     ap.add_argument("--out", type=Path, default=Path("wall_contact_study"))
     args = ap.parse_args()
@@ -77,11 +84,16 @@ def main() -> None:
         cl = (
             {"model": "free"}
             if line == "free"
-            else {"model": "hysteresis", "receding_angle": args.receding, "advancing_angle": 100.0}
+            else {
+                "model": "hysteresis",
+                "pinning": args.pinning,
+                "receding_angle": args.receding,
+                "advancing_angle": 100.0,
+            }
         )
         data = pinned_case(args.dx, args.diameter, 0.2, cl, 8.0, name=name, points=60).model_dump()
         data["particles"]["points"]["wall_contact"] = contact
-        tag = f"_r{args.receding:g}" if line == "hysteresis" else ""
+        tag = f"_r{args.receding:g}_{args.pinning}" if line == "hysteresis" else ""
         path = args.out / f"{name}{tag}_D{args.diameter:g}_dx{args.dx:g}.h5"
         for old in (path, path.with_name(path.stem + ".ckpt.h5")):
             old.unlink(missing_ok=True)  # this script's own output folder

@@ -342,11 +342,12 @@ def test_the_wetted_footprint_starts_at_the_drops_contact_radius_with_the_two_an
     sim = _wetting_sim()
     par = sim.par
     assert par.pattern and par.pat_in == factor_for_angle(50.0) and par.pat_out == factor_for_angle(60.0)
-    # before the first check: the lowest lattice row's chord of the drop's sphere, plus dx/2
-    assert abs(par.pat_radius - sim.droplet()["contact_radius"]) < 2 * sim.info["dx"]
-    sim.run(steps=1)  # the first check puts the edge at the contact radius it measures
-    assert sim.contact_line["edge_set"]
-    assert sim.par.pat_radius == sim.contact_line["measured_radius"] == sim.contact_line["radius"]
+    dx = sim.info["dx"]
+    # before the first check: the lowest lattice row's chord of the drop's sphere
+    assert abs(par.pat_radius - (sim.droplet()["contact_radius"] - 0.5 * dx)) < 2 * dx
+    sim.run(steps=1)  # the first check puts the edge at the outermost wall-layer liquid particle
+    cl = sim.contact_line
+    assert cl["edge_set"] and sim.par.pat_radius == cl["measured_radius"] - 0.5 * dx == cl["radius"]
 
 
 def test_moving_the_wetted_edge_out_books_the_energy_it_gives_the_fluid_as_wall_work():
@@ -359,7 +360,8 @@ def test_moving_the_wetted_edge_out_books_the_energy_it_gives_the_fluid_as_wall_
     e0, w0 = sim.totals()["total_energy"], sim.budget.wall_work
     edge = sim.par.pat_radius
     sim.backend.temperature(sim._state, "predicted")  # as at the check inside a step
-    sim._wet_edge(sim._state, edge + 1.0)
+    dx = sim.info["dx"]
+    sim._wet_edge(sim._state, edge + 1.0 + 0.5 * dx)  # a contact radius one length unit beyond it
     assert sim.par.pat_radius == edge + 1.0 and sim.contact_line["radius"] == edge + 1.0
     sim.backend.temperature(sim._state)
     sim._host_stale = True
@@ -369,6 +371,9 @@ def test_moving_the_wetted_edge_out_books_the_energy_it_gives_the_fluid_as_wall_
     assert booked < 0 and abs(booked) > 1e-6 * abs(e0)
     assert e1 - e0 == pytest.approx(booked, rel=1e-9)
     assert np.all(np.isfinite(st.u[: st.n]))
-    # a measured radius inside the edge leaves it where it is (a receding line leaves wetted wall)
+    # a line within half a spacing beyond the edge leaves it (the noise of a line at rest on the
+    # step), and one inside it too (a receding line leaves wetted wall)
+    sim._wet_edge(sim._state, edge + 1.0 + 0.5 * dx + 0.4 * dx)
+    assert sim.par.pat_radius == edge + 1.0 and sim.contact_line["pinned"]
     sim._wet_edge(sim._state, edge)
     assert sim.par.pat_radius == edge + 1.0 and not sim.contact_line["pinned"]
