@@ -235,9 +235,9 @@ class ContactLine(Model):
     pinning: Literal["wettability", "hold"] = F(
         "wettability",
         "how the line is held. wettability: the wall the liquid has covered takes the factor whose drop "
-        "rests at receding_angle, the dry wall the factor of advancing_angle (their isothermal angles at "
-        "T = 0.6, coffeering.wetting), with a smooth step at the largest contact radius so far, so the "
-        "line sits on the step between the two angles (Gibbs' criterion) and recedes over wetted wall; "
+        "rests at receding_angle, the dry wall the factor of advancing_angle (w = 1 + cos(angle), the image "
+        "cohesion's Young relation: coffeering.wetting), with a smooth step at the largest contact radius "
+        "so far, so the line sits on the step between the two angles (Gibbs' criterion) and recedes over wetted wall; "
         "hold: the line's liquid in the lowest three rows is kept at rest while the angle is at or above "
         "receding_angle",
         "1",

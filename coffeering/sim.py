@@ -593,11 +593,11 @@ class Simulation:
         measured radius (R itself) crept outward, 3.97 to 4.54 in 0.06 time units on the
         pinned_evaporation drop below its advancing angle.  The first check of the run puts the edge
         at the particle it finds (until then it lies where build_params estimated the built drop's
-        footprint, initial_footprint).  The
-        change of the wall's factor under the particles there changes their cohesive energy at
-        fixed positions and thermal energy, by sum m (u_new - u_old) over the box; the wall does
-        that work, so it is booked as wall work (a density pass with the new record gives u_new).
-        /droplet/pinned records whether the line is on the edge (within a spacing of it)."""
+        footprint, initial_footprint).  The change of the wall's factor under the particles there
+        changes their cohesive energy at fixed positions and thermal energy, by sum m (u_new -
+        u_old) over the box; the wall does that work, so it is booked as wall work (a density pass
+        with the new record gives u_new).  /droplet/pinned records whether the line is on the edge
+        (its outermost particle within a spacing of it)."""
         cl = self.contact_line
         dx = self.info["dx"]
         edge = float(self.par.pat_radius)
