@@ -198,7 +198,8 @@ class ContactLine(Model):
     as the fluid's forces move it (no hysteresis).  ``hysteresis``: contact-angle hysteresis between
     ``receding_angle`` and ``advancing_angle``, by one of two mechanisms (``pinning``).
     ``wettability`` (default): a wetted wall is more wetting than a dry one — the wall the liquid has
-    covered (within the largest contact radius measured so far, every ``check_every`` steps) takes the
+    covered (out to the outermost wall-layer liquid particle the line has reached, measured every
+    ``check_every`` steps: Simulation._wet_edge) takes the
     wall factor whose drop rests at the receding angle, the dry wall beyond the factor of the
     advancing angle, with a smooth step between (the wettability patch's); the line then sits on the
     step while its angle lies between the two (Gibbs' criterion), advances over dry wall above the
@@ -236,8 +237,9 @@ class ContactLine(Model):
         "wettability",
         "how the line is held. wettability: the wall the liquid has covered takes the factor whose drop "
         "rests at receding_angle, the dry wall the factor of advancing_angle (w = 1 + cos(angle), the image "
-        "cohesion's Young relation: coffeering.wetting), with a smooth step at the largest contact radius "
-        "so far, so the line sits on the step between the two angles (Gibbs' criterion) and recedes over wetted wall; "
+        "cohesion's Young relation: coffeering.wetting), with a smooth step at the outermost liquid "
+        "the line has reached, so the line sits on the step between the two angles (Gibbs' criterion) "
+        "and recedes over wetted wall; "
         "hold: the line's liquid in the lowest three rows is kept at rest while the angle is at or above "
         "receding_angle",
         "1",
