@@ -253,6 +253,11 @@ class ContactLine(Model):
     )
     band: float = F(1.0, "hold: width of the held ring of wall-layer liquid, inside the contact radius", "dx", gt=0)
 
+    @property
+    def by_wettability(self) -> bool:
+        """Hysteresis by wettability: the wall's factor is then a patch the run moves."""
+        return self.model == "hysteresis" and self.pinning == "wettability"
+
     def factors(self) -> tuple[float, float]:
         """pinning wettability: the wetted and the dry wall's factors (receding, advancing)."""
         from .wetting import factor_for_angle
@@ -723,24 +728,27 @@ class Case(Model):
             raise ValueError(f"fluid.transport_rho_vapour {tv:g} must be below fluid.transport_rho_liquid {tl:g}")
         if self.body.acceleration is not None and len(self.body.acceleration) != self.dim:
             raise ValueError(f"body.acceleration has {len(self.body.acceleration)} entries for dim = {self.dim}")
-        if self.wall.pattern is not None and self.fluid.korteweg > 0:
+        cl = self.wall.contact_line
+        # both make the wall's factor a patch (physics.boundary.wall_factor_patch)
+        patched = (
+            "wall.pattern"
+            if self.wall.pattern is not None
+            else ("wall.contact_line pinning wettability" if cl.by_wettability else None)
+        )
+        if patched is not None and self.fluid.korteweg > 0:
             raise ValueError(
-                "wall.pattern needs fluid.korteweg = 0 (the patch's edge force is the mean-field "
+                f"{patched} needs fluid.korteweg = 0 (the patch's edge force is the mean-field "
                 "cohesion's, not the Korteweg stress's)"
             )
         if self.wall.pattern is not None and not isinstance(self.case, DropletOnWallCase):
             raise ValueError("wall.pattern is centred on the drop's axis: it needs case.kind droplet_on_wall")
-        if self.wall.contact_line.model != "free" and not isinstance(self.case, DropletOnWallCase):
+        if cl.model != "free" and not isinstance(self.case, DropletOnWallCase):
             raise ValueError("wall.contact_line.model hysteresis needs a drop on the wall (case.kind droplet_on_wall)")
-        cl = self.wall.contact_line
-        if cl.model == "hysteresis" and cl.pinning == "wettability":
-            if self.wall.pattern is not None:
-                raise ValueError(
-                    "wall.contact_line pinning wettability sets the wall's factor itself: remove wall.pattern "
-                    "(or use pinning: hold)"
-                )
-            if self.fluid.korteweg > 0:
-                raise ValueError("wall.contact_line pinning wettability needs fluid.korteweg = 0 (as wall.pattern)")
+        if cl.by_wettability and self.wall.pattern is not None:
+            raise ValueError(
+                "wall.contact_line pinning wettability sets the wall's factor itself: remove wall.pattern "
+                "(or use pinning: hold)"
+            )
         if self.particles.points.count > 0 and not isinstance(self.case, DropletOnWallCase):
             raise ValueError("particles.points: point particles need a drop on a wall (case.kind droplet_on_wall)")
         T_w = self.initial.temperature + self.wall.superheat

@@ -92,7 +92,7 @@ def build_params(case: Case, info: dict, domain=None) -> P.Params:
         )
         pat = case.wall.pattern
         cl = case.wall.contact_line
-        wetting = cl.model == "hysteresis" and cl.pinning == "wettability"
+        wetting = cl.by_wettability
         if pat is not None or wetting:
             fields["pattern"] = True
             if wetting:  # the wetted footprint (Simulation._wet_edge moves its edge out)
@@ -540,8 +540,7 @@ class Simulation:
             cl["angle"], cl["measured_radius"] = float(theta), float(R)
             if cfg.pinning == "wettability":
                 self._wet_edge(st, float(R))
-                return
-            if math.isfinite(theta) and math.isfinite(R) and R > 0:
+            elif math.isfinite(theta) and math.isfinite(R) and R > 0:
                 held = theta >= cfg.receding_angle
                 if held and not cl["pinned"]:
                     cl["pinned"] = True
@@ -558,7 +557,7 @@ class Simulation:
                     cl["pinned"] = False
                     cl["releases"] += 1
         if cfg.pinning == "wettability":
-            return
+            return  # the wall's factor holds the line: nothing is held at rest
         if cl["pinned"]:
             c = cl["centre"]
             r_in = cl["radius"] - (0.5 + cfg.band) * dx
