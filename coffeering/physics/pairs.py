@@ -97,6 +97,40 @@ def cohesion_grad_h(alpha, factor, zeta, h, rho, drho_dh, dim):
     return alpha * factor * zeta * h / (dim * rho * omega)
 
 
+def cohesion_variational_phi(factor, zeta, g, sigma, dsigma_dg, dim):
+    """phi_a of the variational adaptive cohesion (cohesion_variational_pair).
+
+    The cohesive energy U = -alpha sum_a m_a rho~_a, rho~_a = sum_b m_b W(r_ab, H_a), with each
+    particle's own range H_a = factor g_a and g_a its gather smoothing length, the solution of
+    g_a = eps_k (m_a / sigma_a)^(1/d), sigma_a = sum_b m_b W(r_ab, g_a) (Springel & Hernquist
+    2002; Price 2012, J Comput Phys 231:759, section 3).  Then g_a is a function of the positions
+    alone, dg_a/dx = -(g_a / (d sigma_a Omega_a)) d sigma_a/dx|_g with
+    Omega_a = 1 + (g_a / (d sigma_a)) d sigma_a/d g_a, and
+
+        d rho~_a / dx = sum_b m_b [grad_a W(r_ab, H_a) - phi_a grad_a W(r_ab, g_a)] (delta_a - delta_b),
+        phi_a = factor zeta_a g_a / (d sigma_a Omega_a),  zeta_a = sum_b m_b dW/dH (r_ab, H_a)
+
+    (sums with the self term).  Unlike cohesion_grad_h, which treats the symmetric pair range
+    H_ab of the fluid's own h and so drops d rho_a/d h_b, nothing is approximated: the force is
+    the gradient of U to the accuracy to which g_a solves its equation."""
+    omega = 1.0 + g * dsigma_dg / (dim * sigma)
+    return factor * zeta * g / (dim * sigma * omega)
+
+
+def cohesion_variational_pair(alpha, m_b, s_a, s_b, vx, vy, vz, ex, ey, ez):
+    """Acceleration and cohesive energy rate on a from b for the variational adaptive cohesion
+    (cohesion_variational_phi): with s_a = dW/dr(r, H_a) - phi_a dW/dr(r, g_a) and s_b the same
+    with b's H_b, g_b, phi_b, and e = (x_a - x_b)/r, v = v_a - v_b,
+
+        a  = alpha m_b (s_a + s_b) e            (-grad_a U / m_a; antisymmetric: momentum exact)
+        du = -alpha m_b s_a (v . e)             (-alpha d rho~_a/dt, a's own share)
+
+    so sum_a m_a (v_a . a_a + du_a) = 0 pair by pair, as pair_cohesion_rate, to which it reduces
+    when H_a = H_b = H and phi = 0.  Returns (ax, ay, az, du)."""
+    c = alpha * m_b * (s_a + s_b)
+    return c * ex, c * ey, c * ez, -alpha * m_b * s_a * (vx * ex + vy * ey + vz * ez)
+
+
 def density_gradient_pair(vol_b, drho, gx, gy, gz):
     """One neighbour's share of grad rho_a = sum_b (m_b/rho_b)(rho_b - rho_a) grad_a W; drho = rho_b - rho_a."""
     s = vol_b * drho
