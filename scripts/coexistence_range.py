@@ -12,7 +12,7 @@ vapour's mass per volume and its SPH mean against the binodal, and the liquid's 
 (docs/validation.md, "What the coexistence films measure"), and its cost per step.
 
     python scripts/coexistence_range.py [--T 0.7 0.8] [--factors 2 3 4] [--starts 1 0.5]
-        [--steps 6000] [--every 500] [--out coexistence_range.json]
+        [--steps 6000] [--every 500] [--widen 1] [--out coexistence_range.json]
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from coffeering.validation.fluid import slab_bulk, slab_case, slab_vapour_mass_d
 DX = 0.5  # the quick films' spacing (validate coexistence)
 
 
-def film(T: float, factor: float, start: float, steps: int, every: int) -> dict:
+def film(T: float, factor: float, start: float, steps: int, every: int, widen: float = 1.0) -> dict:
     # the film scales with the range (16 rows at the default H = 2 h_l): its middle half must lie
     # beyond the cohesive kernel's support (2 H) from either face, or its core is not a bulk
     # liquid (at H = 4 h_l on 16 rows the middle read 16-22 % below the binodal after the start's relaxation)
@@ -38,6 +38,8 @@ def film(T: float, factor: float, start: float, steps: int, every: int) -> dict:
     # the box must hold twice the cohesive kernel's support (2 H) across its width
     h_l = d["numerics"]["smoothing_factor"] * DX
     d["case"]["box"][0] = max(d["case"]["box"][0], 2.0 * 2.0 * factor * h_l * 1.25)
+    # --widen: the same film in a wider box (whether the vapour's density depends on the box)
+    d["case"]["box"][0] *= widen
     sim = Simulation(Case.model_validate(d))
     rho_v_ref, rho_l_ref = sim.info["rho_v_binodal"], sim.info["rho_l_binodal"]
     _, liquid0 = slab_vapour_mass_density(sim)
@@ -78,13 +80,14 @@ def main() -> None:
     ap.add_argument("--starts", type=float, nargs="+", default=[1.0, 0.5])
     ap.add_argument("--steps", type=int, default=6000)
     ap.add_argument("--every", type=int, default=500)
+    ap.add_argument("--widen", type=float, default=1.0, help="the box's width times this (box-size independence)")
     ap.add_argument("--out", default="coexistence_range.json")
     a = ap.parse_args()
     rows = []
     for T in a.T:
         for factor in a.factors:
             for start in a.starts:
-                rows.append(film(T, factor, start, a.steps, a.every))
+                rows.append(film(T, factor, start, a.steps, a.every, a.widen))
                 last = rows[-1]["series"][-1]
                 print(
                     json.dumps(

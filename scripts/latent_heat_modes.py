@@ -4,7 +4,13 @@ run once per `numerics.long_range.mode`, and its Q_net / (m_e L) over the steady
 model's vapour at coexistence is off the binodal (`validate coexistence`), the heat a unit of
 evaporated mass takes is off the vdW latent heat too: this prints how far, mode by mode.
 
-    python scripts/latent_heat_modes.py [--modes fixed hybrid adaptive] [--width 64] [--out latent_heat_modes.json]
+    python scripts/latent_heat_modes.py [--modes fixed hybrid adaptive] [--width 64] [--factor F]
+        [--thickness 3] [--out latent_heat_modes.json]
+
+--factor sets numerics.long_range.factor (the fixed range H = factor h_l; the adaptive one
+factor h_ab).  The film must be thicker than the cohesive kernel's support 2H for its core to be
+a bulk liquid: 3 (12 rows) holds the default fixed range's 2H = 3.6 h_l = 1.6, not H = 4 h_l's
+3.6; take --thickness 6 there.
 
 The adaptive and hybrid ranges grow with the vapour's smoothing length, so their box must be
 wider than the fixed mode's: at 48 the hybrid range reached 24.3 and the run stopped (a mode that
@@ -29,6 +35,8 @@ def main() -> None:
     ap.add_argument("--modes", nargs="+", default=["fixed", "hybrid", "adaptive"])
     ap.add_argument("--width", type=float, default=64.0, help="box length along the wall")
     ap.add_argument("--t-end", type=float, default=2.4)
+    ap.add_argument("--factor", type=float, default=None, help="numerics.long_range.factor (default: the mode's)")
+    ap.add_argument("--thickness", type=float, default=None, help="the film's thickness (default: film_case's, 3)")
     ap.add_argument("--out", default="latent_heat_modes.json")
     a = ap.parse_args()
     rows = []
@@ -37,6 +45,10 @@ def main() -> None:
         d["case"]["width"] = a.width
         d["run"]["t_end"] = a.t_end
         d["numerics"]["long_range"]["mode"] = mode
+        if a.factor is not None:
+            d["numerics"]["long_range"]["factor"] = a.factor
+        if a.thickness is not None:
+            d["case"]["thickness"] = a.thickness
         t0 = time.perf_counter()
         try:
             fh = film_heat(Case.model_validate(d), every=50)
@@ -58,7 +70,8 @@ def main() -> None:
         }
         rows.append(row)
         print(json.dumps(row), flush=True)
-    Path(a.out).write_text(json.dumps({"width": a.width, "t_end": a.t_end, "rows": rows}, indent=1))
+    meta = {"width": a.width, "t_end": a.t_end, "factor": a.factor, "thickness": a.thickness}
+    Path(a.out).write_text(json.dumps(meta | {"rows": rows}, indent=1))
     print(f"wrote {a.out}")
 
 
