@@ -159,3 +159,61 @@ def assert_same_groups(a, b, same_keys: bool = False) -> None:
             assert_same_groups(a[key], b[key], same_keys)
         else:
             assert np.array_equal(a[key][()], b[key][()]), (a.name, key)
+
+
+def two_density_cluster(seed=7):
+    """A jittered 5 x 5 lattice (unit spacing) beside ten scattered particles: the smoothing
+    length solved on it varies about threefold (the grad-h and variational cohesion tests)."""
+    rng = np.random.default_rng(seed)
+    dense = np.stack(np.meshgrid(np.arange(5), np.arange(5)), -1).reshape(-1, 2) * 1.0
+    sparse = rng.uniform(0, 1, (10, 2)) * np.array([8.0, 8.0]) + np.array([6.0, -2.0])
+    return np.concatenate([dense + rng.uniform(-0.1, 0.1, dense.shape), sparse])
+
+
+def central_difference_forces(energy, x, step=1e-5):
+    """-dU/dx of a function U(x) of the (n, d) positions, by central differences."""
+    fd = np.zeros_like(x)
+    for i in range(len(x)):
+        for k in range(x.shape[1]):
+            xp = x.copy()
+            xm = x.copy()
+            xp[i, k] += step
+            xm[i, k] -= step
+            fd[i, k] = -(energy(xp) - energy(xm)) / (2 * step)
+    return fd
+
+
+def vectorized_kernels():
+    """The hyperbolic kernel's W, dW/dr and dW/dh as numpy-vectorized functions (small tests)."""
+    from coffeering.physics import kernels
+
+    return (
+        np.vectorize(kernels.kernel_hyperbolic_w),
+        np.vectorize(kernels.kernel_hyperbolic_dwdr),
+        np.vectorize(kernels.kernel_hyperbolic_dwdh),
+    )
+
+
+def solve_smoothing_lengths(x, m, h0, eps, dim, gather):
+    """Every h_a = eps (m/rho_a)^(1/d) solved to round-off by Newton steps
+    (physics.pairs.smoothing_length_newton) on the (n, d) positions x, with rho_a summed at a's own
+    h_a (gather: the variational range's g) or at the pair mean h_ab (the fluid's h).  Returns h,
+    rho, d rho_a / d h_a (h_b fixed) and the pair distances."""
+    from coffeering.physics import pairs
+
+    w, _, dwdh = vectorized_kernels()
+    r = np.linalg.norm(x[:, None] - x[None], axis=-1)
+    h = h0.copy()
+    for _ in range(200):
+        width = h[:, None] if gather else 0.5 * (h[:, None] + h[None])
+        rho = (m * w(r, width, dim)).sum(1)
+        drho = ((1.0 if gather else 0.5) * m * dwdh(r, width, dim)).sum(1)
+        new = np.array([pairs.smoothing_length_newton(h[i], m, rho[i], drho[i], eps, dim) for i in range(len(h))])
+        done = np.max(np.abs(new - h)) < 1e-14 * np.max(h)
+        h = new
+        if done:
+            break
+    width = h[:, None] if gather else 0.5 * (h[:, None] + h[None])
+    rho = (m * w(r, width, dim)).sum(1)
+    drho = ((1.0 if gather else 0.5) * m * dwdh(r, width, dim)).sum(1)
+    return h, rho, drho, r

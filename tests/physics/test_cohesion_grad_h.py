@@ -9,36 +9,22 @@ but the term must remove most of the error of the bare pair force where h varies
 
 import numpy as np
 
-from coffeering.physics import kernels, pairs
+from coffeering.physics import pairs
+
+from ..helpers import central_difference_forces, solve_smoothing_lengths, two_density_cluster, vectorized_kernels
 
 ALPHA, F, EPS, DIM = 1.0, 2.0, 1.8, 2
-W = np.vectorize(kernels.kernel_hyperbolic_w)
-DW = np.vectorize(kernels.kernel_hyperbolic_dwdr)
-DWH = np.vectorize(kernels.kernel_hyperbolic_dwdh)
-
-
-def solve_h(x, m, h0):
-    h = h0.copy()
-    r = np.linalg.norm(x[:, None] - x[None], axis=-1)
-    for _ in range(200):
-        hab = 0.5 * (h[:, None] + h[None])
-        rho = (m * W(r, hab, DIM)).sum(1)
-        drho = (0.5 * m * DWH(r, hab, DIM)).sum(1)
-        new = np.array([pairs.smoothing_length_newton(h[i], m, rho[i], drho[i], EPS, DIM) for i in range(len(h))])
-        if np.max(np.abs(new - h)) < 1e-13:
-            break
-        h = new
-    return h, rho, drho, r
+W, DW, DWH = vectorized_kernels()
 
 
 def energy(x, m, h0):
-    h, _, _, r = solve_h(x, m, h0)
+    h, _, _, r = solve_smoothing_lengths(x, m, h0, EPS, DIM, gather=False)
     H = F * 0.5 * (h[:, None] + h[None])
     return -ALPHA * m * m * W(r, H, DIM).sum()
 
 
 def forces(x, m, h0, with_grad_h):
-    h, rho, drho, r = solve_h(x, m, h0)
+    h, rho, drho, r = solve_smoothing_lengths(x, m, h0, EPS, DIM, gather=False)
     hab = 0.5 * (h[:, None] + h[None])
     H = F * hab
     zeta = (m * DWH(r, H, DIM)).sum(1)
@@ -55,22 +41,11 @@ def forces(x, m, h0, with_grad_h):
 
 
 def test_grad_h_term_makes_cohesion_a_gradient():
-    rng = np.random.default_rng(7)
     # a dense cluster beside a sparse one: h varies by ~3x across the pair
-    dense = np.stack(np.meshgrid(np.arange(5), np.arange(5)), -1).reshape(-1, 2) * 1.0
-    sparse = rng.uniform(0, 1, (10, 2)) * np.array([8.0, 8.0]) + np.array([6.0, -2.0])
-    x = np.concatenate([dense + rng.uniform(-0.1, 0.1, dense.shape), sparse])
+    x = two_density_cluster()
     m = 1.0
     h0 = np.full(len(x), 1.8)
-    fd = np.zeros_like(x)
-    step = 1e-5
-    for i in range(len(x)):
-        for k in range(2):
-            xp = x.copy()
-            xm = x.copy()
-            xp[i, k] += step
-            xm[i, k] -= step
-            fd[i, k] = -(energy(xp, m, h0) - energy(xm, m, h0)) / (2 * step)
+    fd = central_difference_forces(lambda y: energy(y, m, h0), x)
     bare = forces(x, m, h0, with_grad_h=False)
     full = forces(x, m, h0, with_grad_h=True)
     scale = np.abs(fd).max()

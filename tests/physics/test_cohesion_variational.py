@@ -11,35 +11,19 @@ import numpy as np
 
 from coffeering.physics import kernels, pairs
 
+from ..helpers import central_difference_forces, solve_smoothing_lengths, two_density_cluster, vectorized_kernels
+
 ALPHA, F, EPS, DIM = 1.0, 2.0, 1.8, 2
-W = np.vectorize(kernels.kernel_hyperbolic_w)
-DW = np.vectorize(kernels.kernel_hyperbolic_dwdr)
-DWH = np.vectorize(kernels.kernel_hyperbolic_dwdh)
-
-
-def solve_g(x, m, g0):
-    g = g0.copy()
-    r = np.linalg.norm(x[:, None] - x[None], axis=-1)
-    for _ in range(200):
-        sigma = (m * W(r, g[:, None], DIM)).sum(1)
-        dsig = (m * DWH(r, g[:, None], DIM)).sum(1)
-        new = np.array([pairs.smoothing_length_newton(g[i], m, sigma[i], dsig[i], EPS, DIM) for i in range(len(g))])
-        if np.max(np.abs(new - g)) < 1e-14:
-            g = new
-            break
-        g = new
-    sigma = (m * W(r, g[:, None], DIM)).sum(1)
-    dsig = (m * DWH(r, g[:, None], DIM)).sum(1)
-    return g, sigma, dsig, r
+W, DW, DWH = vectorized_kernels()
 
 
 def energy(x, m, g0):
-    g, _, _, r = solve_g(x, m, g0)
+    g, _, _, r = solve_smoothing_lengths(x, m, g0, EPS, DIM, gather=True)
     return -ALPHA * m * m * W(r, F * g[:, None], DIM).sum()
 
 
 def forces(x, m, g0, with_phi=True):
-    g, sigma, dsig, r = solve_g(x, m, g0)
+    g, sigma, dsig, r = solve_smoothing_lengths(x, m, g0, EPS, DIM, gather=True)
     H = F * g
     zeta = (m * DWH(r, H[:, None], DIM)).sum(1)
     phi = np.array([pairs.cohesion_variational_phi(F, zeta[i], g[i], sigma[i], dsig[i], DIM) for i in range(len(g))])
@@ -61,28 +45,12 @@ def forces(x, m, g0, with_phi=True):
     return f
 
 
-def cluster():
-    rng = np.random.default_rng(7)
-    # a dense cluster beside a sparse one: g varies by ~3x across them
-    dense = np.stack(np.meshgrid(np.arange(5), np.arange(5)), -1).reshape(-1, 2) * 1.0
-    sparse = rng.uniform(0, 1, (10, 2)) * np.array([8.0, 8.0]) + np.array([6.0, -2.0])
-    return np.concatenate([dense + rng.uniform(-0.1, 0.1, dense.shape), sparse])
-
-
 def test_variational_cohesion_is_the_exact_gradient():
-    x = cluster()
+    x = two_density_cluster()
     m = 1.0
     g0 = np.full(len(x), 1.8)
-    fd = np.zeros_like(x)
-    step = 1e-5
-    for i in range(len(x)):
-        for k in range(2):
-            xp = x.copy()
-            xm = x.copy()
-            xp[i, k] += step
-            xm[i, k] -= step
-            fd[i, k] = -(energy(xp, m, g0) - energy(xm, m, g0)) / (2 * step)
-    g, *_ = solve_g(x, m, g0)
+    fd = central_difference_forces(lambda y: energy(y, m, g0), x)
+    g, *_ = solve_smoothing_lengths(x, m, g0, EPS, DIM, gather=True)
     assert g.max() / g.min() > 2.5  # the test is where g varies strongly
     f = forces(x, m, g0)
     scale = np.abs(fd).max()
