@@ -25,7 +25,8 @@ F + kinetic energy (zero to the time integration's error if the forces are F's g
 shape (validation.fluid.drop_shape).  Each film prints every --every steps the far vapour's mass
 per volume and its SPH mean against the binodal, the liquid's SPH density and its mass change
 (validation.fluid.slab_bulk, slab_vapour_mass_density, on the same regions as the coexistence
-films), and the cost per step.
+films), from step 0; the JSON (--out, rewritten after each film) adds the cost per step.
+docs/validation.md, "The variational adaptive range", has what it measured.
 
     python scripts/variational_film.py [--T 0.8 0.7] [--starts 1 0.5] [--factor 2] [--steps 6000]
         [--every 500] [--check] [--no-phi] [--widen 1] [--out variational_film.json]
