@@ -24,7 +24,7 @@ F + kinetic energy (zero to the time integration's error if the forces are F's g
 --drop runs a free drop of a case file instead (isothermal at its temperature) and prints its
 shape (validation.fluid.drop_shape).  Each film prints every --every steps the far vapour's mass
 per volume and its SPH mean against the binodal, the liquid's SPH density and its mass change
-(validation.fluid.slab_bulk, slab_vapour_mass_density, on the same regions as the coexistence
+(validation.fluid.slab_sample, on the same regions as the coexistence
 films), from step 0; the JSON (--out, rewritten after each film) adds the cost per step.
 docs/validation.md, "The variational adaptive range", has what it measured.
 
@@ -47,7 +47,7 @@ from numba import prange
 from coffeering.config import Case, load_case
 from coffeering.physics import compile as pcompile
 from coffeering.sim import Simulation
-from coffeering.validation.fluid import drop_shape, slab_bulk, slab_case, slab_vapour_mass_density
+from coffeering.validation.fluid import drop_shape, slab_case, slab_sample, slab_vapour_mass_density
 
 phys = pcompile.compile_physics(numba.njit)
 DIM = 2
@@ -115,7 +115,7 @@ def accel(pos, vel, m, g, sig, dsig, rt, zeta, T, alpha, beta, kbar, factor, wit
     phi = np.empty(n)
     om = np.empty(n)
     for a in range(n):
-        om[a] = 1.0 + g[a] * dsig[a] / (DIM * sig[a])
+        om[a] = phys.smoothing_omega(g[a], sig[a], dsig[a], DIM)
         P[a] = phys.vdw_pressure_repulsive(sig[a], T, beta, kbar) / (om[a] * sig[a] * sig[a])
         phi[a] = phys.cohesion_variational_phi(factor, zeta[a], g[a], sig[a], dsig[a], DIM) if with_phi else 0.0
     acc = np.zeros((2, n))
@@ -259,8 +259,7 @@ def film(T, start, factor, steps, every, check, with_phi=True, widen=1.0):
 
     def measure(sig, pos, vel):
         write_state(sim, sig, pos, vel)
-        rl_, rv_, _, _ = slab_bulk(sim)
-        rvm, liq = slab_vapour_mass_density(sim)
+        rl_, rv_, rvm, liq, _, _ = slab_sample(sim)
         return {
             "err_l": rl_ / rho_l_ref - 1.0,
             "err_v_sph": rv_ / rho_v_ref - 1.0,

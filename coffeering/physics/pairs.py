@@ -75,6 +75,13 @@ def smoothing_length_newton(h, m, rho, drho_dh, eps_k, dim):
     return h_new
 
 
+def smoothing_omega(h, rho, drho_dh, dim):
+    """Omega = 1 + (h / (d rho)) d rho/dh, the grad-h factor of h = eps_k (m/rho)^(1/d)
+    (Springel & Hernquist 2002): dh/dx = -(h / (d rho Omega)) d rho/dx at fixed h."""
+    mu = -(h / (dim * rho)) * drho_dh
+    return 1.0 - mu
+
+
 def cohesion_grad_h(alpha, factor, zeta, h, rho, drho_dh, dim):
     """The grad-h term of the adaptive cohesion, as an extra p/rho^2 (coffeering's derivation).
 
@@ -90,8 +97,7 @@ def cohesion_grad_h(alpha, factor, zeta, h, rho, drho_dh, dim):
     Without it the cohesive force is not the gradient of any energy where h varies (at the
     interface), and a vapour particle's long reach into the liquid pulls the vapour in.
     """
-    mu = -(h / (dim * rho)) * drho_dh
-    omega = 1.0 - mu
+    omega = smoothing_omega(h, rho, drho_dh, dim)
     if omega < 0.5:
         omega = 0.5
     return alpha * factor * zeta * h / (dim * rho * omega)
@@ -113,8 +119,7 @@ def cohesion_variational_phi(factor, zeta, g, sigma, dsigma_dg, dim):
     (sums with the self term).  Unlike cohesion_grad_h, which treats the symmetric pair range
     H_ab of the fluid's own h and so drops d rho_a/d h_b, nothing is approximated: the force is
     the gradient of U to the accuracy to which g_a solves its equation."""
-    omega = 1.0 + g * dsigma_dg / (dim * sigma)
-    return factor * zeta * g / (dim * sigma * omega)
+    return factor * zeta * g / (dim * sigma * smoothing_omega(g, sigma, dsigma_dg, dim))
 
 
 def cohesion_variational_pair(alpha, m_b, s_a, s_b, vx, vy, vz, ex, ey, ez):
