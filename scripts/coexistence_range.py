@@ -23,7 +23,7 @@ import time
 
 from coffeering.config import Case
 from coffeering.sim import Simulation
-from coffeering.validation.fluid import slab_bulk, slab_case, slab_vapour_mass_density
+from coffeering.validation.fluid import slab_case, slab_sample, slab_vapour_mass_density
 
 DX = 0.5  # the quick films' spacing (validate coexistence)
 
@@ -47,8 +47,7 @@ def film(T: float, factor: float, start: float, steps: int, every: int, widen: f
     t0 = time.perf_counter()
     while sim.step < steps:
         sim.run(steps=min(every, steps - sim.step))
-        rl, rv, _, _ = slab_bulk(sim)
-        rvm, liq = slab_vapour_mass_density(sim)
+        rl, rv, rvm, liq, _, _ = slab_sample(sim)
         series.append(
             {
                 "step": sim.step,

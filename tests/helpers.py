@@ -203,17 +203,18 @@ def solve_smoothing_lengths(x, m, h0, eps, dim, gather):
 
     w, _, dwdh = vectorized_kernels()
     r = np.linalg.norm(x[:, None] - x[None], axis=-1)
+
+    def sums(h):
+        width = h[:, None] if gather else 0.5 * (h[:, None] + h[None])
+        return (m * w(r, width, dim)).sum(1), ((1.0 if gather else 0.5) * m * dwdh(r, width, dim)).sum(1)
+
     h = h0.copy()
     for _ in range(200):
-        width = h[:, None] if gather else 0.5 * (h[:, None] + h[None])
-        rho = (m * w(r, width, dim)).sum(1)
-        drho = ((1.0 if gather else 0.5) * m * dwdh(r, width, dim)).sum(1)
+        rho, drho = sums(h)
         new = np.array([pairs.smoothing_length_newton(h[i], m, rho[i], drho[i], eps, dim) for i in range(len(h))])
         done = np.max(np.abs(new - h)) < 1e-14 * np.max(h)
         h = new
         if done:
             break
-    width = h[:, None] if gather else 0.5 * (h[:, None] + h[None])
-    rho = (m * w(r, width, dim)).sum(1)
-    drho = ((1.0 if gather else 0.5) * m * dwdh(r, width, dim)).sum(1)
+    rho, drho = sums(h)
     return h, rho, drho, r

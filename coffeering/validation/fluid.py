@@ -90,6 +90,14 @@ def slab_vapour_mass_density(sim: Simulation) -> tuple[float, float]:
     return mass_far / vol_far, mass_liq
 
 
+def slab_sample(sim: Simulation) -> tuple[float, float, float, float, np.ndarray, np.ndarray]:
+    """slab_bulk and slab_vapour_mass_density from one pass over the regions: the liquid's and
+    the far vapour's mean SPH densities, the far vapour's mass per volume, the liquid's mass, and
+    the (normal coordinate, density) cloud."""
+    rl, rv, d, rho, (mass_far, vol_far, mass_liq) = _slab_regions(sim)
+    return rl, rv, mass_far / vol_far, mass_liq, d, rho
+
+
 def _slab_regions(sim: Simulation):
     """slab_bulk's regions: the liquid's and the far vapour's mean SPH densities, each particle's
     distance from the film's middle plane and its density, and (far vapour mass, far region
@@ -120,15 +128,15 @@ def run_slab(T, dim, dx, steps, mode=None, rows=16, samples=20, vapour_factor=1.
     start = steps // 2  # average over the second half of the run
     rl, rv, rvm = [], [], []
     _, liquid_start = slab_vapour_mass_density(sim)
+    liquid_end = liquid_start  # the last sample's, below
     chunk = max(1, (steps - start) // samples)
     sim.run(steps=start)
     while sim.step < steps:
         sim.run(steps=min(chunk, steps - sim.step))
-        a, b, d, rho = slab_bulk(sim)
+        a, b, vm, liquid_end, d, rho = slab_sample(sim)
         rl.append(a)
         rv.append(b)
-        rvm.append(slab_vapour_mass_density(sim)[0])
-    liquid_end = slab_vapour_mass_density(sim)[1]
+        rvm.append(vm)
     point = {
         "T": T,
         "dim": dim,
