@@ -162,11 +162,13 @@ class LongRange(Model):
     """Range H of the long-range cohesive kernel (docs/model.md §3: a modelling choice that moves
     the coexistence point; the coexistence validation decides the default)."""
 
-    mode: Literal["adaptive", "fixed", "hybrid"] = F(
+    mode: Literal["adaptive", "fixed", "hybrid", "variational"] = F(
         "fixed",
         "adaptive: H_ab = factor·h_ab (the study's H = 2h); fixed: H = length (a molecular range, "
         "the default: an exact pair potential, so energy is conserved and the free drop is stable); "
-        "hybrid: H_ab = max(length, h_ab) (closer coexistence, but a free drop's vapour goes unstable). "
+        "hybrid: H_ab = max(length, h_ab) (closer coexistence, but a free drop's vapour goes unstable); "
+        "variational: each particle's own H_a = factor·h_a, h the gather smoothing length, with the "
+        "force the exact gradient of the cohesive energy (needs factor >= 1 and fluid.korteweg = 0). "
         "See `coffeering validate coexistence` and docs/validation.md",
         "1",
     )
@@ -739,6 +741,12 @@ class Case(Model):
             raise ValueError(
                 f"{patched} needs fluid.korteweg = 0 (the patch's edge force is the mean-field "
                 "cohesion's, not the Korteweg stress's)"
+            )
+        lr = self.numerics.long_range
+        if lr.mode == "variational" and (lr.factor < 1.0 or self.fluid.korteweg > 0):
+            raise ValueError(
+                f"numerics.long_range.mode variational needs factor >= 1 (got {lr.factor:g}: the range "
+                f"must cover the short one) and fluid.korteweg = 0 (got {self.fluid.korteweg:g})"
             )
         if self.wall.pattern is not None and not isinstance(self.case, DropletOnWallCase):
             raise ValueError("wall.pattern is centred on the drop's axis: it needs case.kind droplet_on_wall")

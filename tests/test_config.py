@@ -52,6 +52,8 @@ def test_every_field_has_a_description_and_unit():
         ("fluid:\n  alpha: [1, 2]\n", "fluid.alpha"),
         ("case:\n  kind: teapot\n", "case"),
         ("numerics:\n  long_range:\n    mode: sideways\n", "numerics.long_range.mode"),
+        ("numerics:\n  long_range:\n    mode: variational\n    factor: 0.8\n", "factor >= 1"),
+        ("fluid:\n  korteweg: 0.5\nnumerics:\n  long_range:\n    mode: variational\n", "fluid.korteweg = 0"),
     ],
 )
 def test_bad_fields_are_named(tmp_path, text, field):

@@ -23,7 +23,7 @@ force carries (see cohesion_grad_h).
 
 import math
 
-from .params import LR_ADAPTIVE, LR_HYBRID
+from .params import LR_ADAPTIVE, LR_HYBRID, LR_VARIATIONAL
 from .transport import conductivity_harmonic
 
 
@@ -36,8 +36,11 @@ def long_range_pair(h_a, h_b, mode, factor, length):
               and never shorter than the pair's own short range.  Vapour–vapour pairs then keep
               a mean-field cohesion over their own neighbourhood (the fixed range alone leaves the
               sparse vapour almost without cohesion, which raises its coexistence density), and a
-              vapour particle's cohesive reach into the liquid is half the adaptive one.
+              vapour particle's cohesive reach into the liquid is half the adaptive one;
+    variational: H_a = factor * h_a, a's own (its sums rho~_a, zeta_a; cohesion_variational_pair).
     """
+    if mode == LR_VARIATIONAL:
+        return factor * h_a
     if mode == LR_ADAPTIVE:
         return factor * 0.5 * (h_a + h_b)
     if mode == LR_HYBRID:
@@ -77,9 +80,12 @@ def smoothing_length_newton(h, m, rho, drho_dh, eps_k, dim):
 
 def smoothing_omega(h, rho, drho_dh, dim):
     """Omega = 1 + (h / (d rho)) d rho/dh, the grad-h factor of h = eps_k (m/rho)^(1/d)
-    (Springel & Hernquist 2002): dh/dx = -(h / (d rho Omega)) d rho/dx at fixed h."""
+    (Springel & Hernquist 2002): dh/dx = -(h / (d rho Omega)) d rho/dx at fixed h.  Kept >= 0.5,
+    as smoothing_length_newton keeps its 1 - mu: a particle with almost no neighbours has
+    Omega -> 0 (rho ~ m W(0, h) ~ h^-d) and no fixed point."""
     mu = -(h / (dim * rho)) * drho_dh
-    return 1.0 - mu
+    omega = 1.0 - mu
+    return omega if omega > 0.5 else 0.5
 
 
 def cohesion_grad_h(alpha, factor, zeta, h, rho, drho_dh, dim):
@@ -92,15 +98,12 @@ def cohesion_grad_h(alpha, factor, zeta, h, rho, drho_dh, dim):
         chi_a = alpha factor zeta_a h_a / (d rho_a Omega_a),  zeta_a = sum_b m_b dW/dH (r_ab, H_ab),
 
     from dh_a/dx = -(h_a / (d rho_a Omega_a)) d rho_a/dx (h = eps_k (m/rho)^(1/d); Omega_a =
-    1 - mu_a, mu_a as in smoothing_length_newton, kept >= 0.5).  It acts exactly like a pressure
+    1 - mu_a, mu_a as in smoothing_length_newton, kept >= 0.5: smoothing_omega).  It acts exactly like a pressure
     term chi = p/rho^2 in the short-range stress, so momentum and the energy identity hold.
     Without it the cohesive force is not the gradient of any energy where h varies (at the
     interface), and a vapour particle's long reach into the liquid pulls the vapour in.
     """
-    omega = smoothing_omega(h, rho, drho_dh, dim)
-    if omega < 0.5:
-        omega = 0.5
-    return alpha * factor * zeta * h / (dim * rho * omega)
+    return alpha * factor * zeta * h / (dim * rho * smoothing_omega(h, rho, drho_dh, dim))
 
 
 def cohesion_variational_phi(factor, zeta, g, sigma, dsigma_dg, dim):
@@ -153,6 +156,27 @@ def stress_pressure(rho, T, beta, kbar, chi):
     used).  The short range's viscous stress acts through viscous_pair."""
     s = -rho * kbar * T / (1.0 - beta * rho) / (rho * rho) - chi
     return (s, s, s, 0.0, 0.0, 0.0)
+
+
+def stress_pressure_own(rho, T, beta, kbar, omega):
+    """The isotropic S = -p_r / (Omega rho^2) of the variational mode's short range, whose density is
+    the gather sum rho_a = sum_b m_b W(r_ab, h_a) (Omega: smoothing_omega; pair_pressure_own)."""
+    return -kbar * T / (1.0 - beta * rho) / (rho * omega)
+
+
+def pair_pressure_own(s_a, s_b, m_b, dwa, dwb, vx, vy, vz, ex, ey, ez):
+    """Acceleration and energy rate on a from b of the grad-h pressure pair (Springel & Hernquist
+    2002; Price 2012 section 3.2), each particle's stress with its own kernel: s = -p_r/(Omega rho^2)
+    (stress_pressure_own), dwa = dW/dr(r, h_a), dwb = dW/dr(r, h_b), e = (x_a - x_b)/r,
+    v = v_a - v_b:
+
+        a  = m_b (s_a dwa + s_b dwb) e          (antisymmetric: momentum exact)
+        du = -m_b s_a dwa (v . e)               (= (p_a/rho_a^2) d rho_a/dt, a's adiabatic law)
+
+    With h_a solving h_a = eps_k (m/rho_a)^(1/d) it is the exact gradient of sum_a m_a e(rho_a) at
+    fixed entropy; the energy identity holds pair by pair for any h.  Returns (ax, ay, az, du)."""
+    c = m_b * (s_a * dwa + s_b * dwb)
+    return c * ex, c * ey, c * ez, -m_b * s_a * dwa * (vx * ex + vy * ey + vz * ez)
 
 
 def stress_long(rho, grx, gry, grz, lap, K, alpha):

@@ -36,7 +36,7 @@ class Params(NamedTuple):
     lap_norm: float  # factor of the viscous and conduction pair sums (cases.lattice.laplacian_norm; 1: the bare sums)
     noslip_beta: float  # cap of the no-slip extrapolation factor into rigid bodies (physics.boundary.noslip_factor)
     # numerics.long_range: the cohesive sum's range
-    lr_mode: int  # LR_ADAPTIVE, LR_FIXED or LR_HYBRID
+    lr_mode: int  # LR_ADAPTIVE, LR_FIXED, LR_HYBRID or LR_VARIATIONAL
     lr_factor: float  # H_ab = factor * h_ab (adaptive)
     lr_length: float  # H of the fixed mode, the floor of H_ab in the hybrid mode
     grad_h: bool  # include the grad-h term of the adaptive cohesion
@@ -135,6 +135,11 @@ def from_legacy_vector(vec) -> Params:
 LR_ADAPTIVE = 0
 LR_FIXED = 1
 LR_HYBRID = 2
+#: each particle's own range H_a = factor h_a with h_a its gather smoothing length, the force the
+#: exact gradient of the cohesive energy (physics.pairs.cohesion_variational_pair)
+LR_VARIATIONAL = 3
+#: the config's names of the modes (numerics.long_range.mode)
+LR_MODES = {"adaptive": LR_ADAPTIVE, "fixed": LR_FIXED, "hybrid": LR_HYBRID, "variational": LR_VARIATIONAL}
 
 #: image kinds of a pair loop: the particle's own neighbours, the wall's mirror images
 IMG_NONE = 0
