@@ -49,15 +49,22 @@ def _pair_K(dom, par: P.Params, st: State, i: int, j: int) -> float:
     """K_ij of the cohesive potential (module doc), periodic along the wall; rows i, j of ``st``."""
     dim = dom.dim
     nax = dom.normal_axis
-    H = long_range_pair(float(st.h[i]), float(st.h[j]), par.lr_mode, par.lr_factor, par.lr_length)
+    hi, hj = float(st.h[i]), float(st.h[j])
+    H = long_range_pair(hi, hj, par.lr_mode, par.lr_factor, par.lr_length)
+    # the variational mode's ranges are each end's own: j in rho~_i at H_i, i in rho~_j at H_j
+    Hj = long_range_pair(hj, hi, par.lr_mode, par.lr_factor, par.lr_length)
+
+    def k(r):
+        return 0.5 * (kernel_hyperbolic_w(r, H, dim) + kernel_hyperbolic_w(r, Hj, dim))
+
     d = st.pos[:dim, i] - st.pos[:dim, j]
-    for k in range(dim):
-        if dom.periodic[k]:
-            d[k] -= dom.length[k] * np.round(d[k] / dom.length[k])
-    K = kernel_hyperbolic_w(float(np.sqrt(d @ d)), H, dim)
+    for ax in range(dim):
+        if dom.periodic[ax]:
+            d[ax] -= dom.length[ax] * np.round(d[ax] / dom.length[ax])
+    K = k(float(np.sqrt(d @ d)))
     if dom.wall:
         d[nax] = (st.pos[nax, i] - dom.wall_pos) + (st.pos[nax, j] - dom.wall_pos)
-        K += par.wall_w * kernel_hyperbolic_w(float(np.sqrt(d @ d)), H, dim)
+        K += par.wall_w * k(float(np.sqrt(d @ d)))
     return K
 
 

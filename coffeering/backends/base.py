@@ -16,13 +16,18 @@ from ..physics import params as P
 from . import bundles as B
 
 
-def long_bound(mode: int, factor: float, length: float) -> tuple[float, float, float]:
-    """Linear upper bound (k1, k2, c0) of 2 H_ab: a pass needs (a, b) when r < k1 h_a + k2 h_b + c0
-    (the short range is (1, 1, 0): r < h_a + h_b = 2 h_ab)."""
+def long_bound(mode: int, factor: float, length: float) -> tuple[float, float, float, float, float, float]:
+    """The pair bound (k1, k2, c0, l1, l2, e0) of a cohesive mode: a pass needs (a, b) when
+    r < max(k1 h_a + k2 h_b + c0, l1 h_a + l2 h_b + e0), the first for the short range and the
+    second for the long one (passes.pair_bound).  The short range is (1, 1, 0), r < h_a + h_b = 2 h_ab,
+    but in the variational mode, whose pairs are a's own sums (r < 2 factor h_a) and b's
+    (r < 2 factor h_b): max(2 factor h_a, 2 factor h_b), with factor >= 1 covering either short range."""
+    if mode == P.LR_VARIATIONAL:
+        return (2.0 * factor, 0.0, 0.0, 0.0, 2.0 * factor, 0.0)
     if mode == P.LR_ADAPTIVE:
-        return (factor, factor, 0.0)
+        return (1.0, 1.0, 0.0, factor, factor, 0.0)
     # fixed: 2H; hybrid: max(2H, h_a + h_b), whose second part is the short-range bound
-    return (0.0, 0.0, 2.0 * length)
+    return (1.0, 1.0, 0.0, 0.0, 0.0, 2.0 * length)
 
 
 #: Backend.top_pending's answers
@@ -110,11 +115,16 @@ class Backend:
         self.korteweg = bool(par.korteweg != 0.0)
         self.conduction = not par.isothermal
         self.grad_h = bool(par.grad_h and par.lr_mode == P.LR_ADAPTIVE)
+        #: the variational cohesion (physics.pairs.cohesion_variational_pair): gather sums, and its
+        #: phi_a in the chi array
+        self.variational = par.lr_mode == P.LR_VARIATIONAL
+        #: whether the rates read the per-particle chi (grad-h's term or the variational phi)
+        self.chi_on = self.grad_h or self.variational
         self.open_top = bool(par.top_on)
         #: the rigid bodies (set by the sim; None without): their centres and radii place the
         #: fluid-child pairs' no-slip extrapolation
         self.bodies = None
-        #: long_bound of the cohesive range, as the kernels take it (three floats)
+        #: long_bound of the cohesive range, as the kernels take it (six floats)
         self.lb = tuple(float(x) for x in long_bound(par.lr_mode, par.lr_factor, par.lr_length))
         self.stage_seconds: dict[str, float] = {}
         self.pair_counts: dict[str, int] = {}
@@ -135,8 +145,8 @@ class Backend:
 
     def reach(self, h_max: float) -> float:
         """Largest pair distance any pass can need for the given largest h."""
-        k = max(2.0, self.lb[0] + self.lb[1]) * h_max
-        return max(k, self.lb[2])
+        k1, k2, c0, l1, l2, e0 = self.lb
+        return max((k1 + k2) * h_max + c0, (l1 + l2) * h_max + e0)
 
     def check_reach(self, state, h_max: float | None = None) -> None:
         """Error out if a pair could interact through more than one periodic image."""
@@ -237,11 +247,19 @@ class Backend:
         )
 
     def density(self, state, update_h: bool = True, iterations: int = 1) -> None:
-        """Summation density with the current h, then T (from e), u and h (a Newton step from rho)."""
+        """Summation density with the current h, then T (from e), u and h (a Newton step from rho).
+        In the variational mode a last pass with the new h follows, without a Newton step: the
+        force is the cohesive energy's gradient only for the h the sums were taken with.  The
+        passes before it serve the Newton step alone, which needs only a's gather sums: they walk
+        r < 2 h_a (their long sums, cut short, are the last pass's to replace)."""
         t0 = time.perf_counter()
         n = state.n
         a = self._arrays(state)
-        for _ in range(max(1, iterations)):
+        passes = max(1, iterations)
+        last = self.variational and update_h
+        for k in range(passes + (1 if last else 0)):
+            newton = update_h and k < passes
+            lb = (2.0, 0.0, 0.0, 0.0, 0.0, 0.0) if (last and newton) else self.lb
             hmax_all = self._refresh_hmax(state)
             self._launch(
                 "density",
@@ -252,12 +270,12 @@ class Backend:
                 self.par,
                 self.dim,
                 hmax_all,
-                self.lb,
+                lb,
             )
             self._count("density", a["pairs"], n)
             if self.reach_check:
                 self.check_reach(state, hmax_all)  # every pass: the largest h is at hand
-            self._launch("state_update", n, B.take(a, B.STATE), self.par, self.dim, self.eps_k, update_h)
+            self._launch("state_update", n, B.take(a, B.STATE), self.par, self.dim, self.eps_k, newton)
         self._tick("density", t0)
 
     def temperature(self, state, e=None) -> None:
@@ -276,7 +294,8 @@ class Backend:
         hmax_all = self._refresh_hmax(state)
         grid = self._grid_tuple()
         t0 = time.perf_counter()
-        lb = self.lb if self.korteweg else (0.0, 0.0, 0.0)  # the long-range gradient only with Korteweg
+        # the long-range gradient only with Korteweg
+        lb = self.lb if self.korteweg else (*self.lb[:3], 0.0, 0.0, 0.0)
         self._launch(
             "gradient",
             n,
@@ -304,7 +323,7 @@ class Backend:
             self.dim,
             hmax_all,
             self.lb,
-            (self.korteweg, self.conduction, self.grad_h),
+            (self.korteweg, self.conduction, self.chi_on),
         )
         self._count("rates", a["pairs"], n)
         if self.open_top:

@@ -380,7 +380,7 @@ class CPUBackend(Backend):
             self.dim,
             self._refresh_hmax(state),
             self.lb,
-            (self.korteweg, self.grad_h),
+            (self.korteweg, self.chi_on),
         )
         return out
 

@@ -163,10 +163,10 @@ def _put2(src, dst, b, s):
 
 
 @cuda.jit(device=True, inline=True)
-def _queries(a, pos, ha, hmax_all, l1, l2, e0, par):
+def _queries(a, pos, ha, hmax_all, lb, par):
     """Particle a's two query points, (ok, x, y, z, cohesive weight) for itself and its wall
     image (passes.image_query, image_weight), within a's reach."""
-    reach = dev.pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
+    reach = dev.pair_bound(ha, hmax_all, lb[0], lb[1], lb[2], lb[3], lb[4], lb[5])
     nax = par.normal_axis
     ok0, x0, y0, z0 = dev.image_query(0, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
     ok1, x1, y1, z1 = dev.image_query(1, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
@@ -185,7 +185,6 @@ def _tiles(shared, stage, own, pair, finish):
 
     def tiles_kernel(c0, c1, fields, out, grid, bodies, par, dim, hmax_all, lb, flags):
         lo, length, periodic, csize, ncell, cell_start, hmax = grid
-        l1, l2, e0 = lb
         c = c0 + cuda.blockIdx.x
         if c >= c1 or cell_start[c] == cell_start[c + 1]:
             return
@@ -197,11 +196,11 @@ def _tiles(shared, stage, own, pair, finish):
             live = a < cell_start[c + 1]
             ai = a if live else base
             walks, ha, ad, sums = own(ai, fields, par, flags)
-            q0, q1 = _queries(ai, fields[0], ha, hmax_all, l1, l2, e0, par)
+            q0, q1 = _queries(ai, fields[0], ha, hmax_all, lb, par)
             cur = (-1, 0, 0, 0, 0, 0)
             while walks:
                 b0, b1, cur = dev.tile_next(
-                    cur, c, hmax[c], hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic, cell_start, hmax, axt, axg
+                    cur, c, hmax[c], hmax_all, lb, par, lo, csize, ncell, periodic, cell_start, hmax, axt, axg
                 )
                 if b0 < 0:
                     break
@@ -637,7 +636,7 @@ KERNELS = {name[: -len("_kernel")]: fn for name, fn in list(globals().items()) i
 #: arguments as numba type names, and the bundles by name (bundles.py: each a tuple of the arrays
 #: it names, typed from bundles.ARRAY_TYPES), GRID, BODIES and BOX, PAR (the parameter record)
 _V, _M, _I, _K = "float64[::1]", "float64[:, ::1]", "int64[::1]", "int32[::1]"
-_PAIRS = "GRID, PAR, int64, float64, UniTuple(float64, 3)"  # grid, par, dim, hmax_all, lb
+_PAIRS = "GRID, PAR, int64, float64, UniTuple(float64, 6)"  # grid, par, dim, hmax_all, lb
 SIGNATURES = {
     "density": f"int64, int64, DENSITY_IN, DENSITY_OUT, {_PAIRS}",
     "state_update": "int64, int64, STATE, PAR, int64, float64, boolean",
@@ -645,7 +644,7 @@ SIGNATURES = {
     "predict": f"int64, int64, {_M}, {_M}, {_V}, {_V}, float64, int64, {_M}, {_V}",
     "drift": f"int64, int64, {_M}, {_M}, float64, int64, {_V}, {_V}, boolean[::1]",
     "step_limit": f"int64, int64, STEP_LIMIT, PAR, UniTuple(float64, 5), {_V}",
-    "rates": "int64, int64, RATES_IN, RATES_OUT, GRID, BODIES, PAR, int64, float64, UniTuple(float64, 3), "
+    "rates": "int64, int64, RATES_IN, RATES_OUT, GRID, BODIES, PAR, int64, float64, UniTuple(float64, 6), "
     "UniTuple(boolean, 3)",
     "gradient": f"int64, int64, GRADIENT_IN, GRADIENT_OUT, {_PAIRS}, UniTuple(boolean, 2)",
     "buffer": "int64, int64, BUFFER, GRID, PAR, int64, float64, float64",

@@ -49,7 +49,7 @@ def slab_case(
     b = f.binodal(T)
     eps = base.numerics.smoothing_factor
     s_v = dx * (b.rho_l / b.rho_v) ** (1.0 / dim)
-    reach = (4.0 if mode == "adaptive" else 2.0) * eps * s_v
+    reach = (4.0 if mode in ("adaptive", "variational") else 2.0) * eps * s_v
     lateral = max(24 * dx, 2.0 * 2.0 * reach)  # the vapour h fluctuates: keep a margin of 2
     gap = 3.0 * 4.0 * eps * s_v
     box = [lateral] * (dim - 1) + [rows * dx + gap]

@@ -12,6 +12,7 @@ from ...physics.pairs import long_range_pair
 from ...physics.params import (
     IMG_WALL,
     KIND_BUFFER,
+    LR_VARIATIONAL,
 )
 from .neighbours import min_image, pair_bound, walk_cell, walk_image
 from .records import DensityTerms, WallPatch
@@ -20,7 +21,8 @@ from .records import DensityTerms, WallPatch
 def density_particle(a, fields, out, grid, par, dim, hmax_all, lb, axt, axg):
     """rho_a = sum_b m_b W(r_ab, h_ab) (self included), the long-range density
     rho~_a = sum_b m_b W(r_ab, H_ab) of the cohesion, d rho_a / d h_a (h_ab = (h_a + h_b)/2)
-    and zeta_a = sum_b m_b dW/dH (r_ab, H_ab); the number of pairs met (self excluded).
+    and zeta_a = sum_b m_b dW/dH (r_ab, H_ab); the number of pairs met (self excluded).  In the
+    variational mode the sums are a's own: h_a for rho_a (the gather density) and H_a for rho~_a.
     The wall's images count like any neighbour (their cohesive share scaled by the
     wall-attraction factor w).  rho~ counts the box only: buffer particles above the open top
     are outside, and their cohesion on the fluid is booked as work (the rates pass).
@@ -32,8 +34,8 @@ def density_particle(a, fields, out, grid, par, dim, hmax_all, lb, axt, axg):
     lfac = par.lr_factor
     llen = par.lr_length
     ha = h[a]
-    bound = (1.0, 1.0, 0.0, lb[0], lb[1], lb[2])
-    reach = pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, lb[0], lb[1], lb[2])
+    bound = lb
+    reach = pair_bound(ha, hmax_all, lb[0], lb[1], lb[2], lb[3], lb[4], lb[5])
     src = (pos, h, m, kind)
     sums = (0.0, 0.0, 0.0, 0.0, 0)
     for img in range(2):
@@ -141,6 +143,10 @@ def density_pair(a, b, bs, src, xq, yq, zq, ha, cf, pat, length, periodic, mode,
     r2 = dx * dx + dy * dy + dz * dz
     hb = h[bs]
     sup = ha + hb
+    dfac = 0.5  # d W(r, h_ab) / d h_a = dW/dh / 2
+    if mode == LR_VARIATIONAL:  # the gather sums: a's own h (and H_a = factor h_a)
+        sup = 2.0 * ha
+        dfac = 1.0
     Hab = long_range_pair(ha, hb, mode, lfac, llen)
     in_short = r2 < sup * sup
     in_long = r2 < 4.0 * Hab * Hab
@@ -153,12 +159,14 @@ def density_pair(a, b, bs, src, xq, yq, zq, ha, cf, pat, length, periodic, mode,
         mb = m[bs]
         if in_short:
             s = mb * kernel_hyperbolic_w(r, 0.5 * sup, dim)
-            sh = 0.5 * mb * kernel_hyperbolic_dwdh(r, 0.5 * sup, dim)
+            sh = dfac * mb * kernel_hyperbolic_dwdh(r, 0.5 * sup, dim)
         if in_long:
             w = cf
             if pat.on:
                 w, gwx, gwy, gwz = image_pair_factor(pat, xq, yq, zq, dx, dy, dz, length, periodic)
-            if kind[bs] != KIND_BUFFER or b == a:
+            inside = kind[bs] != KIND_BUFFER or b == a
+            if inside:
                 sl = w * mb * kernel_hyperbolic_w(r, Hab, dim)
-            sz = w * mb * kernel_hyperbolic_dwdh(r, Hab, dim)
+            if inside or mode != LR_VARIATIONAL:  # the variational zeta is d rho~ / dH, the box's only
+                sz = w * mb * kernel_hyperbolic_dwdh(r, Hab, dim)
     return DensityTerms(s, sl, sh, sz, in_short, in_long)

@@ -9,14 +9,18 @@ from ...physics.compile import inline
 from ...physics.kernels import kernel_hyperbolic_dwdr
 from ...physics.pairs import (
     cohesion_grad_h,
+    cohesion_variational_phi,
     density_gradient_pair,
     laplacian_pair,
     long_range_pair,
+    smoothing_omega,
     stress_long,
     stress_pressure,
+    stress_pressure_own,
 )
 from ...physics.params import (
     IMG_NONE,
+    LR_VARIATIONAL,
 )
 from .neighbours import flip, pair_bound, separation, walk_cell, walk_image
 
@@ -39,7 +43,6 @@ def gradient_particle(a, fields, out, grid, par, dim, hmax_all, lb, flags, axt, 
     fluid's density, tried too, gave -9.6 % and also kept the bodies in the drop)."""
     pos, h, m, rho = fields[0], fields[2], fields[3], fields[4]
     lo, length, periodic, csize, ncell, cell_start, hmax = grid
-    l1, l2, e0 = lb
     korteweg, grad_h = flags
     gradient_own(a, fields, out, par, dim, grad_h)
     if not korteweg:
@@ -52,8 +55,8 @@ def gradient_particle(a, fields, out, grid, par, dim, hmax_all, lb, flags, axt, 
     mode = par.lr_mode
     llen = par.lr_length
     nax = par.normal_axis
-    bound = (1.0, 1.0, 0.0, l1, l2, e0)
-    reach = pair_bound(ha, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0)
+    bound = lb
+    reach = pair_bound(ha, hmax_all, lb[0], lb[1], lb[2], lb[3], lb[4], lb[5])
     src = (pos, h, m, rho)
     sums = (0.0, 0.0, 0.0, 0.0, 0)
     for img in range(2):
@@ -81,14 +84,21 @@ def put_tensor(arr, a, v):
 
 @inline
 def gradient_own(a, fields, out, par, dim, grad_h):
-    """a's pressure stress S (with chi, the grad-h term of the adaptive cohesion)."""
+    """a's pressure stress S (with chi, the grad-h term of the adaptive cohesion).  In the
+    variational mode S = -p_r / (Omega rho^2) of the gather density and chi holds phi_a, the
+    variational cohesion's own term (physics.pairs.cohesion_variational_phi)."""
     pos, kind, h, m, rho, T, drho_dh, zeta = fields
     chi_out, S = out[0], out[1]
-    chi = 0.0
-    if grad_h:
-        chi = cohesion_grad_h(par.alpha, par.lr_factor, zeta[a], h[a], rho[a], drho_dh[a], dim)
-    chi_out[a] = chi
-    put_tensor(S, a, stress_pressure(rho[a], T[a], par.beta, par.kbar, chi))
+    if par.lr_mode == LR_VARIATIONAL:
+        chi_out[a] = cohesion_variational_phi(par.lr_factor, zeta[a], h[a], rho[a], drho_dh[a], dim)
+        s = stress_pressure_own(rho[a], T[a], par.beta, par.kbar, smoothing_omega(h[a], rho[a], drho_dh[a], dim))
+        put_tensor(S, a, (s, s, s, 0.0, 0.0, 0.0))
+    else:
+        chi = 0.0
+        if grad_h:
+            chi = cohesion_grad_h(par.alpha, par.lr_factor, zeta[a], h[a], rho[a], drho_dh[a], dim)
+        chi_out[a] = chi
+        put_tensor(S, a, stress_pressure(rho[a], T[a], par.beta, par.kbar, chi))
 
 
 @inline

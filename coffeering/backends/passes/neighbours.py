@@ -217,7 +217,7 @@ def walk_cell(j, st, ha, bound, grid, axt, axg):
 
 
 @inline
-def tile_stencil(img, c, hc, hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic, axt, axg):
+def tile_stencil(img, c, hc, hmax_all, lb, par, lo, csize, ncell, periodic, axt, axg):
     """The stencil of a whole cell (the GPU's tiles strategy: a block of threads takes cell c's
     particles and stages each neighbour cell once for all of them): the cells within the reach of
     any point of cell c's box, or of the box's wall image (img), hc the largest h in cell c.
@@ -229,7 +229,7 @@ def tile_stencil(img, c, hc, hmax_all, l1, l2, e0, par, lo, csize, ncell, period
     ky = (c // ncell[0]) % ncell[1]
     kz = c // (ncell[0] * ncell[1])
     hw = 0.5 * max(csize[0], max(csize[1], csize[2]))
-    reach = pair_bound(hc, hmax_all, 1.0, 1.0, 0.0, l1, l2, e0) + hw
+    reach = pair_bound(hc, hmax_all, lb[0], lb[1], lb[2], lb[3], lb[4], lb[5]) + hw
     xc = lo[0] + (kx + 0.5) * csize[0]
     yc = lo[1] + (ky + 0.5) * csize[1]
     zc = lo[2] + (kz + 0.5) * csize[2]
@@ -270,7 +270,7 @@ def row_run(row, jx, ncx, ncy, ncell, axt, axg, cell_start, hmax, ha, k1, k2, c0
     return cell_start[first], cell_start[last + 1], jx
 
 
-def tile_next(cur, c, hc, hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic, cell_start, hmax, axt, axg):
+def tile_next(cur, c, hc, hmax_all, lb, par, lo, csize, ncell, periodic, cell_start, hmax, axt, axg):
     """The tiles' walk over cell c's stencil, one run of particles at a time: cur = (img, row, jx,
     ncx, ncy, ncz) says where the walk stands (start from (-1, 0, 0, 0, 0, 0)); returns
     (b0, b1, cur) with [b0, b1) the next run (row_run), the real cells' runs first and then the
@@ -282,9 +282,7 @@ def tile_next(cur, c, hc, hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic,
             img += 1
             if img >= 2:
                 return -1, -1, (img, row, jx, ncx, ncy, ncz)
-            ok, ncx, ncy, ncz = tile_stencil(
-                img, c, hc, hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic, axt, axg
-            )
+            ok, ncx, ncy, ncz = tile_stencil(img, c, hc, hmax_all, lb, par, lo, csize, ncell, periodic, axt, axg)
             row = 0
             jx = 0
             if not ok:
@@ -294,7 +292,8 @@ def tile_next(cur, c, hc, hmax_all, l1, l2, e0, par, lo, csize, ncell, periodic,
             row += 1
             jx = 0
             continue
-        b0, b1, jx = row_run(row, jx, ncx, ncy, ncell, axt, axg, cell_start, hmax, hc, 1.0, 1.0, 0.0, l1, l2, e0)
+        k1, k2, c0, l1, l2, e0 = lb
+        b0, b1, jx = row_run(row, jx, ncx, ncy, ncell, axt, axg, cell_start, hmax, hc, k1, k2, c0, l1, l2, e0)
         if b1 > b0:
             return b0, b1, (img, row, jx, ncx, ncy, ncz)
 

@@ -10,12 +10,21 @@ from ...physics.boundary import image_stress, mirror_tensor, noslip_factor, wall
 from ...physics.compile import inline
 from ...physics.eos import vdw_pressure_repulsive
 from ...physics.kernels import kernel_hyperbolic_dwdr, kernel_hyperbolic_w
-from ...physics.pairs import heat_flux_cleary, long_range_pair, pair_cohesion_rate, pair_stress_rate, viscous_pair
+from ...physics.pairs import (
+    cohesion_variational_pair,
+    heat_flux_cleary,
+    long_range_pair,
+    pair_cohesion_rate,
+    pair_pressure_own,
+    pair_stress_rate,
+    viscous_pair,
+)
 from ...physics.params import (
     IMG_NONE,
     IMG_WALL,
     KIND_BUFFER,
     KIND_RIGID,
+    LR_VARIATIONAL,
 )
 from ...physics.transport import blend_phase
 from .density import image_pair_factor, image_pattern, image_weight
@@ -25,8 +34,9 @@ from .records import ImageQuery, PairGeometry, RatesConstants, RatesOwn, RatesTe
 
 def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, axt, axg):
     """Accelerations and energy rates: short-range stress and conduction (h_ab), long-range
-    cohesion (H_ab), body force; the wall's images as in physics.boundary.  ``lb``: the long-range
-    bound (l1, l2, e0); ``flags``: (korteweg, conduction, grad_h).
+    cohesion (H_ab), body force; the wall's images as in physics.boundary.  ``lb``: the pair
+    bound (k1, k2, c0, l1, l2, e0, base.long_bound); ``flags``: (korteweg, conduction, chi), chi
+    when the per-particle chi is read (the adaptive mode's grad-h term, or the variational phi).
 
     Per particle it also reports what crosses the boundaries (energy per unit time): q_wall, the
     conduction from the wall images (the heat through the wall); p_wall, the work of the wall
@@ -45,8 +55,8 @@ def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, 
     src = (vel, m, kind, rho, T, chi, S, C)
     body, bX, bR, ref = bodies
     links = (pos, body, bX, bR, ref)
-    bound = (1.0, 1.0, 0.0, lb[0], lb[1], lb[2])
-    reach = pair_bound(ad.h, hmax_all, 1.0, 1.0, 0.0, lb[0], lb[1], lb[2])
+    bound = lb
+    reach = pair_bound(ad.h, hmax_all, lb[0], lb[1], lb[2], lb[3], lb[4], lb[5])
     sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0)
     for img in range(2):
         st = walk_image(img, pos[0, a], pos[1, a], pos[2, a], reach, par, grid, axt, axg)
@@ -123,6 +133,12 @@ def rates_range(a, b, bs, pos, h, q, ha, cst, length, periodic):
     sup = ha + hb
     Hab = long_range_pair(ha, hb, cst.lr_mode, cst.lr_factor, cst.lr_length)
     in_short = r2 < sup * sup
+    if cst.lr_mode == LR_VARIATIONAL:
+        # each end's own kernels: the pressure within 2 max(h_a, h_b), the cohesion within
+        # 2 factor max(h_a, h_b) (H here is that larger range; rates_pair reads h_b as sup - h_a)
+        hm = ha if ha > hb else hb
+        in_short = r2 < 4.0 * hm * hm
+        Hab = cst.lr_factor * hm
     in_long = r2 < 4.0 * Hab * Hab
     # 1.0 *: one type (float64) on every exit; in float32 runs h, and so sup, are float32
     return PairGeometry(in_short or in_long, dx, dy, dz, r2, 1.0 * sup, 1.0 * Hab, in_short, in_long)
@@ -136,7 +152,8 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
     wall image, the image's cohesive weight and, on a patterned wall, the patch (image_pattern:
     each image pair then has its own weight, and the weight's gradient adds the force
     alpha m_b W(r, H) grad w of the patch's edge); ad: rates_own(a); cst: rates_constants;
-    flags: (korteweg, conduction, grad_h).  b's data are read at slot bs of
+    flags: (korteweg, conduction, chi).  The variational mode (rates_variational) has its own
+    pressure pair and cohesion; the friction and conduction are every mode's.  b's data are read at slot bs of
     src = (vel, m, kind, rho, T, chi, S, C) (the particle arrays, bs = b, or a tile staged in the
     GPU's shared memory); the rare reads of a fluid-child pair go to
     links = (pos, body, bX, bR, ref), the particle positions at a and b and the bodies.
@@ -145,7 +162,9 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
     bodies are now compiled without it, cpu.phys)."""
     axs = ays = azs = dew = dcs = pw = ptw = ps = deq = qw = ptq = axl = ayl = azl = dcl = ptl = 0.0
     vel, m, kind, rho, T, chi, S, C = src
-    korteweg, conduction, grad_h = flags
+    korteweg, conduction, chi_on = flags
+    vari = cst.lr_mode == LR_VARIATIONAL
+    grad_h = chi_on and not vari
     xq, yq, zq, img, cf, pat = q
     vxa, vya, vza, ha, rhoa, Ta, kappa_a, Sa, chia, Ca, kinda = ad
     alpha, beta, kbar, eps, mode, lfac, llen, kv, kl, rv, rl, etav, etal, nax, T_wall, nbeta = cst
@@ -166,20 +185,38 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
         gx = fr * dx
         gy = fr * dy
         gz = fr * dz
-        Sb = (S[0, bs], S[1, bs], S[2, bs], S[3, bs], S[4, bs], S[5, bs])
-        if img == IMG_WALL:
-            rb = rho[bs]
-            s_iso = -vdw_pressure_repulsive(rb, T[bs], beta, kbar) / (rb * rb)
-            if grad_h:
-                s_iso -= chi[bs]
-            Sb = image_stress(Sb, s_iso, nax, img)
-        f = pair_stress_rate(Sa, Sb, mb, vx, vy, vz, gx, gy, gz)
-        if img == IMG_NONE and kindb == KIND_RIGID and kinda != KIND_RIGID:
-            ps = mb * (
-                vx * (Sb[0] * gx + Sb[3] * gy + Sb[4] * gz)
-                + vy * (Sb[3] * gx + Sb[1] * gy + Sb[5] * gz)
-                + vz * (Sb[4] * gx + Sb[5] * gy + Sb[2] * gz)
+        if vari:
+            # S is isotropic (no Korteweg in this mode), so a wall image's is its particle's
+            f = pair_pressure_own(
+                Sa[0],
+                S[0, bs],
+                mb,
+                kernel_hyperbolic_dwdr(r, ha, dim),
+                kernel_hyperbolic_dwdr(r, sup - ha, dim),
+                vx,
+                vy,
+                vz,
+                dx / r,
+                dy / r,
+                dz / r,
             )
+            if img == IMG_NONE and kindb == KIND_RIGID and kinda != KIND_RIGID:
+                ps = mb * S[0, bs] * kernel_hyperbolic_dwdr(r, sup - ha, dim) * (vx * dx + vy * dy + vz * dz) / r
+        else:
+            Sb = (S[0, bs], S[1, bs], S[2, bs], S[3, bs], S[4, bs], S[5, bs])
+            if img == IMG_WALL:
+                rb = rho[bs]
+                s_iso = -vdw_pressure_repulsive(rb, T[bs], beta, kbar) / (rb * rb)
+                if grad_h:
+                    s_iso -= chi[bs]
+                Sb = image_stress(Sb, s_iso, nax, img)
+            f = pair_stress_rate(Sa, Sb, mb, vx, vy, vz, gx, gy, gz)
+            if img == IMG_NONE and kindb == KIND_RIGID and kinda != KIND_RIGID:
+                ps = mb * (
+                    vx * (Sb[0] * gx + Sb[3] * gy + Sb[4] * gz)
+                    + vy * (Sb[3] * gx + Sb[1] * gy + Sb[5] * gz)
+                    + vz * (Sb[4] * gx + Sb[5] * gy + Sb[2] * gz)
+                )
         if kinda != KIND_RIGID or kindb != KIND_RIGID:
             # viscous friction, pairwise (none inside or between rigid bodies)
             if img == IMG_WALL:  # no-slip image velocity -v_b
@@ -222,7 +259,7 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
         azs = f[2]
         # the grad-h part (chi) of S_a is cohesive work: it changes -alpha rho~
         # through dH/dt, not the thermal energy
-        gv = mb * chia * (vx * gx + vy * gy + vz * gz)
+        gv = mb * chia * (vx * gx + vy * gy + vz * gz) if grad_h else 0.0
         if kinda != KIND_RIGID:
             # a rigid child is not compressed: the work on it goes to its body's
             # motion, its thermal energy changes by conduction alone
@@ -244,7 +281,33 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
                 qw = qh
             elif outside:
                 ptq = qh
-    if in_long:
+    if in_long and vari:
+        axl, ayl, azl, dcl, ptl = rates_variational(
+            a,
+            b,
+            bs,
+            r,
+            dx,
+            dy,
+            dz,
+            vx,
+            vy,
+            vz,
+            vbx,
+            vby,
+            vbz,
+            mb,
+            kindb,
+            chi[bs],
+            sup,
+            q,
+            ad,
+            cst,
+            length,
+            periodic,
+            dim,
+        )
+    elif in_long:
         fr = kernel_hyperbolic_dwdr(r, Hab, dim) / r
         gx = fr * dx
         gy = fr * dy
@@ -276,6 +339,61 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
             # rho~ of the box leaves the buffer out: this force is external
             ptl = w * (vxa * f[0] + vya * f[1] + vza * f[2])
     return RatesTerms(axs, ays, azs, dew, dcs, pw, ptw, ps, deq, qw, ptq, axl, ayl, azl, dcl, ptl)
+
+
+@inline
+def rates_variational(
+    a, b, bs, r, dx, dy, dz, vx, vy, vz, vbx, vby, vbz, mb, kindb, phib, sup, q, ad, cst, length, periodic, dim
+):
+    """The variational mode's cohesion of the pair (physics.pairs.cohesion_variational_pair), from a
+    or its wall image q: s_a = w dW/dr(r, H_a) - phi_a dW/dr(r, h_a) and s_b the same with b's
+    (h_b = sup - h_a, phi_b; H = factor h), w the image's cohesive weight (the phi terms come
+    from the gather density, which counts images unweighted).  rho~_a leaves the buffer above the
+    open top out, and the buffer's own rho~ is outside the box's energy: a pair with a buffer
+    particle b has the whole pair's force (as if b were fluid, so nothing changes at the plane),
+    of which the part that is not -grad U is external, and the box's energy changes by
+    v_a . a + du (du: -alpha d rho~_a/dt through the pair) with U's books exact: that is the
+    top's work.  On a patterned wall the weight's gradient adds
+    alpha m_b (W(r, H_a) + W(r, H_b))/2 grad w to the force and -alpha m_b W(r, H_a) grad w . (v_a + v_b)/2
+    to du.  Returns (ax, ay, az, du, p_top)."""
+    xq, yq, zq, img, cf, pat = q
+    ha = ad.h
+    hb = sup - ha
+    kinda = ad.kind
+    alpha = cst.alpha
+    Ha = cst.lr_factor * ha
+    Hb = cst.lr_factor * hb
+    dwa = kernel_hyperbolic_dwdr(r, ha, dim)
+    dwb = kernel_hyperbolic_dwdr(r, hb, dim)
+    w = cf
+    gwx = gwy = gwz = 0.0
+    if pat.on:
+        w, gwx, gwy, gwz = image_pair_factor(pat, xq, yq, zq, dx, dy, dz, length, periodic)
+    la = w * kernel_hyperbolic_dwdr(r, Ha, dim)
+    s_a = la - ad.chi * dwa
+    s_b = w * kernel_hyperbolic_dwdr(r, Hb, dim) - phib * dwb
+    ex = dx / r
+    ey = dy / r
+    ez = dz / r
+    f = cohesion_variational_pair(alpha, mb, s_a, s_b, vx, vy, vz, ex, ey, ez)
+    du = f[3]
+    if kindb == KIND_BUFFER and b != a:  # b is not in rho~_a: only its phi term is a's cohesive energy
+        du = -alpha * mb * (s_a - la) * (vx * ex + vy * ey + vz * ez)
+    ax = f[0]
+    ay = f[1]
+    az = f[2]
+    if pat.on:
+        wa = kernel_hyperbolic_w(r, Ha, dim)
+        sw = 0.5 * alpha * mb * (wa + kernel_hyperbolic_w(r, Hb, dim))
+        ax += sw * gwx
+        ay += sw * gwy
+        az += sw * gwz
+        # a's share: w_ab in rho~_a moves with the pair's midpoint, (v_a + v_b)/2 along the wall
+        du -= 0.5 * alpha * mb * wa * (gwx * (ad.vx + vbx) + gwy * (ad.vy + vby) + gwz * (ad.vz + vbz))
+    pt = 0.0
+    if kindb == KIND_BUFFER and kinda != KIND_BUFFER:
+        pt = ad.vx * ax + ad.vy * ay + ad.vz * az + du
+    return ax, ay, az, du, pt
 
 
 def child_noslip(a, b, kindb, links, length, periodic, nbeta):

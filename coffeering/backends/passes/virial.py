@@ -27,8 +27,8 @@ def virial_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags,
     body, bX, bR, ref = bodies
     links = (pos, body, bX, bR, ref)
     pair_flags = (korteweg, False, grad_h)
-    bound = (1.0, 1.0, 0.0, lb[0], lb[1], lb[2])
-    reach = pair_bound(ad.h, hmax_all, 1.0, 1.0, 0.0, lb[0], lb[1], lb[2])
+    bound = lb
+    reach = pair_bound(ad.h, hmax_all, lb[0], lb[1], lb[2], lb[3], lb[4], lb[5])
     wxx = wyy = wzz = wxy = wxz = wyz = 0.0
     for img in range(2):
         st, q = virial_query(img, pos[0, a], pos[1, a], pos[2, a], reach, par, grid, axt, axg)
