@@ -21,7 +21,7 @@ def rates_of(dim, korteweg=0.0, mode="adaptive", seed=1, isothermal=False, grad_
     st, dom = random_state(dim=dim, n_side=12 if dim == 2 else 6, seed=seed)
     case, par = params_for(dim, fluid__korteweg=korteweg, thermal__isothermal=isothermal)
 
-    mode = {"adaptive": P.LR_ADAPTIVE, "fixed": P.LR_FIXED, "hybrid": P.LR_HYBRID}[mode]
+    mode = P.LR_MODES[mode]
     par = P.replace(par, lr_mode=mode, grad_h=grad_h, lr_length=1.8)
     be = CPUBackend(dom, par, dim, 1.8)
     be.reach_check = False  # tiny box: the identities hold for any box, minimum image or not
@@ -34,7 +34,10 @@ def rates_of(dim, korteweg=0.0, mode="adaptive", seed=1, isothermal=False, grad_
 
 @pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("korteweg", [0.0, 50.0])
-@pytest.mark.parametrize("mode,grad_h", [("adaptive", False), ("adaptive", True), ("fixed", False), ("hybrid", False)])
+@pytest.mark.parametrize(
+    "mode,grad_h",
+    [("adaptive", False), ("adaptive", True), ("fixed", False), ("hybrid", False), ("variational", False)],
+)
 def test_rates_conserve_momentum_and_energy(dim, korteweg, mode, grad_h):
     st = rates_of(dim, korteweg, mode, grad_h=grad_h)
     n = st.n

@@ -5,14 +5,16 @@ The same script runs unchanged on a real GPU (without the variable; scripts/gpu_
 Two Simulations of the same case, one per backend, start from the same state; then every stage
 is run on both from that state and every array it writes is compared (float64: 1e-12 relative,
 the issue's bound), and last a short run of whole steps is compared field by field (the
-particles matched by id).  The three cases run in one process, so the CPU path compiles once.
+particles matched by id).  The cases run in two processes side by side, each compiling the CPU path once.
 Cases: a 2D drop on the heated wall with an open top, point particles (Brownian, with the wedge
 probe) and a rigid body, on a wettability patch with a hysteresis contact line pinned from the
-first check (every stage there is, the line's hold too); the same drop with Korteweg stress and
-the adaptive long range with its grad-h term (the gradient pass's other branch); a 3D periodic box with a
-fixed sphere (periodic wrap, 3D children); and the Korteweg drop again with the pair passes as
-cell tiles through shared memory (numerics.gpu_strategy: tiles), stage by stage.  Last, on the
-cases with an open top, its exchange with work of every kind (particles leaving, entering,
+first check (every stage there is, the line's hold too), and the same drop in the variational
+cohesive mode (its gather sums, own ranges and phi terms on the patch and at the open top); the
+same drop with Korteweg stress and the adaptive long range with its grad-h term (the gradient
+pass's other branch); a 3D periodic box with a fixed sphere (periodic wrap, 3D children); and the
+Korteweg drop again with the pair passes as cell tiles through shared memory
+(numerics.gpu_strategy: tiles), stage by stage.  Last, on the cases with an open top, its
+exchange with work of every kind (particles leaving, entering,
 deleted and added), from the same state on both."""
 
 from ..helpers import run_under_cudasim
@@ -43,17 +45,20 @@ def check(which, steps):
         # 6^3 lattice sites (eps_k 1.3 keeps the reach inside half the box; parity needs no accuracy)
         case = flow_case(3, 0.625, 3.75, 0.0, smoothing=1.3)
     else:
-        # the Korteweg case's adaptive long range reaches 4 h of the vapour: a denser vapour keeps it in the box
-        ratio, D = (0.05, 6.0) if which == "korteweg" else (0.008, 8.0)
+        # the Korteweg case's adaptive long range (and the variational one) reaches 4 h of the vapour: a
+        # denser vapour keeps it in the box
+        ratio, D = (0.05, 6.0) if which in ("korteweg", "variational") else (0.008, 8.0)
         case = sessile_case(0.5, D, 0.3, "neutral", vapour={"ratio": ratio}, height_factor=3.0,
                              relax_steps=2 if which == "wall" else 0)
         d = case.model_dump(mode="json")
         d["particles"]["points"] = {"count": 20, "seed": 3}
         d["particles"]["rigid"] = [{"count": 1, "diameter": 1.5}]
-        if which == "wall":  # the patch's image pairs, and the hysteresis line pinned from the first check
+        if which in ("wall", "variational"):  # the patch's image pairs, and the line pinned from the first check
             d["wall"]["pattern"] = {"radius": 2.0, "inside": 1.5, "outside": 0.6}
             d["wall"]["contact_line"] = {"model": "hysteresis", "pinning": "hold", "receding_angle": 5.0,
                                          "advancing_angle": 175.0, "check_every": 1}
+        if which == "variational":  # its gather sums, own ranges and phi terms, on the patch and at the top
+            d["numerics"]["long_range"] = {"mode": "variational", "factor": 2.0}
         if which == "korteweg":
             d["fluid"]["korteweg"] = 0.5
             d["numerics"]["long_range"] = {"mode": "adaptive", "factor": 2.0, "grad_h": True}
@@ -230,7 +235,7 @@ def test_cuda_backend_matches_the_cpu_stage_by_stage_and_over_steps():
     # one, so the CPU path compiles once, and the tiles' case beside it
     from concurrent.futures import ThreadPoolExecutor
 
-    runs = [["wall", "3", "korteweg", "1", "flow3d", "0"], ["korteweg:tiles", "0"]]
+    runs = [["wall", "3", "korteweg", "1", "flow3d", "0"], ["korteweg:tiles", "0", "variational", "1"]]
     with ThreadPoolExecutor(len(runs)) as pool:
         results = list(pool.map(lambda args: run_under_cudasim(SCRIPT, timeout=900, args=args), runs))
     for args, r in zip(runs, results, strict=True):
