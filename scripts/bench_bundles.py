@@ -28,16 +28,16 @@ ROOT = Path(__file__).resolve().parents[1]
 @njit(parallel=True, cache=False)
 def rates_positional(
     n, nchunk, pos, vel, h, m, kind, rho, T, chi, S, C, acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs,
-    lo, length, periodic, csize, ncell, cell_start, hmax, body, bX, bR, ref, par, dim, hmax_all, l1, l2, e0,
-    korteweg, conduction, grad_h,
+    lo, length, periodic, csize, ncell, cell_start, hmax, body, bX, bR, ref, par, dim, hmax_all, k1, k2, c0, l1, l2, e0,
+    korteweg, conduction, chi_on,
 ):  # fmt: skip
-    """The rates pass with its 40 arguments one by one (the alternative cpu._rates_pass is not)."""
+    """The rates pass with its 43 arguments one by one (the alternative cpu._rates_pass is not)."""
     fields = (pos, vel, h, m, kind, rho, T, chi, S, C)
     out = (acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs)
     grid = (lo, length, periodic, csize, ncell, cell_start, hmax)
     bodies = (body, bX, bR, ref)
-    lb = (l1, l2, e0)
-    flags = (korteweg, conduction, grad_h)
+    lb = (k1, k2, c0, l1, l2, e0)
+    flags = (korteweg, conduction, chi_on)
     for ch in prange(nchunk):
         axt, axg, a0, a1 = _chunk(ch, n, nchunk, grid)
         for a in range(a0, a1):
@@ -69,7 +69,7 @@ def main() -> None:
         be.dim,
         hmax_all,
         be.lb,
-        (be.korteweg, be.conduction, be.grad_h),
+        (be.korteweg, be.conduction, be.chi_on),
     )
     flat = [x for arg in args for x in (arg if type(arg) is tuple else (arg,))]
 

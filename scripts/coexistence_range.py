@@ -28,7 +28,13 @@ from coffeering.validation.fluid import slab_case, slab_sample, slab_vapour_mass
 DX = 0.5  # the quick films' spacing (validate coexistence)
 
 
-def film(T: float, factor: float, start: float, steps: int, every: int, widen: float = 1.0) -> dict:
+def film(T: float, factor: float, start: float, steps: int, every: int, widen: float = 1.0, mode="fixed") -> dict:
+    if mode != "fixed":  # the mode's own film (validate coexistence's, 16 rows), H = factor h
+        rows = 16
+        d = slab_case(T, 2, DX, mode=mode, rows=rows, steps=steps, vapour_factor=start).model_dump()
+        d["numerics"]["long_range"]["factor"] = factor
+        d["case"]["box"][0] *= widen
+        return _run(d, T, factor, start, steps, every, rows, f"{mode} H {factor:g} h")
     # the film scales with the range (16 rows at the default H = 2 h_l): its middle half must lie
     # beyond the cohesive kernel's support (2 H) from either face, or its core is not a bulk
     # liquid (at H = 4 h_l on 16 rows the middle read 16-22 % below the binodal after the start's relaxation)
@@ -40,6 +46,11 @@ def film(T: float, factor: float, start: float, steps: int, every: int, widen: f
     d["case"]["box"][0] = max(d["case"]["box"][0], 2.0 * 2.0 * factor * h_l * 1.25)
     # --widen: the same film in a wider box (whether the vapour's density depends on the box)
     d["case"]["box"][0] *= widen
+    return _run(d, T, factor, start, steps, every, rows, f"H {factor:g} h_l")
+
+
+def _run(d, T, factor, start, steps, every, rows, label):
+    """The film of case data d, sampled every ``every`` steps."""
     sim = Simulation(Case.model_validate(d))
     rho_v_ref, rho_l_ref = sim.info["rho_v_binodal"], sim.info["rho_l_binodal"]
     _, liquid0 = slab_vapour_mass_density(sim)
@@ -58,10 +69,11 @@ def film(T: float, factor: float, start: float, steps: int, every: int, widen: f
                 "liquid_mass_change": liq / liquid0 - 1.0,
             }
         )
-        print(f"  T {T:g} H {factor:g} h_l start {start:g}: " + json.dumps(series[-1]), flush=True)
+        print(f"  T {T:g} {label} start {start:g}: " + json.dumps(series[-1]), flush=True)
     wall = time.perf_counter() - t0
     return {
         "T": T,
+        "mode": d["numerics"]["long_range"]["mode"],
         "range_factor": factor,
         "vapour_start_factor": start,
         "rows": rows,
@@ -80,13 +92,19 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=6000)
     ap.add_argument("--every", type=int, default=500)
     ap.add_argument("--widen", type=float, default=1.0, help="the box's width times this (box-size independence)")
+    ap.add_argument(
+        "--mode",
+        default="fixed",
+        choices=["fixed", "variational"],
+        help="fixed: H = factor h_l, the film scaled with it; variational: H_a = factor h_a, the 16-row film",
+    )
     ap.add_argument("--out", default="coexistence_range.json")
     a = ap.parse_args()
     rows = []
     for T in a.T:
         for factor in a.factors:
             for start in a.starts:
-                rows.append(film(T, factor, start, a.steps, a.every, a.widen))
+                rows.append(film(T, factor, start, a.steps, a.every, a.widen, a.mode))
                 last = rows[-1]["series"][-1]
                 print(
                     json.dumps(
