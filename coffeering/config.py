@@ -174,8 +174,8 @@ class LongRange(Model):
     )
     factor: float = F(
         2.0,
-        "H / h in the adaptive mode; also the default length of the fixed and hybrid "
-        "modes, factor·h of the initial liquid",
+        "H / h in the adaptive mode (H_a / h_a in the variational one); also the default length "
+        "of the fixed and hybrid modes, factor·h of the initial liquid",
         "1",
         gt=0,
     )

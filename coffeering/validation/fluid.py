@@ -168,7 +168,7 @@ def run_slab(T, dim, dx, steps, mode=None, rows=16, samples=20, vapour_factor=1.
 def coexistence(quick: bool, out: Path) -> dict:
     """Isothermal slabs: bulk densities against the Maxwell binodal, judged for the default
     long-range mode (2D at three temperatures; full mode adds a coarse 3D slab and runs the
-    other two long-range modes for comparison)."""
+    other long-range modes for comparison)."""
     tol_l, tol_v = 0.02, 0.10
     temps = [0.6, 0.7, 0.8]
     default = Case().numerics.long_range.mode
@@ -176,7 +176,9 @@ def coexistence(quick: bool, out: Path) -> dict:
     # interface has no curvature), so dx = 0.5 is as good as finer; steps set the time.
     runs = [(T, 2, 0.5, 3000, default, 16, 1.0) for T in temps]
     if not quick:
-        runs = [(T, 2, 0.5, 6000, mode, 16, 1.0) for mode in ("hybrid", "adaptive", "fixed") for T in temps]
+        runs = [
+            (T, 2, 0.5, 6000, mode, 16, 1.0) for mode in ("hybrid", "adaptive", "fixed", "variational") for T in temps
+        ]
         runs += [(0.8, 3, 0.5, 800, default, 8, 1.0)]
         # the same films with the vapour started at half the binodal density: whether the run
         # brings it to coexistence at all (reported, not judged; docs/validation.md)
