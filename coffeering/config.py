@@ -500,7 +500,15 @@ class Numerics(Model):
         "1",
     )
     cfl: float = F(0.25, "acoustic limit dt <= cfl·h/(c + |v|)", "1", gt=0, le=1)
-    viscous_safety: float = F(0.125, "viscous limit dt <= C·rho h^2/eta", "1", gt=0, le=1)
+    viscous_safety: float = F(
+        0.125,
+        "viscous limit dt <= C·rho h^2/eta, and its friction form dt <= C·K/gamma (gamma a "
+        "particle's or a free rigid body's sum of pair friction rates, K its bulk value times "
+        "rho h^2/eta: the two agree in the bulk; beside a body gamma carries the no-slip factor)",
+        "1",
+        gt=0,
+        le=1,
+    )
     thermal_safety: float = F(0.1, "thermal limit dt <= C·rho c_v h^2/kappa", "1", gt=0, le=1)
     force_safety: float = F(0.25, "force limit dt <= C·sqrt(h/|a|)", "1", gt=0, le=1)
     cooling_safety: float = F(

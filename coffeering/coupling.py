@@ -38,6 +38,9 @@ class NoBodies:
     def book(self, budget, dt_half: float, g, p_solid: float) -> None:
         pass
 
+    def step_limit(self, fric: float) -> float:
+        return float("inf")
+
 
 class RigidCoupling(NoBodies):
     """Rigid bodies (coffeering.rigid.Bodies) moved by their children's forces, the children
@@ -70,6 +73,10 @@ class RigidCoupling(NoBodies):
 
     def after_rates(self, st: State, g):
         self.backend.bodies_reduce(st, self.bodies, g)
+
+    def step_limit(self, fric):
+        """The bodies' friction limit (rigid.RigidBodies.step_limit)."""
+        return self.bodies.step_limit(fric)
 
     def add_totals(self, out):
         ke = self.bodies.kinetic_energy()

@@ -55,11 +55,13 @@ class RigidBodies:
     dim: int
     force: np.ndarray = None  # (3, B) the fluid's force (last rates)
     torque: np.ndarray = None  # (3, B)
+    friction: np.ndarray = None  # (B,) sum of m gamma over the children (last rates): the friction coefficient
 
     def __post_init__(self):
         nb = self.n
         self.force = np.zeros((3, nb))
         self.torque = np.zeros((3, nb))
+        self.friction = np.zeros(nb)
 
     @property
     def n(self) -> int:
@@ -79,6 +81,19 @@ class RigidBodies:
         a[:, fr] = 0.0
         alpha[:, fr] = 0.0
         return a, alpha
+
+    def step_limit(self, fric: float) -> float:
+        """The friction limit of a free body, dt <= fric M_eff / sum_c m_c gamma_c (fric = C K, the
+        particles' friction limit, integration.step_limit_particle): its children's pairs with the
+        fluid rub on the body as on a particle of the effective mass M_eff = 1 / (1/M + R^2/I) of
+        its surface sliding tangentially (translation and rotation together: M/3 for a disc).  A
+        light body against the fluid beside it is the stiffest friction a case has (a disc of
+        D = 0.75 in the 2D study case oscillated with period two at the viscous limit)."""
+        move = ~self.frozen() & (self.friction > 0.0)
+        if not move.any():
+            return math.inf
+        m_eff = 1.0 / (1.0 / self.mass[move] + self.radius[move] ** 2 / self.inertia[move])
+        return float(np.min(fric * m_eff / self.friction[move]))
 
     def kick(self, dt: float, g: np.ndarray) -> None:
         a, alpha = self.accelerations(g)

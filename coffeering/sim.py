@@ -422,6 +422,7 @@ class Simulation:
         particle that set it).  Messages of the run's checks name the step being taken, 1-based."""
         num = self.case.numerics
         dt = self.backend.step_limits(self._state, num)
+        dt = min(dt, self.coupling.step_limit(self.backend.friction_limit(num)))
         if num.dt_max is not None:
             dt = min(dt, num.dt_max)
         if not np.isfinite(dt) or dt < num.dt_min:

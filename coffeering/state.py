@@ -35,6 +35,7 @@ WORK = (
     "p_wall",
     "p_top",
     "p_solid",
+    "friction",
 )
 
 
@@ -65,7 +66,10 @@ class State:
     q_wall: np.ndarray = field(default=None)  # per particle: heat from the wall images (energy / time)
     p_wall: np.ndarray = field(default=None)  # per particle: short-range work of the wall images
     p_top: np.ndarray = field(default=None)  # per particle: work and conduction of the open top's images
-    p_solid: np.ndarray = field(default=None)  # per particle: rigid children's unbooked pressure work on it
+    p_solid: np.ndarray = field(default=None)  # per child: its unbooked share of its pairs' pressure work
+    friction: np.ndarray = field(
+        default=None
+    )  # per particle: bound of its pairs' friction rate (1/time), the step limit's
     pairs: np.ndarray = field(default=None)
     body: np.ndarray = field(default=None)  # rigid body of a child particle (-1: not a child)
     ref: np.ndarray = field(default=None)  # (3, N) a child's offset from its body's centre in the body frame
@@ -117,6 +121,7 @@ class State:
         self.p_wall = np.zeros(n)
         self.p_top = np.zeros(n)
         self.p_solid = np.zeros(n)
+        self.friction = np.zeros(n)
         self.pairs = np.zeros(n, np.int64)
 
     def cast(self, dtype) -> None:

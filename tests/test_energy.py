@@ -51,6 +51,50 @@ def test_rates_conserve_momentum_and_energy(dim, korteweg, mode, grad_h):
     assert abs(work.sum() + heat.sum()) < 1e-11 * scale_e
 
 
+@pytest.mark.parametrize("mode", ["fixed", "adaptive", "variational"])
+def test_rigid_childrens_uncarried_work_is_what_the_books_get(mode, dim=2):
+    """A rigid body against a wall, moving rigidly: its children take no thermal share of their
+    pairs' pressure work (a child is not compressed), so sum m (v . a + du/dt) over the box is
+    no longer zero but must equal the children's booked p_solid, with the wall images and the
+    other bodies' children included (missing the image pairs, the books were off by 0.4 % of
+    the box's work rate here); the wall's books p_wall stay zero (isothermal, no friction)."""
+    import types
+
+    st, dom = random_state(dim=dim, n_side=24, seed=4)
+    case, par = params_for(dim, thermal__isothermal=True)
+    par = P.replace(par, lr_mode=P.LR_MODES[mode], lr_factor=2.0, lr_length=1.8, eta_l=1e-30, eta_v=1e-30)
+    dom.periodic[dim - 1] = False
+    dom.wall = True
+    par = P.replace(par, wall_on=True, wall_pos=0.0, wall_w=1.5, wall_r0=0.1, wall_d=1.0)
+    n = st.n
+    centre = np.array([4.5, 1.5, 0.0])
+    d = st.pos[:, :n] - centre[:, None]
+    d[2] = 0.0
+    child = np.sqrt((d * d).sum(0)) < 1.6
+    st.kind[:n][child] = P.KIND_RIGID
+    st.body[:n][child] = 0
+    st.ref[:, :n][:, child] = d[:, child]
+    V, omega = np.array([1.3, -0.7, 0.0]), np.array([0.0, 0.0, 2.1])
+    st.vel[:, :n][:, child] = V[:, None] + np.cross(omega, d[:, child].T).T
+    st.e[:n] = case.cv() * st.T[:n]
+    be = CPUBackend(dom, par, dim, 1.8)
+    be.bodies = types.SimpleNamespace(X=centre[:, None].copy(), radius=np.array([1.6]))
+    be.reach_check = False
+    be.sort(st)
+    be.density(st, update_h=mode == "variational", iterations=40)
+    be.rates(st, st.vel)
+    m = st.m[:n]
+    work = (st.vel[:, :n] * st.acc[:, :n]).sum(0) * m
+    heat = st.dudt[:n] * m
+    scale = np.abs(work).sum() + np.abs(heat).sum()
+    rigid = st.kind[:n] == P.KIND_RIGID
+    solid = st.p_solid[:n][rigid].sum()
+    assert abs(st.p_solid[:n][~rigid]).max() == 0.0
+    assert abs(solid) > 1e-3 * scale  # the children's share matters here
+    assert abs(st.p_wall[:n].sum()) < 1e-14 * scale
+    assert abs(work.sum() + heat.sum() - solid) < 1e-13 * scale
+
+
 def test_conduction_moves_heat_from_hot_to_cold_and_conserves_it():
     # two particles: the hotter one loses energy at the rate the colder gains it
     r, h = 0.7, 0.9

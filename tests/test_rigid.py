@@ -173,7 +173,8 @@ def test_energy_books_close_with_bodies_in_a_heated_drop():
     """A drop with two bodies on a wall 0.2 hotter: E(t) - E(0) equals what the books hold (wall heat
     and work, top flow, body force, and the rigid children's pressure work, which no energy
     equation carries and is booked on its own) to 0.1 % of the wall heat over 300 steps (measured
-    0.02 %; 5.7 % before the children's pressure work was booked), and the mass to round-off."""
+    -3.3e-5, the solid work 6.3 % of the wall heat; +3.1e-4 before the children's share of their
+    pairs with the wall's images was booked, 5.7 % before any of it was), and the mass to round-off."""
     from coffeering.validation.wall import sessile_case
 
     case = sessile_case(0.5, 8.0, 0.2, "neutral", vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=100)
@@ -186,3 +187,30 @@ def test_energy_books_close_with_bodies_in_a_heated_drop():
     assert abs(c["energy_closure_relative_to_wall_heat"]) < 1e-3
     assert abs(c["mass_closure_relative"]) < 1e-12
     assert sim.budget.solid_work != 0.0  # the children's share is there and booked
+
+
+@pytest.mark.parametrize("limit", [True, False])
+def test_a_light_body_thrown_into_the_liquid_slows_down(limit, monkeypatch):
+    """A light disc (D = 0.75, a twentieth of the liquid's density) thrown at 1 through the drop:
+    drag only slows it, so its speed must never exceed the throw.  Its friction with the liquid
+    beside it is the stiffest of the case (rigid.RigidBodies.step_limit: the rate sum of its
+    children's pairs over its effective mass M/3); at the fluid's own step limit it is past the
+    explicit step's stability and the disc's velocity flips sign every step with a growing
+    amplitude (the 2D study case's small discs did so, and their books then missed by 0.9 of
+    the wall heat).  ``limit=False`` takes the bodies' limit away and must show that failure."""
+    sim = Simulation(drop_with_bodies([{"count": 1, "diameter": 0.75, "density": 0.07, "positions": [[30.0, 30.0]]}]))
+    if not limit:
+        monkeypatch.setattr(sim.coupling, "step_limit", lambda fric: float("inf"))
+        sim.dt = sim._next_dt()
+    b = sim.bodies
+    b.V[:, 0] = (1.0, 0.0, 0.0)
+    sim.backend.bodies_velocity(sim.state, sim.bodies)
+    speeds = []
+    for _ in range(60):
+        sim.run(steps=1)
+        speeds.append(float(np.linalg.norm(b.V[:, 0])))
+    if limit:
+        assert max(speeds) <= 1.0 + 1e-9
+        assert speeds[-1] < 0.9  # the drag did slow it
+    else:
+        assert max(speeds) > 2.0

@@ -12,6 +12,7 @@ from typing import Any, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
+from ..cases.lattice import friction_norm
 from ..physics import params as P
 from . import bundles as B
 
@@ -234,8 +235,9 @@ class Backend:
         )
 
     def _step_safety(self, numerics) -> tuple:
-        """The step limit's safety factors (cfl, viscous, thermal, force, cooling); the thermal
-        and cooling limits only with conduction."""
+        """The step limit's safety factors (cfl, viscous, thermal, force, cooling, friction); the
+        thermal and cooling limits only with conduction; friction = viscous x K
+        (cases.lattice.friction_norm), the limit on a friction rate's sum."""
         therm = numerics.thermal_safety if self.conduction else 0.0
         cool = numerics.cooling_safety if self.conduction else 0.0
         return (
@@ -244,7 +246,14 @@ class Backend:
             float(therm),
             float(numerics.force_safety),
             float(cool),
+            self.friction_limit(numerics),
         )
+
+    def friction_limit(self, numerics) -> float:
+        """C K of the friction limit dt <= C K / gamma (C = numerics.viscous_safety, K =
+        cases.lattice.friction_norm): the particles' (integration.step_limit_particle) and the
+        rigid bodies' (rigid.RigidBodies.step_limit)."""
+        return float(numerics.viscous_safety * friction_norm(self.dim, self.eps_k, self.par.cond_eps))
 
     def density(self, state, update_h: bool = True, iterations: int = 1) -> None:
         """Summation density with the current h, then T (from e), u and h (a Newton step from rho).

@@ -223,14 +223,17 @@ def _child_velocity(n, out, body, ref, Q, V, omega):
 
 
 @njit(cache=False)
-def _child_reduce(n, body, ref, Q, m, acc, g, force, torque):
-    """Each body's force and torque, its children summed in particle order (serial: a scatter)."""
+def _child_reduce(n, body, ref, Q, m, acc, friction, g, force, torque, fsum):
+    """Each body's force and torque, and its children's sum of m friction (the body's friction
+    coefficient, the coupling's step limit), summed in particle order (serial: a scatter)."""
     force[:] = 0.0
     torque[:] = 0.0
+    fsum[:] = 0.0
     for c in range(n):
         B = body[c]
         if B < 0:
             continue
+        fsum[B] += m[c] * friction[c]
         f = phys.child_load(c, body, ref, Q, m, acc, g[0], g[1], g[2])
         force[0, B] += f[0]
         force[1, B] += f[1]
@@ -260,10 +263,8 @@ def _drift(n, pos, vel, dt, dim, lo, length, periodic):
 
 @njit(parallel=True, cache=False)
 def _step_limit(n, arrays, par, safety, dt_out):
-    h, rho, T, vel, acc, pos, e, dedt = arrays
-    cfl, visc, therm, force, cool = safety
     for a in prange(n):
-        dt_out[a] = phys.step_limit_particle(a, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, therm, force, cool)
+        dt_out[a] = phys.step_limit_particle(a, arrays, par, safety)
 
 
 #: the shells by the kernel names of the shared stages (base.Backend._launch): (shell, takes a
@@ -478,7 +479,8 @@ class CPUBackend(Backend):
         )
 
     def bodies_reduce(self, state, bodies, g) -> None:
-        """Force and torque of the fluid on each body, from its children's accelerations."""
+        """Force and torque of the fluid on each body, from its children's accelerations, and its
+        friction coefficient, from their friction rates."""
         _child_reduce(
             state.n,
             state.body,
@@ -486,15 +488,17 @@ class CPUBackend(Backend):
             bodies.Q,
             state.m,
             state.acc,
+            state.friction,
             np.ascontiguousarray(g),
             bodies.force,
             bodies.torque,
+            bodies.friction,
         )
 
     # ---- the run's reductions -----------------------------------------------------------
     def book_sums(self, state, g) -> tuple:
         """Over the box (buffer excluded): sum q_wall, sum p_wall, sum p_top, the fluid's
-        sum m g.v and its sum p_solid (what Simulation books, per unit time)."""
+        sum m g.v and the rigid children's sum p_solid (what Simulation books, per unit time)."""
         n = state.n
         box = state.kind[:n] != P.KIND_BUFFER
         fluid = state.kind[:n] == P.KIND_FLUID
@@ -504,7 +508,7 @@ class CPUBackend(Backend):
             float(state.p_wall[:n][box].sum()),
             float(state.p_top[:n][box].sum()),
             gv,
-            float(state.p_solid[:n][fluid].sum()),
+            float(state.p_solid[:n][state.kind[:n] == P.KIND_RIGID].sum()),
         )
 
     def probe(self, state) -> tuple[float, float]:

@@ -118,9 +118,7 @@ def drift_kernel(a0, a1, pos, vel, dt, dim, lo, length, periodic):
 def step_limit_kernel(a0, a1, arrays, par, safety, dt_out):
     a = a0 + cuda.grid(1)
     if a < a1:
-        h, rho, T, vel, acc, pos, e, dedt = arrays
-        cfl, visc, therm, force, cool = safety
-        dt_out[a] = dev.step_limit_particle(a, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, therm, force, cool)
+        dt_out[a] = dev.step_limit_particle(a, arrays, par, safety)
 
 
 def rates_kernel(a0, a1, fields, out, grid, bodies, par, dim, hmax_all, lb, flags):
@@ -345,8 +343,7 @@ def _rates_stage(fields, staged, b, s, flags):
 def _rates_own(a, fields, par, flags):
     korteweg, conduction, grad_h = flags
     own = dev.rates_own(a, fields, par, korteweg, grad_h)
-    zero = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0)
-    return True, own.h, (own, dev.rates_constants(par)), zero
+    return True, own.h, (own, dev.rates_constants(par)), dev.rates_zero()
 
 
 @cuda.jit(device=True, inline=True)
@@ -416,11 +413,13 @@ def child_velocity_kernel(a0, a1, out, body, ref, Q, V, omega):
         dev.child_velocity_particle(a, out, body, ref, Q, V, omega)
 
 
-def child_reduce_kernel(a0, a1, body, ref, Q, m, acc, gx, gy, gz, force, torque):
-    """Each child's force and torque added to its body's (atomics: a true scatter, docs/architecture.md)."""
+def child_reduce_kernel(a0, a1, body, ref, Q, m, acc, friction, gx, gy, gz, force, torque, fsum):
+    """Each child's force and torque added to its body's, and its m friction to the body's friction
+    coefficient (atomics: a true scatter, docs/architecture.md)."""
     a = a0 + cuda.grid(1)
     if a < a1 and body[a] >= 0:
         B = body[a]
+        cuda.atomic.add(fsum, B, m[a] * friction[a])
         f = dev.child_load(a, body, ref, Q, m, acc, gx, gy, gz)
         cuda.atomic.add(force, (0, B), f[0])
         cuda.atomic.add(force, (1, B), f[1])
@@ -541,7 +540,7 @@ def probe_kernel(a0, a1, acc, dudt, rho, pos, vel, e, T, out):
 
 def books_kernel(a0, a1, kind, m, vel, q_wall, p_wall, p_top, p_solid, g, out):
     """Per particle, what the Simulation books: q_wall, p_wall, p_top over the box; m g.v and
-    p_solid over the fluid."""
+    p_solid over the rigid children."""
     gx, gy, gz = g
     a = a0 + cuda.grid(1)
     if a < a1:
@@ -551,7 +550,7 @@ def books_kernel(a0, a1, kind, m, vel, q_wall, p_wall, p_top, p_solid, g, out):
         out[1, a] = p_wall[a] if box else 0.0
         out[2, a] = p_top[a] if box else 0.0
         out[3, a] = m[a] * (gx * vel[0, a] + gy * vel[1, a] + gz * vel[2, a]) if fluid else 0.0
-        out[4, a] = p_solid[a] if fluid else 0.0
+        out[4, a] = p_solid[a] if kind[a] == P.KIND_RIGID else 0.0
 
 
 def top_flags_kernel(a0, a1, pos, vel, kind, nax, top, edge, inflow, out):
@@ -643,7 +642,7 @@ SIGNATURES = {
     "kick": f"int64, int64, {_M}, {_M}, {_V}, {_V}, float64, int64, boolean",
     "predict": f"int64, int64, {_M}, {_M}, {_V}, {_V}, float64, int64, {_M}, {_V}",
     "drift": f"int64, int64, {_M}, {_M}, float64, int64, {_V}, {_V}, boolean[::1]",
-    "step_limit": f"int64, int64, STEP_LIMIT, PAR, UniTuple(float64, 5), {_V}",
+    "step_limit": f"int64, int64, STEP_LIMIT, PAR, UniTuple(float64, 6), {_V}",
     "rates": "int64, int64, RATES_IN, RATES_OUT, GRID, BODIES, PAR, int64, float64, UniTuple(float64, 6), "
     "UniTuple(boolean, 3)",
     "gradient": f"int64, int64, GRADIENT_IN, GRADIENT_OUT, {_PAIRS}, UniTuple(boolean, 2)",
@@ -659,7 +658,8 @@ SIGNATURES = {
     "int64, BOX",
     "child_place": f"int64, int64, {_M}, {_M}, {_I}, {_M}, float64[:, :, ::1], {_M}, {_M}, {_M}, int64, BOX",
     "child_velocity": f"int64, int64, {_M}, {_I}, {_M}, float64[:, :, ::1], {_M}, {_M}",
-    "child_reduce": f"int64, int64, {_I}, {_M}, float64[:, :, ::1], {_V}, {_M}, float64, float64, float64, {_M}, {_M}",
+    "child_reduce": f"int64, int64, {_I}, {_M}, float64[:, :, ::1], {_V}, {_M}, {_V}, float64, float64, float64, {_M}, "
+    f"{_M}, {_V}",
     "cell_ids": f"int64, int64, {_M}, {_V}, {_V}, {_I}, {_I}",
     "cell_count": f"int64, int64, {_I}, {_I}",
     "scan_chunks": f"int64, int64, int64, {_I}, {_I}",
@@ -1037,6 +1037,7 @@ class CUDABackend(Backend):
         d = self.d
         force = cuda.to_device(np.zeros((3, bodies.n)))
         torque = cuda.to_device(np.zeros((3, bodies.n)))
+        fsum = cuda.to_device(np.zeros(bodies.n))
         _go(
             "child_reduce",
             0,
@@ -1046,14 +1047,17 @@ class CUDABackend(Backend):
             cuda.to_device(np.ascontiguousarray(bodies.Q)),
             d["m"],
             d["acc"],
+            d["friction"],
             float(g[0]),
             float(g[1]),
             float(g[2]),
             force,
             torque,
+            fsum,
         )
         bodies.force[...] = force.copy_to_host()
         bodies.torque[...] = torque.copy_to_host()
+        bodies.friction[...] = fsum.copy_to_host()
 
     # ---- the run's reductions -----------------------------------------------------------
     def book_sums(self, state, g) -> tuple:

@@ -3,6 +3,7 @@ pair Laplacians exact (laplacian_norm)."""
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 
@@ -49,6 +50,29 @@ def laplacian_norm(dim: int, eps_k: float, eps: float) -> float:
     viscosity raised by this factor, validation/particles.run_flow at D/dx 10).  The sums' moment
     is the same in the disordered flow about the disc as on the lattice (0.947 and 0.948 with
     V_b = m/rho_b), so one factor serves the bulk of both phases (h/dx is the same in each)."""
+    h, radii, S = _lattice_at_rest(dim, eps_k)
+    M = sum(-r * kernel_hyperbolic_dwdr(r, h, dim) * r * r / (r * r + eps * h * h) for r in radii if r > 0) / dim
+    return S * S / M
+
+
+@functools.lru_cache(maxsize=None)
+def friction_norm(dim: int, eps_k: float, eps: float) -> float:
+    """K = gamma rho h^2 / eta on the liquid's lattice at rest: gamma = sum_b (d + 3) c_ab, the
+    bound of a particle's pair friction rate (physics.pairs.viscous_coefficient, which the rates
+    pass sums with the no-slip factor beside rigid bodies), and rho h^2 / eta the viscous step
+    limit's length.  The friction limit dt <= C K / gamma (C = numerics.viscous_safety) is then
+    the viscous limit C rho h^2 / eta in the bulk of either phase, and tightens where a
+    particle's friction is stronger than the bulk's (integration.step_limit_particle).  In lattice
+    units (dx = m = 1, rho = S): K = (d + 3) h^2 sum_b F_ab / S, F_ab = -r dW/dr / (r^2 + eps h^2);
+    12.5 in 2D at eps_k = 1.8, eps = 0.01."""
+    h, radii, S = _lattice_at_rest(dim, eps_k)
+    F = sum(-r * kernel_hyperbolic_dwdr(r, h, dim) / (r * r + eps * h * h) for r in radii if r > 0)
+    return (dim + 3) * h * h * F / S
+
+
+def _lattice_at_rest(dim: int, eps_k: float) -> tuple:
+    """The unit square/cubic lattice at its fixed point h = eps_k S^(-1/d), S = sum_b W(r_b, h)
+    (the SPH density of unit masses): (h, the radii of its offsets, S)."""
     h = eps_k
     n = int(math.ceil(2 * eps_k)) + 1
     offsets = [idx for idx in itertools.product(range(-n, n + 1), repeat=dim)]
@@ -60,5 +84,4 @@ def laplacian_norm(dim: int, eps_k: float, eps: float) -> float:
             break
         h = h_next
     S = sum(kernel_hyperbolic_w(r, h, dim) for r in radii)
-    M = sum(-r * kernel_hyperbolic_dwdr(r, h, dim) * r * r / (r * r + eps * h * h) for r in radii if r > 0) / dim
-    return S * S / M
+    return h, radii, S

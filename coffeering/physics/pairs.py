@@ -270,6 +270,14 @@ def step_limit(h, rho, c, eta, kappa, cv, acc, cfl, visc, therm, force, e, dedt,
     return dt
 
 
+def viscous_coefficient(m_b, eta_a, eta_b, rho_a, rho_b, x_dot_grad, r2, h_ab, eps):
+    """c = m_b (eta_a + eta_b) F_ab / (2 rho_a rho_b) of viscous_pair: the pair's friction on a per
+    unit relative velocity across the pair; along the pair it is (d + 3) c, the pair's largest
+    rate (the step limit's, integration.step_limit_particle)."""
+    F = -x_dot_grad / (r2 + eps * h_ab * h_ab)
+    return m_b * 0.5 * (eta_a + eta_b) * F / (rho_a * rho_b)
+
+
 def viscous_pair(m_b, eta_a, eta_b, rho_a, rho_b, x_dot_grad, r2, h_ab, eps, dx, dy, dz, vx, vy, vz, dim):
     """Pairwise viscous acceleration on a from b for the stress eta (grad v + grad v^T):
 
@@ -281,8 +289,7 @@ def viscous_pair(m_b, eta_a, eta_b, rho_a, rho_b, x_dot_grad, r2, h_ab, eps, dx,
     sum_b V_b F e (e . v_ab) -> -(lap v + 2 grad div v) / (2 (d + 2))); the form of Espanol &
     Revenga (2003) without bulk viscosity.  Returns (ax, ay, az, heat) with heat = -a . v_ab >= 0,
     the pair's dissipation per unit mass of a (the energy the pair's friction turns into heat)."""
-    F = -x_dot_grad / (r2 + eps * h_ab * h_ab)
-    c = m_b * 0.5 * (eta_a + eta_b) * F / (rho_a * rho_b)
+    c = viscous_coefficient(m_b, eta_a, eta_b, rho_a, rho_b, x_dot_grad, r2, h_ab, eps)
     ev = (dx * vx + dy * vy + dz * vz) * (dim + 2.0) / r2
     ax = -c * (vx + ev * dx)
     ay = -c * (vy + ev * dy)

@@ -8,6 +8,7 @@ import math
 from ...physics.compile import inline
 from ...physics.eos import vdw_internal_energy, vdw_sound_speed_bound
 from ...physics.pairs import smoothing_length_newton, step_limit
+from ...physics.params import KIND_RIGID
 from ...physics.transport import blend_phase
 from .neighbours import wrap_coordinate
 
@@ -57,12 +58,21 @@ def drift_particle(a, pos, vel, dt, dim, lo, length, periodic):
         pos[d, a] = x
 
 
-def step_limit_particle(a, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, therm, force, cool):
+def step_limit_particle(a, arrays, par, safety):
     """The largest step particle a allows (physics.pairs.step_limit), with the wall's two
     guards: inside the wall's short repulsion the length that matters is its range r0, not h (a
     vapour particle's h is many times r0); and a particle approaching the wall never covers more
     than a quarter of its gap in one step, so the repulsion is always felt before the plane is
-    reached (fast hot vapour)."""
+    reached (fast hot vapour).  And the friction limit: dt <= C K / gamma_a, gamma_a the sum of
+    a's pair friction rates (the rates pass's, with the no-slip factor beta of its pairs with
+    rigid children), which is the viscous limit in the bulk (cases.lattice.friction_norm) and
+    tightens beside a body: a pair with a child rubs beta times harder (up to
+    numerics.noslip_beta_max), and an explicit friction step is unstable (period two) once a
+    rate times dt passes 1.  A rigid child is its body's (coupling: the body's own limit).
+    ``arrays``: bundles.STEP_LIMIT; ``safety``: (cfl, viscous, thermal, force, cooling,
+    friction = C K)."""
+    h, rho, T, vel, acc, pos, e, dedt, friction, kind = arrays
+    cfl, visc, therm, force, cool, fric = safety
     c = vdw_sound_speed_bound(rho[a], T[a], par.beta, par.kbar, par.cv)
     vmag = math.sqrt(vel[0, a] ** 2 + vel[1, a] ** 2 + vel[2, a] ** 2)
     # the coefficients the rates pass acts with (its normalisation included)
@@ -83,4 +93,8 @@ def step_limit_particle(a, h, rho, T, vel, acc, pos, e, dedt, par, cfl, visc, th
             dg = 0.25 * y / (-vn)
             if dg < dt:
                 dt = dg
+    if friction[a] > 0.0 and kind[a] != KIND_RIGID:
+        dr = fric / friction[a]
+        if dr < dt:
+            dt = dr
     return dt

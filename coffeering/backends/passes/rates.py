@@ -17,6 +17,7 @@ from ...physics.pairs import (
     pair_cohesion_rate,
     pair_pressure_own,
     pair_stress_rate,
+    viscous_coefficient,
     viscous_pair,
 )
 from ...physics.params import (
@@ -42,9 +43,9 @@ def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, 
     conduction from the wall images (the heat through the wall); p_wall, the work of the wall
     images and of the wall's repulsion (zero but for viscous friction and the repulsion);
     p_top, the work (short and long range) and conduction of the buffer particles above the open
-    top on this particle (the outside's flow work on the box); p_solid, the work of the rigid
-    children's pressure on this fluid particle, which no energy equation carries
-    (a child is not compressed): the scheme's energy error at body surfaces, booked to be seen."""
+    top on this particle (the outside's flow work on the box); p_solid, on a rigid child, minus the
+    thermal share of its pairs' pressure work it would take as fluid, which no energy equation
+    carries (a child is not compressed): the scheme's energy error at body surfaces, booked to be seen."""
     # the arrays come as tuples: CPython passes a call of more than 30 arguments as *args, which
     # numba's CUDA inliner cannot take
     pos, vel, h, m, kind, rho, T, chi, S, C = fields
@@ -57,7 +58,7 @@ def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, 
     links = (pos, body, bX, bR, ref)
     bound = lb
     reach = pair_bound(ad.h, hmax_all, lb[0], lb[1], lb[2], lb[3], lb[4], lb[5])
-    sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0)
+    sums = rates_zero()
     for img in range(2):
         st = walk_image(img, pos[0, a], pos[1, a], pos[2, a], reach, par, grid, axt, axg)
         q = ImageQuery(st.xq, st.yq, st.zq, img, image_weight(img, par), image_pattern(img, par))
@@ -70,6 +71,12 @@ def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, 
                         t = rates_pair(a, b, b, geo, src, links, q, ad, cst, length, periodic, dim, flags)
                         sums = rates_add(sums, t, geo)
     rates_finish(a, sums, fields, out, par)
+
+
+@inline
+def rates_zero():
+    """The rates sums before the first pair (rates_add)."""
+    return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0)
 
 
 @inline
@@ -160,7 +167,7 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
     Written with one exit: on the CPU, with numba's reference counting on, an array held across
     many exits of an inlined function was counted in and out of use at every pair (the pass
     bodies are now compiled without it, cpu.phys)."""
-    axs = ays = azs = dew = dcs = pw = ptw = ps = deq = qw = ptq = axl = ayl = azl = dcl = ptl = 0.0
+    axs = ays = azs = dew = dcs = pw = ptw = ps = deq = qw = ptq = axl = ayl = azl = dcl = ptl = nsf = 0.0
     vel, m, kind, rho, T, chi, S, C = src
     korteweg, conduction, chi_on = flags
     vari = cst.lr_mode == LR_VARIATIONAL
@@ -200,8 +207,6 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
                 dy / r,
                 dz / r,
             )
-            if img == IMG_NONE and kindb == KIND_RIGID and kinda != KIND_RIGID:
-                ps = mb * S[0, bs] * kernel_hyperbolic_dwdr(r, sup - ha, dim) * (vx * dx + vy * dy + vz * dz) / r
         else:
             Sb = (S[0, bs], S[1, bs], S[2, bs], S[3, bs], S[4, bs], S[5, bs])
             if img == IMG_WALL:
@@ -211,12 +216,10 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
                     s_iso -= chi[bs]
                 Sb = image_stress(Sb, s_iso, nax, img)
             f = pair_stress_rate(Sa, Sb, mb, vx, vy, vz, gx, gy, gz)
-            if img == IMG_NONE and kindb == KIND_RIGID and kinda != KIND_RIGID:
-                ps = mb * (
-                    vx * (Sb[0] * gx + Sb[3] * gy + Sb[4] * gz)
-                    + vy * (Sb[3] * gx + Sb[1] * gy + Sb[5] * gz)
-                    + vz * (Sb[4] * gx + Sb[5] * gy + Sb[2] * gz)
-                )
+        # a rigid child is not compressed: the thermal share of the pair it would take as fluid is
+        # booked as solid work, with every neighbour, wall images and buffer included (the wall's
+        # and the top's books count that share as received)
+        ps = -f[3] if kinda == KIND_RIGID else 0.0
         if kinda != KIND_RIGID or kindb != KIND_RIGID:
             # viscous friction, pairwise (none inside or between rigid bodies)
             if img == IMG_WALL:  # no-slip image velocity -v_b
@@ -228,10 +231,12 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
                 wy = vy
                 wz = vz
             rhob = rho[bs]
+            eta_a = blend_phase(rhoa, etav, etal, rv, rl)
+            eta_b = blend_phase(rhob, etav, etal, rv, rl)
             fv = viscous_pair(
                 mb,
-                blend_phase(rhoa, etav, etal, rv, rl),
-                blend_phase(rhob, etav, etal, rv, rl),
+                eta_a,
+                eta_b,
                 rhoa,
                 rhob,
                 fr * r2,
@@ -253,6 +258,8 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
                 # particle takes all the heat (a child's e changes by conduction only)
                 bf = child_noslip(a, b, kindb, links, length, periodic, nbeta)
                 share = 1.0
+            # the pair's largest friction rate on a (along the pair), the step limit's
+            nsf = (dim + 3.0) * bf * viscous_coefficient(mb, eta_a, eta_b, rhoa, rhob, fr * r2, r2, hab, eps)
             f = (f[0] + bf * fv[0], f[1] + bf * fv[1], f[2] + bf * fv[2], f[3] + share * bf * fv[3])
         axs = f[0]
         ays = f[1]
@@ -265,6 +272,8 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
             # motion, its thermal energy changes by conduction alone
             dew = f[3] - gv
             dcs = gv
+        else:
+            ps += gv
         if img == IMG_WALL:
             pw = vxa * f[0] + vya * f[1] + vza * f[2] + f[3] - gv
         elif outside:
@@ -338,7 +347,7 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
         if outside:
             # rho~ of the box leaves the buffer out: this force is external
             ptl = w * (vxa * f[0] + vya * f[1] + vza * f[2])
-    return RatesTerms(axs, ays, azs, dew, dcs, pw, ptw, ps, deq, qw, ptq, axl, ayl, azl, dcl, ptl)
+    return RatesTerms(axs, ays, azs, dew, dcs, pw, ptw, ps, deq, qw, ptq, axl, ayl, azl, dcl, ptl, nsf)
 
 
 @inline
@@ -419,9 +428,10 @@ def child_noslip(a, b, kindb, links, length, periodic, nbeta):
 
 @inline
 def rates_add(sums, t, geo):
-    """A pair's terms t (RatesTerms) added to the sums (ax, ay, az, de, dc, qw, pw, pt, ps, cnt):
-    the short range's when the pair is in it, then the long range's."""
-    ax, ay, az, de, dc, qw, pw, pt, ps, cnt = sums
+    """A pair's terms t (RatesTerms) added to the sums (ax, ay, az, de, dc, qw, pw, pt, ps, nsf, cnt):
+    the short range's when the pair is in it, then the long range's; nsf the sum of the pairs'
+    friction rates (the step limit's, integration.step_limit_particle)."""
+    ax, ay, az, de, dc, qw, pw, pt, ps, nsf, cnt = sums
     if geo.short:
         ax, ay, az = ax + t.ax_s, ay + t.ay_s, az + t.az_s
         de += t.de_work
@@ -432,19 +442,20 @@ def rates_add(sums, t, geo):
         de += t.de_heat
         qw += t.q_wall
         pt += t.p_top_heat
+        nsf += t.friction
     if geo.long:
         ax, ay, az = ax + t.ax_l, ay + t.ay_l, az + t.az_l
         dc += t.dc_long
         pt += t.p_top_long
-    return ax, ay, az, de, dc, qw, pw, pt, ps, cnt + 1
+    return ax, ay, az, de, dc, qw, pw, pt, ps, nsf, cnt + 1
 
 
 def rates_finish(a, sums, fields, out, par):
     """The wall's repulsion and the body force added to a's rates sums, and the rates written."""
     pos, vel = fields[0], fields[1]
     m = fields[3]
-    acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, pairs = out
-    ax, ay, az, de, dc, qw, pw, pt, ps, cnt = sums
+    acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, friction, pairs = out
+    ax, ay, az, de, dc, qw, pw, pt, ps, nsf, cnt = sums
     nax = par.normal_axis
     vxa = vel[0, a]
     vya = vel[1, a]
@@ -471,4 +482,5 @@ def rates_finish(a, sums, fields, out, par):
     p_wall[a] = ma * pw
     p_top[a] = ma * pt
     p_solid[a] = ma * ps
+    friction[a] = nsf
     pairs[a] = cnt

@@ -120,3 +120,4 @@ class RatesTerms(NamedTuple):
     az_l: float
     dc_long: float
     p_top_long: float
+    friction: float
