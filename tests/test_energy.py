@@ -240,3 +240,28 @@ def test_stress_pressure_formula():
     p_r = rho * kbar * T / (1 - beta * rho)
     assert S[0] == S[1] == S[2] == pytest.approx(-p_r / rho**2)
     assert S[3:] == (0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_friction_rate_of_the_bulk_lattice_is_the_viscous_limits(dim):
+    """The rates pass's friction-rate sum gamma_a = sum_b (d + 3) c_ab (the friction step limit's,
+    integration.step_limit_particle) on the liquid's lattice at rest equals K eta / (rho h^2), K =
+    cases.lattice.friction_norm: the friction limit C K / gamma is then the viscous limit
+    C rho h^2 / eta in the bulk, so it changes nothing away from bodies."""
+    from coffeering.cases.lattice import friction_norm
+
+    data = {
+        "dim": dim,
+        "case": {"kind": "periodic_box", "dx": 0.5, "box": [8.0] * dim},
+        "initial": {"relax_steps": 0},
+        "thermal": {"isothermal": True},
+        "body": {"gravity": 0.0},
+    }
+    sim = Simulation(Case.model_validate(data))
+    st, par = sim.state, sim.par
+    n = st.n
+    eta = par.lap_norm * par.eta_l
+    K = st.friction[:n] * st.rho[:n] * st.h[:n] ** 2 / eta
+    K0 = friction_norm(dim, sim.case.numerics.smoothing_factor, par.cond_eps)
+    assert K0 > 10.0
+    assert np.abs(K / K0 - 1.0).max() < 1e-9
