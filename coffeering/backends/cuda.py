@@ -164,7 +164,7 @@ def _put2(src, dst, b, s):
 def _queries(a, pos, ha, hmax_all, lb, par):
     """Particle a's two query points, (ok, x, y, z, cohesive weight) for itself and its wall
     image (passes.image_query, image_weight), within a's reach."""
-    reach = dev.pair_bound(ha, hmax_all, lb[0], lb[1], lb[2], lb[3], lb[4], lb[5])
+    reach = dev.pair_reach(ha, hmax_all, lb)
     nax = par.normal_axis
     ok0, x0, y0, z0 = dev.image_query(0, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)
     ok1, x1, y1, z1 = dev.image_query(1, pos[0, a], pos[1, a], pos[2, a], nax, par, reach)

@@ -14,7 +14,7 @@ from ...physics.params import (
     KIND_BUFFER,
     LR_VARIATIONAL,
 )
-from .neighbours import min_image, pair_bound, walk_cell, walk_image
+from .neighbours import min_image, pair_reach, walk_cell, walk_image
 from .records import DensityTerms, WallPatch
 
 
@@ -35,7 +35,7 @@ def density_particle(a, fields, out, grid, par, dim, hmax_all, lb, axt, axg):
     llen = par.lr_length
     ha = h[a]
     bound = lb
-    reach = pair_bound(ha, hmax_all, lb[0], lb[1], lb[2], lb[3], lb[4], lb[5])
+    reach = pair_reach(ha, hmax_all, lb)
     src = (pos, h, m, kind)
     sums = (0.0, 0.0, 0.0, 0.0, 0)
     for img in range(2):

@@ -22,7 +22,7 @@ from ...physics.params import (
     IMG_NONE,
     LR_VARIATIONAL,
 )
-from .neighbours import flip, pair_bound, separation, walk_cell, walk_image
+from .neighbours import flip, pair_reach, separation, walk_cell, walk_image
 
 
 def gradient_particle(a, fields, out, grid, par, dim, hmax_all, lb, flags, axt, axg):
@@ -56,7 +56,7 @@ def gradient_particle(a, fields, out, grid, par, dim, hmax_all, lb, flags, axt, 
     llen = par.lr_length
     nax = par.normal_axis
     bound = lb
-    reach = pair_bound(ha, hmax_all, lb[0], lb[1], lb[2], lb[3], lb[4], lb[5])
+    reach = pair_reach(ha, hmax_all, lb)
     src = (pos, h, m, rho)
     sums = (0.0, 0.0, 0.0, 0.0, 0)
     for img in range(2):

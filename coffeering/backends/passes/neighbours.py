@@ -31,6 +31,11 @@ def pair_bound(ha, hb, k1, k2, c0, l1, l2, e0):
     return b1 if b1 > b2 else b2
 
 
+def pair_reach(ha, hb, lb):
+    """pair_bound with a pass's bound lb = (k1, k2, c0, l1, l2, e0) (base.long_bound) as one tuple."""
+    return pair_bound(ha, hb, lb[0], lb[1], lb[2], lb[3], lb[4], lb[5])
+
+
 def axis_list(d, x, lo, c, n, reach, periodic, axt, axg):
     """Fill row d of axt / axg with the cells of axis d within ``reach`` of coordinate x and
     their gaps, in increasing order; return their count.  A periodic axis whose stencil would
@@ -229,7 +234,7 @@ def tile_stencil(img, c, hc, hmax_all, lb, par, lo, csize, ncell, periodic, axt,
     ky = (c // ncell[0]) % ncell[1]
     kz = c // (ncell[0] * ncell[1])
     hw = 0.5 * max(csize[0], max(csize[1], csize[2]))
-    reach = pair_bound(hc, hmax_all, lb[0], lb[1], lb[2], lb[3], lb[4], lb[5]) + hw
+    reach = pair_reach(hc, hmax_all, lb) + hw
     xc = lo[0] + (kx + 0.5) * csize[0]
     yc = lo[1] + (ky + 0.5) * csize[1]
     zc = lo[2] + (kz + 0.5) * csize[2]

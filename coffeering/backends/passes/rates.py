@@ -29,7 +29,7 @@ from ...physics.params import (
 )
 from ...physics.transport import blend_phase
 from .density import image_pair_factor, image_pattern, image_weight
-from .neighbours import flip, min_image, pair_bound, separation, walk_cell, walk_image
+from .neighbours import flip, min_image, pair_reach, separation, walk_cell, walk_image
 from .records import ImageQuery, PairGeometry, RatesConstants, RatesOwn, RatesTerms
 
 
@@ -57,7 +57,7 @@ def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, 
     body, bX, bR, ref = bodies
     links = (pos, body, bX, bR, ref)
     bound = lb
-    reach = pair_bound(ad.h, hmax_all, lb[0], lb[1], lb[2], lb[3], lb[4], lb[5])
+    reach = pair_reach(ad.h, hmax_all, lb)
     sums = rates_zero()
     for img in range(2):
         st = walk_image(img, pos[0, a], pos[1, a], pos[2, a], reach, par, grid, axt, axg)

@@ -4,7 +4,7 @@ same pair terms as the rates pass."""
 from __future__ import annotations
 
 from .density import image_pattern, image_weight
-from .neighbours import pair_bound, walk_cell, walk_image
+from .neighbours import pair_reach, walk_cell, walk_image
 from .rates import rates_constants, rates_own, rates_pair, rates_range
 from .records import ImageQuery
 
@@ -28,7 +28,7 @@ def virial_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags,
     links = (pos, body, bX, bR, ref)
     pair_flags = (korteweg, False, grad_h)
     bound = lb
-    reach = pair_bound(ad.h, hmax_all, lb[0], lb[1], lb[2], lb[3], lb[4], lb[5])
+    reach = pair_reach(ad.h, hmax_all, lb)
     wxx = wyy = wzz = wxy = wxz = wyz = 0.0
     for img in range(2):
         st, q = virial_query(img, pos[0, a], pos[1, a], pos[2, a], reach, par, grid, axt, axg)
