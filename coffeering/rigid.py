@@ -88,7 +88,7 @@ class RigidBodies:
         fluid rub on the body as on a particle of the effective mass M_eff = 1 / (1/M + R^2/I) of
         its surface sliding tangentially (translation and rotation together: M/3 for a disc).  A
         light body against the fluid beside it is the stiffest friction a case has (a disc of
-        D = 0.75 in the 2D study case oscillated with period two at the viscous limit)."""
+        D = 0.75 in the 2D study case oscillated with period two at the fluid particles' own limit)."""
         move = ~self.frozen() & (self.friction > 0.0)
         if not move.any():
             return math.inf
