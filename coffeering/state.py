@@ -67,9 +67,7 @@ class State:
     p_wall: np.ndarray = field(default=None)  # per particle: short-range work of the wall images
     p_top: np.ndarray = field(default=None)  # per particle: work and conduction of the open top's images
     p_solid: np.ndarray = field(default=None)  # per child: its unbooked share of its pairs' pressure work
-    friction: np.ndarray = field(
-        default=None
-    )  # per particle: bound of its pairs' friction rate (1/time), the step limit's
+    friction: np.ndarray = field(default=None)  # per particle: sum of its pairs' friction rates (1/time)
     pairs: np.ndarray = field(default=None)
     body: np.ndarray = field(default=None)  # rigid body of a child particle (-1: not a child)
     ref: np.ndarray = field(default=None)  # (3, N) a child's offset from its body's centre in the body frame
