@@ -290,6 +290,12 @@ def viscous_pair(m_b, eta_a, eta_b, rho_a, rho_b, x_dot_grad, r2, h_ab, eps, dx,
     Revenga (2003) without bulk viscosity.  Returns (ax, ay, az, heat) with heat = -a . v_ab >= 0,
     the pair's dissipation per unit mass of a (the energy the pair's friction turns into heat)."""
     c = viscous_coefficient(m_b, eta_a, eta_b, rho_a, rho_b, x_dot_grad, r2, h_ab, eps)
+    return viscous_pair_from(c, r2, dx, dy, dz, vx, vy, vz, dim)
+
+
+def viscous_pair_from(c, r2, dx, dy, dz, vx, vy, vz, dim):
+    """viscous_pair from its coefficient c = viscous_coefficient(...): for a caller that needs c
+    itself too (the rates pass sums it for the friction step limit)."""
     ev = (dx * vx + dy * vy + dz * vz) * (dim + 2.0) / r2
     ax = -c * (vx + ev * dx)
     ay = -c * (vy + ev * dy)

@@ -18,7 +18,7 @@ from ...physics.pairs import (
     pair_pressure_own,
     pair_stress_rate,
     viscous_coefficient,
-    viscous_pair,
+    viscous_pair_from,
 )
 from ...physics.params import (
     IMG_NONE,
@@ -233,24 +233,8 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
             rhob = rho[bs]
             eta_a = blend_phase(rhoa, etav, etal, rv, rl)
             eta_b = blend_phase(rhob, etav, etal, rv, rl)
-            fv = viscous_pair(
-                mb,
-                eta_a,
-                eta_b,
-                rhoa,
-                rhob,
-                fr * r2,
-                r2,
-                hab,
-                eps,
-                dx,
-                dy,
-                dz,
-                wx,
-                wy,
-                wz,
-                dim,
-            )
+            c = viscous_coefficient(mb, eta_a, eta_b, rhoa, rhob, fr * r2, r2, hab, eps)
+            fv = viscous_pair_from(c, r2, dx, dy, dz, wx, wy, wz, dim)
             bf = 1.0
             share = 0.5  # each particle of a pair takes half its dissipation
             if img == IMG_NONE and (kinda == KIND_RIGID or kindb == KIND_RIGID):
@@ -259,7 +243,7 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
                 bf = child_noslip(a, b, kindb, links, length, periodic, nbeta)
                 share = 1.0
             # the pair's largest friction rate on a (along the pair), the step limit's
-            nsf = (dim + 3.0) * bf * viscous_coefficient(mb, eta_a, eta_b, rhoa, rhob, fr * r2, r2, hab, eps)
+            nsf = (dim + 3.0) * bf * c
             f = (f[0] + bf * fv[0], f[1] + bf * fv[1], f[2] + bf * fv[2], f[3] + share * bf * fv[3])
         axs = f[0]
         ays = f[1]
