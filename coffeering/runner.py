@@ -183,12 +183,13 @@ def run_case(
 
     signals = SignalStop()
     # after every step, in this order; the first that returns a reason stops the run there
-    callbacks = [PointEvents(writer), Totals(writer, every_tot, stop_frac, v0), snaps, ckpt]
-    bar = ProgressBar(console, sim, steps, t_end) if progress else None
+    totals = Totals(writer, every_tot, stop_frac, v0)
+    callbacks = [PointEvents(writer), totals, snaps, ckpt]
+    bar = ProgressBar(console, sim, steps, t_end, totals) if progress else None
     if bar is not None:
         callbacks.append(bar)
     if progress_file is not None:
-        callbacks.append(ProgressFile(progress_file, steps, t_end))
+        callbacks.append(ProgressFile(progress_file, steps, t_end, totals))
     callbacks.append(signals)
     stopped: list[str] = []
 
@@ -267,6 +268,9 @@ class Totals:
 
     def __init__(self, writer, every: int, stop_fraction: float | None, v0: float | None):
         self.writer, self.every, self.stop_fraction, self.v0 = writer, every, stop_fraction, v0
+        #: how far the drop is toward its stop, (1 - V/V0) / (1 - stop_fraction) in [0, 1] (0
+        #: without a stop fraction): the progress bar's and progress file's other measure
+        self.progress = 0.0
 
     def due(self, sim: Simulation) -> bool:
         return sim.step % self.every == 0
@@ -274,8 +278,11 @@ class Totals:
     def __call__(self, sim: Simulation):
         drop = sim.droplet()
         self.writer.totals(sim.t, sim.step, sim.record(), drop)
-        if self.stop_fraction is not None and drop["volume"] < self.stop_fraction * self.v0:
-            return self.reason
+        if self.stop_fraction is not None and self.v0:
+            gone = (1.0 - drop["volume"] / self.v0) / (1.0 - self.stop_fraction)
+            self.progress = min(1.0, max(self.progress, gone))
+            if drop["volume"] < self.stop_fraction * self.v0:
+                return self.reason
         return None
 
 
@@ -325,12 +332,14 @@ class Checkpoints:
 
 
 class ProgressBar:
-    """The console's progress bar (step, t, dt, ETA), updated every 10 steps."""
+    """The console's progress bar (step, t, dt, ETA), updated every 10 steps.  Its fraction is
+    run_fraction's: the nearest of the run's stops (steps, t_end, the drop's stop fraction), so the
+    ETA of a drop that evaporates before t_end counts to its evaporation."""
 
-    def __init__(self, console, sim, steps, t_end):
+    def __init__(self, console, sim, steps, t_end, totals=None):
         from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-        self.by_time = t_end is not None
+        self.steps, self.t_end, self.totals = steps, t_end, totals
         self.bar = Progress(
             TextColumn("step {task.fields[step]}"),
             BarColumn(),
@@ -342,14 +351,14 @@ class ProgressBar:
             console=console,
             transient=False,
         )
-        self.task = self.bar.add_task("run", total=t_end if self.by_time else steps, step=sim.step, t=sim.t, dt=sim.dt)
+        self.task = self.bar.add_task("run", total=1.0, step=sim.step, t=sim.t, dt=sim.dt)
         self.bar.start()
 
     def due(self, sim: Simulation) -> bool:
         return sim.step % 10 == 0
 
     def __call__(self, sim: Simulation):
-        done = sim.t if self.by_time else sim.step
+        done = run_fraction(sim, self.steps, self.t_end, self.totals)
         self.bar.update(self.task, completed=done, step=sim.step, t=sim.t, dt=sim.dt)
 
     def stop(self) -> None:
@@ -360,14 +369,14 @@ class ProgressFile:
     """A small JSON (step, time, fraction done) replaced every 10 steps, for a watcher in another
     process (coffeering sweep)."""
 
-    def __init__(self, path: Path, steps, t_end):
-        self.path, self.steps, self.t_end = path, steps, t_end
+    def __init__(self, path: Path, steps, t_end, totals=None):
+        self.path, self.steps, self.t_end, self.totals = path, steps, t_end, totals
 
     def due(self, sim: Simulation) -> bool:
         return sim.step % 10 == 0
 
     def __call__(self, sim: Simulation):
-        _write_progress(self.path, sim, self.steps, self.t_end)
+        _write_progress(self.path, sim, self.steps, self.t_end, self.totals)
 
 
 class SignalStop:
@@ -401,15 +410,24 @@ class SignalStop:
         return self.reason
 
 
-def _write_progress(path: Path, sim: Simulation, steps: int | None, t_end: float | None) -> None:
-    import json
-    import os
-
+def run_fraction(sim: Simulation, steps: int | None, t_end: float | None, totals: Totals | None = None) -> float:
+    """How much of the run is done, in [0, 1]: the largest of step / steps, t / t_end and the
+    drop's progress toward its stop fraction (Totals.progress), since the run ends at the first
+    of them."""
     frac = [sim.step / steps] if steps else []
     if t_end:
         frac.append(sim.t / t_end)
+    if totals is not None:
+        frac.append(totals.progress)
+    return min(1.0, max(frac)) if frac else 0.0
+
+
+def _write_progress(path: Path, sim: Simulation, steps: int | None, t_end: float | None, totals=None) -> None:
+    import json
+    import os
+
     tmp = Path(str(path) + ".tmp")
-    tmp.write_text(json.dumps({"step": sim.step, "time": sim.t, "fraction": min(1.0, max(frac)) if frac else 0.0}))
+    tmp.write_text(json.dumps({"step": sim.step, "time": sim.t, "fraction": run_fraction(sim, steps, t_end, totals)}))
     os.replace(tmp, path)
 
 

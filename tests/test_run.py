@@ -113,3 +113,25 @@ def test_float32_precision_stores_float32_and_follows_the_float64_run():
     assert np.abs(p32 - p64).max() < 1e-3 * 0.25 < 0.1 * moved  # the particles do move
     assert np.abs(t64["momentum"]).max() < 1e-9 * s64.momentum_scale()
     assert np.abs(t32["momentum"] - e32["momentum"]).max() < 1e-5 * s32.momentum_scale()
+
+
+def test_run_fraction_counts_to_the_nearest_stop():
+    """The progress bar's fraction (and so its ETA) is the run's nearest stop: a drop that reaches
+    its stop fraction before t_end is done then, not at t_end."""
+    from types import SimpleNamespace
+
+    from coffeering.runner import Totals, run_fraction
+
+    class Writer:
+        def totals(self, *a):
+            pass
+
+    sim = SimpleNamespace(step=100, t=1.0, droplet=lambda: {"volume": 0.6}, record=lambda: {})
+    tot = Totals(Writer(), 1, 0.2, 1.0)
+    assert run_fraction(sim, None, 10.0, tot) == 0.1  # before the first row: by time
+    tot(sim)  # 40 % of the volume gone out of the 80 % to go
+    assert abs(tot.progress - 0.5) < 1e-12
+    assert abs(run_fraction(sim, None, 10.0, tot) - 0.5) < 1e-12
+    assert run_fraction(sim, 200, 10.0, tot) == 0.5  # steps 100 of 200 ties it
+    assert run_fraction(SimpleNamespace(step=5, t=9.0), None, 10.0, tot) == 0.9  # time leads
+    assert run_fraction(sim, None, None, None) == 0.0
