@@ -127,6 +127,9 @@ class Backend:
         self.bodies = None
         #: long_bound of the cohesive range, as the kernels take it (six floats)
         self.lb = tuple(float(x) for x in long_bound(par.lr_mode, par.lr_factor, par.lr_length))
+        #: the variational density pass's bound: a's own sums, r < 2 factor h_a (long_bound's
+        #: first half; the second, 2 factor h_b, is for the pair passes)
+        self.lb_gather = (*self.lb[:3], 0.0, 0.0, 0.0)
         self.stage_seconds: dict[str, float] = {}
         self.pair_counts: dict[str, int] = {}
         #: cell size policy: "smallest" support (default) or "largest" (one cell size set by the
@@ -260,7 +263,10 @@ class Backend:
         In the variational mode a last pass with the new h follows, without a Newton step: the
         force is the cohesive energy's gradient only for the h the sums were taken with.  The
         passes before it serve the Newton step alone, which needs only a's gather sums: they walk
-        r < 2 h_a (their long sums, cut short, are the last pass's to replace)."""
+        r < 2 h_a (their long sums, cut short, are the last pass's to replace).  The last pass is
+        a's gather too, r < 2 factor h_a: it walks a's own reach, not the pair bound's (which
+        takes in the largest h of all, the sparse vapour's, and so had every liquid particle walk
+        the vapour's range; the pairs met are the same)."""
         t0 = time.perf_counter()
         n = state.n
         a = self._arrays(state)
@@ -268,7 +274,10 @@ class Backend:
         last = self.variational and update_h
         for k in range(passes + (1 if last else 0)):
             newton = update_h and k < passes
-            lb = (2.0, 0.0, 0.0, 0.0, 0.0, 0.0) if (last and newton) else self.lb
+            if self.variational:
+                lb = (2.0, 0.0, 0.0, 0.0, 0.0, 0.0) if (last and newton) else self.lb_gather
+            else:
+                lb = self.lb
             hmax_all = self._refresh_hmax(state)
             self._launch(
                 "density",
