@@ -48,14 +48,21 @@ class RigidCoupling(NoBodies):
 
     def __init__(self, bodies, backend, domain, dx: float):
         self.bodies, self.backend, self.domain, self.dx = bodies, backend, domain, dx
+        #: the kinetic energy the contacts of this step took, booked by the step's last book call
+        self.contact_taken = 0.0
 
     def after_kick(self, st, dt, g, relaxing, final=False):
         """A half kick of the bodies with the force of the last rates (and, at the step's end,
-        their contacts with the wall and each other), then the children's velocities."""
+        their contacts with the wall and each other), then the children's velocities.  The
+        contact rules are not forces: a body stopped on the wall and an inelastic collision take
+        kinetic energy no pair term carries, which is booked as ``contact_work`` (the step's last
+        book call follows this one, so nothing is pending between steps or across a checkpoint)."""
         if not relaxing:
             self.bodies.kick(dt, g)
             if final:
+                ke = self.bodies.kinetic_energy()
                 self.bodies.contacts(self.domain, self.dx)
+                self.contact_taken += self.bodies.kinetic_energy() - ke
         self.backend.bodies_velocity(st, self.bodies)
 
     def after_drift(self, st, dt, relaxing):
@@ -93,3 +100,5 @@ class RigidCoupling(NoBodies):
             move = ~bd.frozen()
             budget.body_work += dt_half * float(np.sum((bd.mass * (g @ bd.V))[move]))
         budget.solid_work += dt_half * p_solid
+        budget.contact_work += self.contact_taken
+        self.contact_taken = 0.0

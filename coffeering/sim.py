@@ -132,8 +132,8 @@ LINE_ARRAYS = ("pos", "rho", "m", "T", "kind")
 class Budget:
     """What has crossed the box's boundaries since t = 0 (docs/model.md §4), in the units of E.
 
-    Closure: E(t) - E(0) = wall_heat + wall_work + top_work + body_work + solid_work - energy_out
-    + energy_in, and mass(t) + mass_out - mass_in = mass(0)."""
+    Closure: E(t) - E(0) = wall_heat + wall_work + top_work + body_work + solid_work + contact_work
+    - energy_out + energy_in, and mass(t) + mass_out - mass_in = mass(0)."""
 
     mass_out: float = 0.0
     mass_in: float = 0.0
@@ -144,6 +144,7 @@ class Budget:
     top_work: float = 0.0  # work and conduction of the open top's images (flow work of the outside)
     body_work: float = 0.0  # work of the body force (on the fluid, and on the rigid bodies' material mass)
     solid_work: float = 0.0  # work of the rigid children's pressure no energy equation carries (scheme error)
+    contact_work: float = 0.0  # kinetic energy the rigid bodies' contact rules took (<= 0; coupling.after_kick)
     n_out: int = 0
     n_in: int = 0
 
@@ -812,7 +813,16 @@ class Simulation:
         now = self.totals()
         m0 = self.e0["mass"]
         mass_err = (now["mass"] + b.mass_out - b.mass_in - m0) / m0
-        booked = b.wall_heat + b.wall_work + b.top_work + b.body_work + b.solid_work - b.energy_out + b.energy_in
+        booked = (
+            b.wall_heat
+            + b.wall_work
+            + b.top_work
+            + b.body_work
+            + b.solid_work
+            + b.contact_work
+            - b.energy_out
+            + b.energy_in
+        )
         de = now["total_energy"] - self.e0["total_energy"]
         return {
             "mass_closure_relative": mass_err,

@@ -87,6 +87,35 @@ def test_body_reaching_the_wall_stays():
     assert b.X[1, 0] - b.radius[0] >= 0.0
 
 
+def test_the_contact_rules_kinetic_energy_is_booked():
+    """The contact rules are not forces: a body stopped on the wall loses all its kinetic energy,
+    M V^2 / 2 + I w^2 / 2, and a perfectly inelastic head-on collision of two equal bodies the
+    relative motion's, mu v_n^2 / 2 with mu = M / 2, and no pair term carries either.  The books
+    hold them as contact_work (taken at the step's end, booked by its last book call)."""
+    from coffeering.validation.wall import sessile_case
+
+    case = sessile_case(0.5, 8.0, 0.0, 1.0, relax_steps=10)
+    data = case.model_dump()
+    data["particles"]["rigid"] = [{"count": 3, "diameter": 1.0, "positions": [[30.0, 0.95], [25.0, 6.0], [26.05, 6.0]]}]
+    sim = Simulation(Case.model_validate(data))
+    b, cp, g = sim.bodies, sim.coupling, np.zeros(3)
+    b.V[:, 0] = (3.0, -5.0, 0.0)
+    b.omega[2, 0] = 2.0
+    b.V[:, 1] = (4.0, 0.0, 0.0)  # the pair 1.05 apart: within the contact distance, closing
+    b.V[:, 2] = (-4.0, 0.0, 0.0)
+    M, inertia = float(b.mass[0]), float(b.inertia[0])
+    assert np.allclose(b.mass, M)
+    wall = 0.5 * M * 34.0 + 0.5 * inertia * 4.0
+    pair = 0.5 * (0.5 * M) * 8.0**2
+    before = sim.budget.contact_work
+    cp.after_kick(sim.state, 0.0, g, False, final=True)  # a zero kick, then the contacts
+    cp.book(sim.budget, 0.0, g, 0.0)
+    assert b.on_wall[0] and np.all(b.V[:, 0] == 0) and np.abs(b.V[:, 1:]).max() < 1e-14
+    assert sim.budget.contact_work - before == pytest.approx(-(wall + pair), rel=1e-12)
+    cp.book(sim.budget, 0.0, g, 0.0)  # booked once
+    assert sim.budget.contact_work - before == pytest.approx(-(wall + pair), rel=1e-12)
+
+
 def test_fixed_body_feels_the_flow(tmp_path):
     import h5py
 

@@ -11,7 +11,8 @@ Layout of ``run.h5`` (every array in the dimensionless units of docs/model.md §
     /totals/               one row per record: time, step, n_particles, mass, momentum (d),
                            kinetic_energy, internal_energy, total_energy, and the budget
                            (sim.Budget): mass_out, mass_in, energy_out, energy_in, wall_heat,
-                           wall_work, top_work, body_work, solid_work (cumulative since t = 0)
+                           wall_work, top_work, body_work, solid_work, contact_work (cumulative
+                           since t = 0)
     /snapshots/NNNNNN/points/   with point particles: position (Np, d), velocity (Np, d), state
                            (0 suspended, 1 deposited, 2 escaped), id
     /snapshots/NNNNNN/bodies/   with rigid bodies: centre (B, d), velocity (B, d), orientation
@@ -75,6 +76,7 @@ TOTAL_FIELDS = (
     "top_work",
     "body_work",
     "solid_work",
+    "contact_work",
 )
 DROPLET_FIELDS = (
     "time",
