@@ -135,3 +135,14 @@ def test_run_fraction_counts_to_the_nearest_stop():
     assert run_fraction(sim, 200, 10.0, tot) == 0.5  # steps 100 of 200 ties it
     assert run_fraction(SimpleNamespace(step=5, t=9.0), None, 10.0, tot) == 0.9  # time leads
     assert run_fraction(sim, None, None, None) == 0.0
+    import io
+
+    from rich.console import Console
+
+    from coffeering.runner import ProgressBar
+
+    sim.dt = 1e-3
+    bar = ProgressBar(Console(file=io.StringIO()), sim, None, 10.0, tot)
+    bar(sim)
+    assert bar.bar.tasks[0].completed == 0.5 and bar.bar.tasks[0].total == 1.0
+    bar.stop()
