@@ -458,6 +458,14 @@ class RigidGroup(Model):
     diameter: float = F(1.0, "body diameter D_r", "L* = 2.81 nm", gt=0)
     density: float = F(1050.0 / 562.0, "material density (default polystyrene, 1050 kg/m^3)", "rho* = 562 kg/m^3", gt=0)
     fixed: bool = F(False, "held in place (flow past a body); its force is still recorded", "1")
+    wall_friction: float | None = F(
+        None,
+        "static friction coefficient mu_s of a body resting on the wall: it stays while the tangential "
+        "force on it is at most mu_s times its load onto the wall, and slides past that; null: a body "
+        "that reaches the wall adheres for good",
+        "1",
+        ge=0,
+    )
     positions: list[list[float]] | None = F(
         None, "centres, one per body; null: at random (seeded) inside the drop, not overlapping", "L* = 2.81 nm"
     )

@@ -61,7 +61,7 @@ class RigidCoupling(NoBodies):
             self.bodies.kick(dt, g)
             if final:
                 ke = self.bodies.kinetic_energy()
-                self.bodies.contacts(self.domain, self.dx)
+                self.bodies.contacts(self.domain, self.dx, g)
                 self.contact_taken += self.bodies.kinetic_energy() - ke
         self.backend.bodies_velocity(st, self.bodies)
 

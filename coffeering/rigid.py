@@ -13,7 +13,14 @@ cancel in the sum).  The body moves with its material mass M = rho_s V and momen
 gyroscopic term); its children are placed and moved rigidly, x_c = X + Q r_c, v_c = V + Omega x (x_c - X).
 
 Contacts.  A body whose surface comes within dx of the wall (no room left for a layer of fluid
-particles between them) has reached it and stays there (at rest, like a deposited particle).  Two
+particles between them) has reached it.  Without a wall friction (``wall_friction: null``) it
+stays there for good (at rest, like a deposited particle: adhesion).  With a static friction
+coefficient mu_s it obeys Coulomb's law: it sticks (at rest) while the tangential force on it,
+fluid and weight, is at most mu_s times its load N onto the wall (the normal force pressing it
+there, zero or less when the fluid pulls it off), and slides once that is exceeded; a sliding
+body keeps its tangential motion and spin, the wall takes its wall-ward velocity and
+acceleration (the normal reaction, which does no work), and it sticks again when the
+tangential force falls back within mu_s N, or leaves when it is pulled off.  Two
 bodies closer than the sum of their radii plus dx/2 and approaching lose their normal relative
 velocity (a perfectly inelastic impulse along the line of centres: momentum conserving), so no
 body overlaps another.  A fixed body (flow past a
@@ -56,12 +63,18 @@ class RigidBodies:
     force: np.ndarray = None  # (3, B) the fluid's force (last rates)
     torque: np.ndarray = None  # (3, B)
     friction: np.ndarray = None  # (B,) sum of m gamma over the children (last rates): the friction coefficient
+    mu_s: np.ndarray = None  # (B,) static friction coefficient on the wall; NaN: adheres for good
+    sliding: np.ndarray = None  # (B,) bool: in contact with the wall and sliding (not stuck)
 
     def __post_init__(self):
         nb = self.n
         self.force = np.zeros((3, nb))
         self.torque = np.zeros((3, nb))
         self.friction = np.zeros(nb)
+        if self.mu_s is None:
+            self.mu_s = np.full(nb, np.nan)
+        if self.sliding is None:
+            self.sliding = np.zeros(nb, bool)
 
     @property
     def n(self) -> int:
@@ -80,6 +93,10 @@ class RigidBodies:
         fr = self.frozen()
         a[:, fr] = 0.0
         alpha[:, fr] = 0.0
+        # the wall's normal reaction on a sliding body: no acceleration into the wall
+        nax = self.dim - 1
+        into = self.sliding & (a[nax] < 0.0)
+        a[nax, into] = 0.0
         return a, alpha
 
     def step_limit(self, fric: float) -> float:
@@ -114,18 +131,57 @@ class RigidBodies:
             if domain.periodic[d]:
                 self.X[d] = domain.lo[d] + np.mod(self.X[d] - domain.lo[d], domain.length[d])
 
-    def contacts(self, domain, dx: float) -> list[int]:
-        """Wall contact (the body stays) and body-body inelastic contact; returns bodies that
-        reached the wall now."""
+    def holds(self, k: int, g: np.ndarray) -> bool:
+        """Coulomb's static friction on the wall for body k: the tangential force on it (the
+        fluid's, last rates, and its weight's) is at most mu_s N, N = -(F_n + M g_n) its load
+        onto the wall (the wall below, its normal +axis d-1); a body not pressed onto the wall
+        (N <= 0) is not held (no adhesion in Coulomb's law: pulled off, it leaves)."""
         nax = self.dim - 1
+        f = self.force[:, k] + self.mass[k] * g
+        load = -float(f[nax])
+        ft = f.copy()
+        ft[nax] = 0.0
+        if self.dim == 2:
+            ft[2] = 0.0
+        return load > 0.0 and float(np.linalg.norm(ft)) <= self.mu_s[k] * load
+
+    def contacts(self, domain, dx: float, g: np.ndarray | None = None) -> list[int]:
+        """Wall contact (the body stays, or with a wall friction sticks and slides by Coulomb's
+        law: the module doc) and body-body inelastic contact; returns the bodies that stuck to
+        the wall now.  ``g``: the body force per unit mass (its weight's share of the load)."""
+        nax = self.dim - 1
+        g = np.zeros(3) if g is None else np.asarray(g, float)
         new = []
         if domain.wall:
             for k in range(self.n):
-                if not self.frozen()[k] and self.X[nax, k] - self.radius[k] - domain.wall_pos <= dx:
+                if self.fixed[k]:
+                    continue
+                touching = self.X[nax, k] - self.radius[k] - domain.wall_pos <= dx
+                if np.isnan(self.mu_s[k]):  # adheres for good
+                    if touching and not self.on_wall[k]:
+                        self.on_wall[k] = True
+                        self.V[:, k] = 0.0
+                        self.omega[:, k] = 0.0
+                        new.append(k)
+                    continue
+                if not touching:
+                    self.sliding[k] = False
+                    continue
+                if self.on_wall[k]:
+                    if not self.holds(k, g):  # the friction gives: it slides from rest
+                        self.on_wall[k] = False
+                        self.sliding[k] = True
+                    continue
+                if self.V[nax, k] < 0.0:  # the wall takes the wall-ward velocity (inelastic)
+                    self.V[nax, k] = 0.0
+                if self.holds(k, g):
                     self.on_wall[k] = True
+                    self.sliding[k] = False
                     self.V[:, k] = 0.0
                     self.omega[:, k] = 0.0
                     new.append(k)
+                else:
+                    self.sliding[k] = True
         for i in range(self.n):
             for j in range(i + 1, self.n):
                 d = self.X[:, j] - self.X[:, i]
@@ -178,7 +234,7 @@ def child_offsets(radius: float, dx: float, dim: int) -> np.ndarray:
 def add_bodies(state, domain, specs: list[dict], dx: float, dim: int, fluid_mass: float, pid_start: int):
     """Insert bodies into a built state: fluid particles within r + dx/2 of each body are
     removed, children added (kind KIND_RIGID, body index, reference offsets).  specs: dicts with
-    centre (dim), diameter, density, fixed.  Returns (new state, RigidBodies)."""
+    centre (dim), diameter, density, fixed, wall_friction (None: adheres).  Returns (new state, RigidBodies)."""
     from .state import State
 
     n = state.n
@@ -240,6 +296,7 @@ def add_bodies(state, domain, specs: list[dict], dx: float, dim: int, fluid_mass
         fixed=np.array([bool(s.get("fixed")) for s in specs]),
         on_wall=np.zeros(nb, bool),
         dim=dim,
+        mu_s=np.array([np.nan if s.get("wall_friction") is None else float(s["wall_friction"]) for s in specs]),
     )
     return st, bodies
 
@@ -279,6 +336,7 @@ def build_bodies(case, built, info: dict):
                 "diameter": g.diameter,
                 "density": g.density,
                 "fixed": g.fixed,
+                "wall_friction": g.wall_friction,
                 "centre": g.positions[k] if g.positions is not None else None,
             }
             if sp["centre"] is not None and len(sp["centre"]) != dim:

@@ -153,6 +153,7 @@ def test_run_droplet_on_wall_writes_budget_and_droplet_series(tmp_path):
         ("wall.wettability=-1", "wettability"),
         ("wall.wettability=sticky", "wettability"),
         ("case.height_factor=0.4", "height_factor"),
+        ("particles.rigid=[{count: 1, diameter: 1.0, wall_friction: -0.2}]", "wall_friction"),
     ],
 )
 def test_wall_case_bad_input(setting, needle):

@@ -85,6 +85,21 @@ def test_body_reaching_the_wall_stays():
     sim.run(steps=50)
     np.testing.assert_array_equal(b.X, x)
     assert b.X[1, 0] - b.radius[0] >= 0.0
+    # the same throw on a frictionless wall (wall_friction 0): the body slides along it, never
+    # into it, and the fluid's drag slows it
+    data["particles"]["rigid"][0]["wall_friction"] = 0.0
+    sim = Simulation(Case.model_validate(data))
+    b = sim.bodies
+    b.V[:, 0] = (3.0, -5.0, 0.0)
+    sim.backend.bodies_velocity(sim.state, sim.bodies)
+    sim.advance()
+    gap0 = b.X[1, 0] - b.radius[0]
+    assert b.sliding[0] and not b.on_wall[0] and b.V[1, 0] >= 0.0 and b.V[0, 0] > 0.0
+    x0, u0 = b.X[0, 0], b.V[0, 0]
+    for _ in range(10):
+        sim.run(steps=5)
+        assert b.X[1, 0] - b.radius[0] >= gap0 - 1e-12
+    assert b.X[0, 0] > x0 and 0.0 < b.V[0, 0] < u0
 
 
 def test_the_contact_rules_kinetic_energy_is_booked():
@@ -243,3 +258,70 @@ def test_a_light_body_thrown_into_the_liquid_slows_down(limit, monkeypatch):
         assert speeds[-1] < 0.9  # the drag did slow it
     else:
         assert max(speeds) > 2.0
+
+
+def _one_body_on_the_wall(mu):
+    from types import SimpleNamespace
+
+    from coffeering.rigid import RigidBodies
+
+    b = RigidBodies(
+        X=np.array([[5.0], [1.0 + 0.2], [0.0]]),  # R = 1, its surface 0.2 above the wall: touching at dx 0.25
+        V=np.zeros((3, 1)),
+        omega=np.zeros((3, 1)),
+        Q=np.eye(3)[None],
+        mass=np.array([2.0]),
+        inertia=np.array([1.0]),
+        radius=np.array([1.0]),
+        fixed=np.array([False]),
+        on_wall=np.array([False]),
+        dim=2,
+        mu_s=np.array([mu]),
+    )
+    dom = SimpleNamespace(wall=True, wall_pos=0.0, periodic=(True, False, False), length=(10.0, 10.0, 1.0))
+    return b, dom
+
+
+def test_a_body_on_the_wall_sticks_and_slides_by_coulombs_law():
+    """wall_friction mu_s: a body touching the wall sticks while the tangential force on it is at
+    most mu_s N (N its load onto the wall, the fluid's normal force and its weight), slides past
+    that from rest, keeps sliding without its wall-ward velocity and acceleration, sticks again
+    when the force falls back, and is not held once pulled off; without a friction it adheres."""
+    g = np.array([0.0, -1.0, 0.0])  # weight M g = -2: a load of 2 before the fluid's
+    b, dom = _one_body_on_the_wall(0.5)
+    b.force[:, 0] = (1.4, -1.0, 0.0)  # load 3, limit 1.5: holds
+    b.V[:, 0] = (0.3, -0.2, 0.0)
+    assert b.contacts(dom, 0.25, g) == [0]
+    assert b.on_wall[0] and not b.sliding[0] and np.all(b.V == 0)
+    b.force[:, 0] = (1.6, -1.0, 0.0)  # past mu_s N = 1.5: the friction gives
+    b.contacts(dom, 0.25, g)
+    assert not b.on_wall[0] and b.sliding[0] and np.all(b.V == 0)
+    a, _ = b.accelerations(g)
+    assert a[0, 0] == pytest.approx(0.8) and a[1, 0] == 0.0  # slides along; the wall bears the load
+    b.V[:, 0] = (0.5, -0.1, 0.0)
+    b.contacts(dom, 0.25, g)  # still past: slides on, its wall-ward velocity taken
+    assert b.sliding[0] and tuple(b.V[:2, 0]) == (0.5, 0.0)
+    b.force[:, 0] = (-1.0, 0.0, 0.0)  # load 2, limit 1.0: holds again
+    assert b.contacts(dom, 0.25, g) == [0] and b.on_wall[0] and np.all(b.V == 0)
+    b.force[:, 0] = (0.0, 2.5, 0.0)  # pulled off (load -0.5): not held
+    b.contacts(dom, 0.25, g)
+    assert not b.on_wall[0] and b.sliding[0]
+    a, _ = b.accelerations(g)
+    assert a[1, 0] == pytest.approx(0.25)  # and it lifts away
+    b.X[1, 0] = 1.5  # its surface 0.5 above the wall: out of contact
+    b.contacts(dom, 0.25, g)
+    assert not b.sliding[0] and not b.on_wall[0]
+    adh, dom = _one_body_on_the_wall(np.nan)  # wall_friction null: adheres whatever the force
+    adh.force[:, 0] = (50.0, 50.0, 0.0)
+    assert adh.contacts(dom, 0.25, g) == [0] and adh.on_wall[0]
+    adh.contacts(dom, 0.25, g)
+    assert adh.on_wall[0] and not adh.sliding[0]
+
+
+def test_wall_friction_config():
+    data = drop_with_bodies([{"count": 1, "diameter": 1.0, "wall_friction": 0.4}]).model_dump()
+    assert data["particles"]["rigid"][0]["wall_friction"] == 0.4
+    for bad in (-0.1, "high"):
+        data["particles"]["rigid"][0]["wall_friction"] = bad
+        with pytest.raises(ValueError):
+            Case.model_validate(data)

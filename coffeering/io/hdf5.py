@@ -18,6 +18,7 @@ Layout of ``run.h5`` (every array in the dimensionless units of docs/model.md §
     /snapshots/NNNNNN/bodies/   with rigid bodies: centre (B, d), velocity (B, d), orientation
                            (2D: angle (B, 1); 3D: rotation matrix (B, 3, 3)), angular_velocity
                            (2D (B, 1), 3D (B, 3)), force (B, d) of the fluid, radius, on_wall
+                           (stuck to the wall), sliding (on it, sliding: wall_friction)
     /deposits/, /escapes/  point particles as they deposit on the wall / escape through the top,
                            appended (and flushed) when it happens: id, time, position (d)
     /droplet/              cases with a wall, one row per totals record (measure.py): time,
@@ -223,6 +224,7 @@ class RunWriter:
             bg.create_dataset("force", data=np.ascontiguousarray(bodies.force[:d].T))
             bg.create_dataset("radius", data=bodies.radius)
             bg.create_dataset("on_wall", data=bodies.on_wall)
+            bg.create_dataset("sliding", data=bodies.sliding)
         g.attrs["complete"] = True  # written last: a snapshot cut short by a kill has no mark
         self._snap_meta.append((name, time, n))
         self.f.flush()
