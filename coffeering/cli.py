@@ -162,7 +162,9 @@ def run(
         claim_run(paths, xdmf=case.output.xdmf, overwrite=overwrite)
     _check_writable(out)
     console = _console()
-    _print_summary(console, case, out, size)
+    # a resumed run with new limits goes to those (run_case), not to the checkpoint's case's
+    targets = (steps, t_end) if resume is not None and (steps is not None or t_end is not None) else None
+    _print_summary(console, case, out, size, targets)
     from .runner import Interrupted, run_case
 
     try:
@@ -241,9 +243,12 @@ def _check_writable(out: Path) -> None:
         raise ConfigError(f"--out {out}: the directory is not writable ({exc.strerror})") from None
 
 
-def _print_summary(console, case, out: Path, est: dict) -> None:
-    """The case, its backend and ``est``, its size (cases.size.preflight's estimate)."""
+def _print_summary(console, case, out: Path, est: dict, targets: tuple | None = None) -> None:
+    """The case, its backend and ``est``, its size (cases.size.preflight's estimate); ``targets``:
+    the (steps, t_end) the run goes to where they are not the case's (a resume with new limits)."""
     from .thermo import VdWFluid
+
+    run_steps, run_t_end = targets if targets is not None else (case.run.steps, case.run.t_end)
 
     f: VdWFluid = case.vdw()
     g = case.case
@@ -255,7 +260,7 @@ def _print_summary(console, case, out: Path, est: dict) -> None:
     )
     console.print(
         f"  long range {lr.mode} (factor {lr.factor:g}), eps_k = {case.numerics.smoothing_factor:g}, "
-        f"run: steps = {case.run.steps}, t_end = {case.run.t_end}; output -> {out}"
+        f"run: steps = {run_steps}, t_end = {run_t_end}; output -> {out}"
     )
     from .backends import resolve_backend
 

@@ -189,6 +189,14 @@ def copy_run(src: Path, dst: Path) -> Path:
     return dst
 
 
+def test_resume_with_new_limits_says_where_it_goes(tmp_path, finished):
+    """The run's header names the limits the resumed run goes to, not the checkpoint's case's."""
+    run = copy_run(finished, tmp_path / "r.h5")
+    r = runner.invoke(app, ["run", "--resume", str(run), "--steps", "5", "--threads", "1"])
+    assert r.exit_code == 0, r.output
+    assert "steps = 5, t_end = None" in r.output, r.output
+
+
 def test_resume_of_a_finished_run_does_nothing_and_says_so(tmp_path, finished):
     run = copy_run(finished, tmp_path / "r.h5")
     before = digest(run)
