@@ -15,7 +15,10 @@ Phi = -alpha sum_{a,b in box} m_a m_b K_ab, K_ab = W(r_ab, H_ab) + w W(|x_a - R 
 (pairs ordered, self pairs included, R the wall mirror).  With the long-range densities
 rho~_a = sum_{b in box} m_b K_ab the change of Phi when the set L leaves and the set A enters
 needs, besides rho~ of each, only the pairs inside L and A (brute force: a handful per step);
-exact for a fixed cohesive range H.
+exact for a fixed cohesive range H.  In the variational mode each rho~_a is at a's own range
+H_a, and Phi is the pair potential of the symmetrised kernel (K_a(b) + K_b(a))/2: a crossing
+particle's share of it needs, besides its own rho~, what it gives the others, sigma_c = sum_b
+m_b K_b(c) (physics.boundary.removal_energy_own), summed here over the box on the host.
 
 The exchange runs on the backend's state through four backend calls (``top_rows``,
 ``top_flip``, ``top_delete``, ``top_append``; the selection rule is passes.top_select): on the
@@ -31,7 +34,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .physics import params as P
-from .physics.boundary import removal_energy
+from .physics.boundary import removal_energy, removal_energy_own
 from .physics.kernels import kernel_hyperbolic_w
 from .physics.pairs import long_range_pair
 from .physics.params import TOP_BUFFERED, TOP_CROSSING
@@ -78,8 +81,40 @@ def _set_sum(dom, par: P.Params, st: State, idx_a, idx_b, distinct: bool = False
     )
 
 
-def _single(dom, par: P.Params, st: State, i: int) -> float:
-    """The energy particle i carries across the plane on its own (physics.boundary.removal_energy)."""
+def given_sums(dom, par: P.Params, box, box_index: np.ndarray, points: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """sigma_i = sum_{b in box, b != i} m_b K_b(i) for the particles at ``points`` (d, k) whose
+    state indices are ``index``: each one's share in the others' rho~ at their own ranges H_b
+    (the variational mode's crossing energy, physics.boundary.removal_energy_own).  ``box``:
+    (pos, h, m) of the box's particles (the leaving ones still among them), ``box_index`` their
+    state indices.  The pair's wall image is weighted by the uniform wall factor, as _pair_K's
+    (a crossing particle is far above a patterned wall's images)."""
+    pos, h, m = box
+    dim, nax = dom.dim, dom.normal_axis
+    out = np.zeros(len(index))
+    H = par.lr_factor * h
+    for k, i in enumerate(index):
+        xi = points[:dim, k]
+        for img in (False, True) if dom.wall else (False,):
+            d = pos[:dim] - xi[:, None]
+            for ax in range(dim):
+                if dom.periodic[ax]:
+                    d[ax] -= dom.length[ax] * np.round(d[ax] / dom.length[ax])
+            if img:  # b's image sees i: |R x_b - x_i| = |x_b - R x_i|
+                d[nax] = (pos[nax] - dom.wall_pos) + (xi[nax] - dom.wall_pos)
+            r = np.sqrt(np.sum(d * d, axis=0))
+            near = np.flatnonzero((r < 2.0 * H) & (box_index != i))
+            w = par.wall_w if img else 1.0
+            out[k] += w * sum(float(m[b]) * kernel_hyperbolic_w(float(r[b]), float(H[b]), dim) for b in near)
+    return out
+
+
+def _single(dom, par: P.Params, st: State, i: int, sigma: float | None = None) -> float:
+    """The energy particle i carries across the plane on its own (physics.boundary.removal_energy;
+    with ``sigma``, its given sum, removal_energy_own)."""
+    if sigma is not None:
+        return removal_energy_own(
+            float(st.m[i]), float(st.e[i]), float(np.sum(st.vel[:, i] ** 2)), float(st.rho_lr[i]), sigma, par.alpha
+        )
     return removal_energy(
         float(st.m[i]),
         float(st.e[i]),
@@ -90,10 +125,13 @@ def _single(dom, par: P.Params, st: State, i: int) -> float:
     )
 
 
-def exchange_energies(dom, par: P.Params, st, leaving: np.ndarray, entering: np.ndarray) -> tuple[float, float]:
+def exchange_energies(
+    dom, par: P.Params, st, leaving: np.ndarray, entering: np.ndarray, sigma: np.ndarray | None = None
+) -> tuple[float, float]:
     """(energy out, energy in) when ``leaving`` (fluid) leave the box and ``entering`` (buffer)
-    enter it at once; exact for a fixed H (module doc).  Indices into ``st`` (a State, or the rows
-    of CROSSING_READS), whose rho~ are the last evaluation's; ``dom`` the domain.
+    enter it at once; exact for a fixed H (module doc), and with ``sigma`` (given_sums of every
+    row, indexed like ``st``) for each particle's own range too.  Indices into ``st`` (a State, or
+    the rows of CROSSING_READS), whose rho~ are the last evaluation's; ``dom`` the domain.
 
     Each particle alone carries removal_energy (its rho~ counts the box and itself); crossing
     together, the pairs among the leaving were taken out twice and are given back once, and the
@@ -101,11 +139,15 @@ def exchange_energies(dom, par: P.Params, st, leaving: np.ndarray, entering: np.
         out = sum_L E_c + alpha P(L, L),   in = sum_A E_k - alpha P(A, A) + 2 alpha P(A, L),
     with P the pair sums m_i m_j K_ij over distinct pairs (ordered)."""
     alpha = par.alpha
-    out = sum(_single(dom, par, st, c) for c in leaving) + alpha * _set_sum(
+
+    def given(i):
+        return None if sigma is None else float(sigma[i])
+
+    out = sum(_single(dom, par, st, c, given(c)) for c in leaving) + alpha * _set_sum(
         dom, par, st, leaving, leaving, distinct=True
     )
     inn = (
-        sum(_single(dom, par, st, k) for k in entering)
+        sum(_single(dom, par, st, k, given(k)) for k in entering)
         - alpha * _set_sum(dom, par, st, entering, entering, distinct=True)
         + 2.0 * alpha * _set_sum(dom, par, st, entering, leaving)
     )
@@ -177,7 +219,12 @@ def open_top_exchange(
             rows = _rows(idx, arrays)
             buf = rows.kind == P.KIND_BUFFER
             leaving, entering = np.flatnonzero(~buf), np.flatnonzero(buf)
-            out, inn = exchange_energies(dom, par, rows, leaving, entering)
+            sigma = None
+            if par.lr_mode == P.LR_VARIATIONAL:  # each particle's own range: the shares it gives
+                be.download(st, ("pos", "h", "m", "kind"))
+                box = np.flatnonzero(st.kind[: st.n] != P.KIND_BUFFER)
+                sigma = given_sums(dom, par, (st.pos[:, box], st.h[box], st.m[box]), box, rows.pos, idx)
+            out, inn = exchange_energies(dom, par, rows, leaving, entering, sigma)
             budget.energy_out += out
             budget.energy_in += inn
             budget.mass_out += float(rows.m[leaving].sum())

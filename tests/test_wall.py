@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from coffeering.boundaries import exchange_energies
+from coffeering.config import Case
 from coffeering.errors import SimulationError
 from coffeering.measure import droplet_measures, fit_sphere
 from coffeering.physics.params import KIND_BUFFER, KIND_FLUID
@@ -115,6 +116,47 @@ def test_exchange_energy_is_exact_for_a_fixed_range(evaporating):
     be.temperature(st, st.e)
     e_after = st.totals()["total_energy"]
     assert e_after - e_before == pytest.approx(inn - out, rel=1e-10, abs=1e-8 * abs(e_before))
+
+
+def test_exchange_energy_is_exact_with_each_particles_own_range():
+    """The variational mode: each particle's rho~ at its own range H_a.  A sparse vapour particle
+    at the top reaches the film far below with its range while the liquid's ranges do not reach
+    it, so what it gives the others' rho~ (given_sums) is a small part of its own rho~ (the
+    symmetric formula missed by 0.9 of the crossing particle's cohesive share on this film).  With
+    it the booked energies equal the change of the box energy recomputed from scratch."""
+    from coffeering.boundaries import given_sums
+    from coffeering.validation.evaporation import film_case
+
+    d = film_case(True).model_dump()
+    d["numerics"]["long_range"]["mode"] = "variational"
+    d["case"]["width"] = 128.0  # the vapour's range is 41 here
+    sim = Simulation(Case.model_validate(d))
+    sim.run(steps=50)
+    st, be = sim.state, sim.backend
+    be.sort(st)
+    be.density(st, update_h=False)
+    be.temperature(st, st.e)
+    n = st.n
+    fluid = np.flatnonzero(st.kind[:n] == KIND_FLUID)
+    leaving = fluid[np.argsort(st.pos[1, fluid])[-3:]]
+    buffer = np.flatnonzero(st.kind[:n] == KIND_BUFFER)
+    entering = buffer[np.argsort(st.pos[1, buffer])[:2]]
+    box = np.flatnonzero(st.kind[:n] != KIND_BUFFER)
+    sigma = np.zeros(n)
+    cross = np.concatenate([leaving, entering])
+    sigma[cross] = given_sums(sim.domain, sim.par, (st.pos[:, box], st.h[box], st.m[box]), box, st.pos[:, cross], cross)
+    assert np.all(sigma[leaving] < 0.5 * st.rho_lr[leaving])  # far from the symmetric rho~ - s
+    e_before = st.totals()["total_energy"]
+    out, inn = exchange_energies(sim.domain, sim.par, st, leaving, entering, sigma)
+    sym_out, _ = exchange_energies(sim.domain, sim.par, st, leaving, entering)
+    share = sim.par.alpha * float(np.sum(st.m[leaving] * st.rho_lr[leaving]))
+    st.kind[leaving] = KIND_BUFFER
+    st.kind[entering] = KIND_FLUID
+    be.density(st, update_h=False)
+    be.temperature(st, st.e)
+    e_after = st.totals()["total_energy"]
+    assert e_after - e_before == pytest.approx(inn - out, rel=1e-10, abs=1e-8 * abs(e_before))
+    assert abs(sym_out - out) > 0.5 * share  # what the symmetric formula would have missed
 
 
 def test_crossing_the_wall_is_an_error():

@@ -103,6 +103,21 @@ def removal_energy(m, e, v2, rho_lr, self_lr, alpha):
     return m * (e + 0.5 * v2) - alpha * m * (2.0 * rho_lr - self_lr)
 
 
+def removal_energy_own(m, e, v2, rho_lr, sigma, alpha):
+    """removal_energy where each particle's cohesive sum has its own range (the variational
+    mode's rho~_a at H_a): the box's cohesive energy -alpha sum_a m_a rho~_a is then the pair
+    potential of the symmetrised kernel (K_a(b) + K_b(a))/2, and removing particle c lowers it
+    by its own sum and by what it gives the others,
+
+        dE = m_c (e_c + |v_c|^2 / 2) - alpha m_c (rho~_c + sigma_c),
+        sigma_c = sum_{b != c} m_b K_b(c)   (c in b's rho~, at b's range H_b).
+
+    With one range for all, sigma_c = rho~_c - s_c and this is removal_energy.  The difference is
+    not small: a sparse vapour particle at the top reaches the liquid with its range while the
+    liquid's ranges do not reach it (in the latent-heat film sigma_c was rho~_c / 14)."""
+    return m * (e + 0.5 * v2) - alpha * m * (rho_lr + sigma)
+
+
 def noslip_factor(d_a, d_b, beta_max):
     """No-slip extrapolation across a rigid body's surface (Morris, Fox & Zhu 1997).
 
