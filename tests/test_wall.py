@@ -93,29 +93,39 @@ def test_fluid_at_the_wall_reaches_the_wall_temperature():
     assert abs(c["energy_closure_relative_to_wall_heat"]) < 1e-2
 
 
-def test_exchange_energy_is_exact_for_a_fixed_range(evaporating):
-    """The booked energy of particles crossing the top equals the change of the box energy
-    recomputed from scratch (one extra density pass), several particles at once."""
-    sim, _, _ = evaporating
-    st = sim.state
-    be = sim.backend
+def _crossing(sim):
+    """The state made consistent (one density pass at the same h), and the three highest fluid
+    particles and the two lowest buffer particles as a crossing."""
+    st, be = sim.state, sim.backend
     be.sort(st)
     be.density(st, update_h=False)
     be.temperature(st, st.e)
     n = st.n
-    nax = 1
     fluid = np.flatnonzero(st.kind[:n] == KIND_FLUID)
-    leaving = fluid[np.argsort(st.pos[nax, fluid])[-3:]]  # the three highest fluid particles
     buffer = np.flatnonzero(st.kind[:n] == KIND_BUFFER)
-    entering = buffer[np.argsort(st.pos[nax, buffer])[:2]]  # the two lowest buffer particles
+    return fluid[np.argsort(st.pos[1, fluid])[-3:]], buffer[np.argsort(st.pos[1, buffer])[:2]]
+
+
+def _box_energy_change(sim, leaving, entering) -> float:
+    """The box energy's change when ``leaving`` and ``entering`` cross, recomputed from scratch
+    (one extra density pass)."""
+    st, be = sim.state, sim.backend
     e_before = st.totals()["total_energy"]
-    out, inn = exchange_energies(sim.domain, sim.par, st, leaving, entering)
     st.kind[leaving] = KIND_BUFFER
     st.kind[entering] = KIND_FLUID
     be.density(st, update_h=False)
     be.temperature(st, st.e)
-    e_after = st.totals()["total_energy"]
-    assert e_after - e_before == pytest.approx(inn - out, rel=1e-10, abs=1e-8 * abs(e_before))
+    return st.totals()["total_energy"] - e_before
+
+
+def test_exchange_energy_is_exact_for_a_fixed_range(evaporating):
+    """The booked energy of particles crossing the top equals the change of the box energy
+    recomputed from scratch (one extra density pass), several particles at once."""
+    sim, _, _ = evaporating
+    leaving, entering = _crossing(sim)
+    e0 = sim.state.totals()["total_energy"]
+    out, inn = exchange_energies(sim.domain, sim.par, sim.state, leaving, entering)
+    assert _box_energy_change(sim, leaving, entering) == pytest.approx(inn - out, rel=1e-10, abs=1e-8 * abs(e0))
 
 
 def test_exchange_energy_is_exact_with_each_particles_own_range():
@@ -130,32 +140,21 @@ def test_exchange_energy_is_exact_with_each_particles_own_range():
     d = film_case(True).model_dump()
     d["numerics"]["long_range"]["mode"] = "variational"
     d["case"]["width"] = 128.0  # the vapour's range is 41 here
+    d["initial"]["relax_steps"] = 0  # the built state: its top vapour already reaches the film
     sim = Simulation(Case.model_validate(d))
-    sim.run(steps=50)
-    st, be = sim.state, sim.backend
-    be.sort(st)
-    be.density(st, update_h=False)
-    be.temperature(st, st.e)
+    leaving, entering = _crossing(sim)
+    st = sim.state
     n = st.n
-    fluid = np.flatnonzero(st.kind[:n] == KIND_FLUID)
-    leaving = fluid[np.argsort(st.pos[1, fluid])[-3:]]
-    buffer = np.flatnonzero(st.kind[:n] == KIND_BUFFER)
-    entering = buffer[np.argsort(st.pos[1, buffer])[:2]]
     box = np.flatnonzero(st.kind[:n] != KIND_BUFFER)
     sigma = np.zeros(n)
     cross = np.concatenate([leaving, entering])
     sigma[cross] = given_sums(sim.domain, sim.par, (st.pos[:, box], st.h[box], st.m[box]), box, st.pos[:, cross], cross)
     assert np.all(sigma[leaving] < 0.5 * st.rho_lr[leaving])  # far from the symmetric rho~ - s
-    e_before = st.totals()["total_energy"]
+    e0 = st.totals()["total_energy"]
     out, inn = exchange_energies(sim.domain, sim.par, st, leaving, entering, sigma)
     sym_out, _ = exchange_energies(sim.domain, sim.par, st, leaving, entering)
     share = sim.par.alpha * float(np.sum(st.m[leaving] * st.rho_lr[leaving]))
-    st.kind[leaving] = KIND_BUFFER
-    st.kind[entering] = KIND_FLUID
-    be.density(st, update_h=False)
-    be.temperature(st, st.e)
-    e_after = st.totals()["total_energy"]
-    assert e_after - e_before == pytest.approx(inn - out, rel=1e-10, abs=1e-8 * abs(e_before))
+    assert _box_energy_change(sim, leaving, entering) == pytest.approx(inn - out, rel=1e-10, abs=1e-8 * abs(e0))
     assert abs(sym_out - out) > 0.5 * share  # what the symmetric formula would have missed
 
 
