@@ -94,16 +94,20 @@ def given_sums(dom, par: P.Params, box, box_index: np.ndarray, points: np.ndarra
     H = par.lr_factor * h
     for k, i in enumerate(index):
         xi = points[:dim, k]
-        for img in (False, True) if dom.wall else (False,):
-            d = pos[:dim] - xi[:, None]
-            for ax in range(dim):
-                if dom.periodic[ax]:
-                    d[ax] -= dom.length[ax] * np.round(d[ax] / dom.length[ax])
-            if img:  # b's image sees i: |R x_b - x_i| = |x_b - R x_i|
-                d[nax] = (pos[nax] - dom.wall_pos) + (xi[nax] - dom.wall_pos)
-            r = np.sqrt(np.sum(d * d, axis=0))
+        d = pos[:dim] - xi[:, None]
+        for ax in range(dim):
+            if dom.periodic[ax]:
+                d[ax] -= dom.length[ax] * np.round(d[ax] / dom.length[ax])
+        # the pair itself, then b's image seeing i (|R x_b - x_i| = |x_b - R x_i|: only the
+        # normal component differs)
+        terms = [(1.0, d)]
+        if dom.wall:
+            di = d.copy()
+            di[nax] = (pos[nax] - dom.wall_pos) + (xi[nax] - dom.wall_pos)
+            terms.append((par.wall_w, di))
+        for w, dd in terms:
+            r = np.sqrt(np.sum(dd * dd, axis=0))
             near = np.flatnonzero((r < 2.0 * H) & (box_index != i))
-            w = par.wall_w if img else 1.0
             out[k] += w * sum(float(m[b]) * kernel_hyperbolic_w(float(r[b]), float(H[b]), dim) for b in near)
     return out
 

@@ -152,6 +152,14 @@ class RigidBodies:
         nax = self.dim - 1
         g = np.zeros(3) if g is None else np.asarray(g, float)
         new = []
+
+        def stick(k):
+            self.on_wall[k] = True
+            self.sliding[k] = False
+            self.V[:, k] = 0.0
+            self.omega[:, k] = 0.0
+            new.append(k)
+
         if domain.wall:
             for k in range(self.n):
                 if self.fixed[k]:
@@ -159,10 +167,7 @@ class RigidBodies:
                 touching = self.X[nax, k] - self.radius[k] - domain.wall_pos <= dx
                 if np.isnan(self.mu_s[k]):  # adheres for good
                     if touching and not self.on_wall[k]:
-                        self.on_wall[k] = True
-                        self.V[:, k] = 0.0
-                        self.omega[:, k] = 0.0
-                        new.append(k)
+                        stick(k)
                     continue
                 if not touching:
                     self.sliding[k] = False
@@ -175,11 +180,7 @@ class RigidBodies:
                 if self.V[nax, k] < 0.0:  # the wall takes the wall-ward velocity (inelastic)
                     self.V[nax, k] = 0.0
                 if self.holds(k, g):
-                    self.on_wall[k] = True
-                    self.sliding[k] = False
-                    self.V[:, k] = 0.0
-                    self.omega[:, k] = 0.0
-                    new.append(k)
+                    stick(k)
                 else:
                     self.sliding[k] = True
         for i in range(self.n):

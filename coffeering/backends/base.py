@@ -274,8 +274,8 @@ class Backend:
         last = self.variational and update_h
         for k in range(passes + (1 if last else 0)):
             newton = update_h and k < passes
-            if self.variational:
-                lb = (2.0, 0.0, 0.0, 0.0, 0.0, 0.0) if (last and newton) else self.lb_gather
+            if self.variational:  # a's own sums: the Newton passes' short ones, then the last pass's
+                lb = (2.0, 0.0, 0.0, 0.0, 0.0, 0.0) if newton else self.lb_gather
             else:
                 lb = self.lb
             hmax_all = self._refresh_hmax(state)
