@@ -160,3 +160,19 @@ def test_the_heat_balance_of_a_film_that_loses_bulk_liquid_is_its_latent_heat():
     assert hb["T_surface"] == pytest.approx(T, rel=1e-14)
     assert hb["ratio"] == pytest.approx(1.0, abs=1e-12)
     assert hb["wall_layer_liquid_fraction"] == 1.0
+
+
+def test_coexistence_figure_draws_every_mode(tmp_path):
+    # the full run measures all four cohesive-range modes; its figure keyed markers by mode and
+    # lacked the variational one, so `validate coexistence` (full) ended in a KeyError
+    from coffeering.thermo import STUDY_FLUID
+    from coffeering.validation.fluid import _coexistence_figure
+
+    b = STUDY_FLUID.binodal(0.7)
+    points = [
+        {"T": 0.7, "dim": 2, "mode": m, "rho_l": b.rho_l, "rho_v": b.rho_v, "vapour_start_factor": 1.0}
+        for m in ("adaptive", "fixed", "hybrid", "variational")
+    ]
+    path = tmp_path / "coexistence.png"
+    _coexistence_figure(path, points, {})
+    assert path.stat().st_size > 1000

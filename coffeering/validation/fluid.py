@@ -239,7 +239,7 @@ def _coexistence_figure(path, points, profiles):
     for p in points:
         if p["vapour_start_factor"] != 1.0:
             continue  # the relaxation runs are in the table
-        mk = {"adaptive": "o", "fixed": "s", "hybrid": "D"}[p["mode"]]
+        mk = {"adaptive": "o", "fixed": "s", "hybrid": "D", "variational": "^"}[p["mode"]]
         col = "C0" if p["dim"] == 2 else "C3"
         axs[0].plot(
             [p["rho_l"], p["rho_v"]],
