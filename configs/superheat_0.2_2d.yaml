@@ -2,9 +2,11 @@
 # hydrophilic wall 0.2 hotter, point particles of diameter 0.25 (polystyrene) and four rigid discs placed at random
 # inside it, run to the end of evaporation (liquid under 5 % of its initial volume).
 # At dx = 0.25 (the 3D cases' resolution; at 0.5 the drop held ~100 liquid particles, too coarse
-# for a contact line).  The cohesive range is the study's adaptive H = 2 h: with the default fixed range a drop does not
-# evaporate at superheat 0.1 (docs/user-guide.md, "Evaporation in this model").  Adaptive reaches 4 h of the
-# vapour (~40 here), so the box is 16 D wide.
+# for a contact line).  The cohesive range is the variational one, each particle's own H = 2 h (docs/model.md
+# §3): the study's range, with the force the exact gradient of the cohesive energy, so the energy books
+# close, where the study's adaptive H = 2 h missed by 12-15 % of the wall heat; a drop evaporates at
+# superheat 0.1, where the default fixed range's stops; with factor 1.5 it evaporates about 4 times slower
+# (docs/validation.md, issue-19 table).  It reaches 4 h of the vapour (~40 here), so the box is 16 D wide.
 name: superheat_0.2_2d
 dim: 2
 case:
@@ -37,7 +39,7 @@ wall:
     receding_angle: 15
     advancing_angle: 50
 numerics:
-  long_range: {mode: adaptive}
+  long_range: {mode: variational, factor: 2.0}
 particles:
   points: {count: 100, diameter: 0.25, seed: 0}
   rigid:                      # the study's 1 and 0.5 (4 and 2 spacings in 3D); 4 and 3 spacings here

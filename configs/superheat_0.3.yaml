@@ -3,8 +3,11 @@
 # with an open top; 8000 point particles of diameter 0.25 and 14 rigid particles (7 of diameter
 # 1, 7 of 0.5) of polystyrene, placed at random inside the drop.  ~130,000 particles at dx = 0.25:
 # a GPU case (issue 5); on a CPU use it to check a setup (--steps 10).
-# The cohesive range is the study's adaptive H = 2 h (with the fixed one a drop does not evaporate at
-# superheat 0.1; docs/user-guide.md, "Evaporation in this model").
+# The cohesive range is the variational one, each particle's own H = 2 h (docs/model.md §3): the study's
+# range with the force the exact gradient of the cohesive energy, so the energy books close (the study's
+# adaptive H = 2 h does not close them), and a drop evaporates at superheat 0.1 (the default fixed range's
+# does not).  It costs 25.8 s per step here on 2 cores, about 1.6 times adaptive's (docs/validation.md,
+# issue-19 table).
 name: superheat_0.3
 dim: 3
 case:
@@ -37,7 +40,7 @@ wall:
     receding_angle: 15
     advancing_angle: 50
 numerics:
-  long_range: {mode: adaptive}
+  long_range: {mode: variational, factor: 2.0}
 particles:
   points: {count: 8000, diameter: 0.25, seed: 0}
   rigid:
