@@ -29,8 +29,10 @@ def sessile_case(
     name: str = "sessile",
     steps=None,
     t_end=None,
+    long_range: dict | None = None,
 ) -> Case:
-    """A 2D drop on the wall (the validation cases' common case)."""
+    """A 2D drop on the wall (the validation cases' common case); ``long_range``: the
+    numerics.long_range fields (default: the schema's)."""
     return Case.model_validate(
         {
             "name": name,
@@ -46,16 +48,18 @@ def sessile_case(
             "thermal": {"isothermal": isothermal},
             "wall": {"superheat": superheat, "wettability": wettability},
             "body": {"gravity": 0.0},
-            "numerics": {"smoothing_factor": smoothing_factor},
+            "numerics": {"smoothing_factor": smoothing_factor, **({"long_range": long_range} if long_range else {})},
             "run": {"steps": steps, "t_end": t_end} if (steps or t_end) else {"steps": 1000},
         }
     )
 
 
 # ------------------------------------------------------------------------------------------
-def equilibrium_angle(w: float, dx: float, diameter: float, steps: int, every: int = 100) -> dict:
+def equilibrium_angle(
+    w: float, dx: float, diameter: float, steps: int, every: int = 100, long_range: dict | None = None
+) -> dict:
     """Run an isothermal sessile drop and average its contact angle over the last third."""
-    sim = Simulation(sessile_case(dx, diameter, 0.0, w, isothermal=True, height_factor=3.0))
+    sim = Simulation(sessile_case(dx, diameter, 0.0, w, isothermal=True, height_factor=3.0, long_range=long_range))
     t, ang, rad = [], [], []
     for _ in range(steps // every):
         sim.run(steps=every)
