@@ -163,15 +163,20 @@ def test_the_heat_balance_of_a_film_that_loses_bulk_liquid_is_its_latent_heat():
 
 
 def test_coexistence_figure_draws_every_mode(tmp_path):
-    # the full run measures all four cohesive-range modes; its figure keyed markers by mode and
-    # lacked the variational one, so `validate coexistence` (full) ended in a KeyError
+    # the full run measures every cohesive-range mode; its figure keyed markers by mode and
+    # lacked the variational one, so `validate coexistence` (full) ended in a KeyError.  The modes
+    # are the schema's, so a mode added later without a marker fails here too.
+    from typing import get_args
+
+    from coffeering.config import LongRange
     from coffeering.thermo import STUDY_FLUID
     from coffeering.validation.fluid import _coexistence_figure
 
+    modes = get_args(LongRange.model_fields["mode"].annotation)
+    assert "variational" in modes
     b = STUDY_FLUID.binodal(0.7)
     points = [
-        {"T": 0.7, "dim": 2, "mode": m, "rho_l": b.rho_l, "rho_v": b.rho_v, "vapour_start_factor": 1.0}
-        for m in ("adaptive", "fixed", "hybrid", "variational")
+        {"T": 0.7, "dim": 2, "mode": m, "rho_l": b.rho_l, "rho_v": b.rho_v, "vapour_start_factor": 1.0} for m in modes
     ]
     path = tmp_path / "coexistence.png"
     _coexistence_figure(path, points, {})
