@@ -66,6 +66,7 @@ def main() -> None:
             "T_surface": w.get("T_surface"),
             "latent_heat": w.get("latent_heat"),
             "energy_closure_relative_to_wall_heat": fh["closure"]["energy_closure_relative_to_wall_heat"],
+            "energy_closure_at_window_end_relative_to_wall_heat": fh["closure_at_window_end"],
             "wall_seconds": time.perf_counter() - t0,
         }
         rows.append(row)

@@ -35,7 +35,8 @@ def film_case(quick: bool) -> Case:
 def film_records(case: Case, every: int) -> dict:
     """Run the film, keeping every ``every`` steps each particle's id, density, mass,
     temperature, kind and specific energy e = u + v^2/2 (u with its cohesive share, so that the
-    box's energy is the sum of m e), and the books' wall heat."""
+    box's energy is the sum of m e), the books' wall heat and their energy closure error so far
+    (Simulation.closure)."""
     from ..sim import Simulation
 
     sim = Simulation(case)
@@ -55,6 +56,7 @@ def film_records(case: Case, every: int) -> dict:
                 "y": st.pos[sim.domain.normal_axis, :n].copy(),
                 "e": st.u[:n] + 0.5 * np.sum(st.vel[:, :n] ** 2, axis=0),
                 "wall_heat": sim.budget.wall_heat,
+                "closure_error": sim.closure()["energy_closure_error"],
             }
         )
 
@@ -102,7 +104,10 @@ def heat_balance(a: dict, b: dict, fluid, mid: float, dx: float) -> dict:
 def film_heat(case: Case, every: int) -> dict:
     """Run the film and measure its heat balance (heat_balance) over the steady part of the run:
     from when the liquid has lost a tenth of its mass at t = 0.1 (after the film has warmed) to
-    35 % of its start left or the end; and over that window's three thirds."""
+    35 % of its start left or the end; and over that window's three thirds.  The energy books'
+    closure is given at the window's end as well as at the run's: once the film has dried the box
+    holds only vapour and the step grows tenfold, and there the variational range's books drift
+    (docs/validation.md, latent_heat)."""
     run = film_records(case, every)
     recs = run["records"]
     info = run["info"]
@@ -134,6 +139,9 @@ def film_heat(case: Case, every: int) -> dict:
         "window": (start, end),
         "info": info,
         "closure": run["closure"],
+        "closure_at_window_end": recs[end]["closure_error"] / abs(recs[end]["wall_heat"])
+        if recs[end]["wall_heat"]
+        else None,
     }
 
 
@@ -189,6 +197,11 @@ def latent_heat(quick: bool, out: Path) -> dict:
             "reference": 0.0,
             "tolerance": "> 0",
         },
+        "energy books' closure / wall heat, at the window's end": {
+            "value": fh["closure_at_window_end"],
+            "reference": 0.0,
+            "tolerance": "reported",
+        },
         "wall layer liquid at the window's end": {
             "value": whole.get("wall_layer_liquid_fraction", 0.0),
             "reference": 1.0,
@@ -204,6 +217,7 @@ def latent_heat(quick: bool, out: Path) -> dict:
             "time": t.tolist(),
             "liquid_mass": mass.tolist(),
             "energy_closure_relative_to_wall_heat": fh["closure"]["energy_closure_relative_to_wall_heat"],
+            "energy_closure_at_window_end_relative_to_wall_heat": fh["closure_at_window_end"],
             "dx": info["dx"],
         },
         "reference": "energy balance of an evaporating flat film: Q_wall - (change of the liquid's sensible and "
