@@ -106,7 +106,7 @@ def film_heat(case: Case, every: int) -> dict:
     from when the liquid has lost a tenth of its mass at t = 0.1 (after the film has warmed) to
     35 % of its start left or the end; and over that window's three thirds.  The energy books'
     closure is given at the window's end as well as at the run's: once the film has dried the box
-    holds only vapour and the step grows tenfold, and there the variational range's books drift
+    holds only vapour and the step grows fifteenfold, and there the variational range's books drift
     (docs/validation.md, latent_heat)."""
     run = film_records(case, every)
     recs = run["records"]
