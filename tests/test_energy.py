@@ -5,6 +5,8 @@ The semi-discrete rates must satisfy, for any state of an isolated periodic box,
     sum_a m_a (v_a . a_a + du_a/dt) = 0    (total energy E = sum m (u + v^2/2))
 """
 
+import math
+
 import numpy as np
 import pytest
 
@@ -246,8 +248,8 @@ def test_stress_pressure_formula():
 def test_friction_rate_of_the_bulk_lattice_is_the_viscous_limits(dim):
     """The rates pass's friction-rate sum gamma_a = sum_b (d + 3) c_ab (the friction step limit's,
     integration.step_limit_particle) on the liquid's lattice at rest equals K eta / (rho h^2), K =
-    cases.lattice.friction_norm: the friction limit C K / gamma is then the viscous limit
-    C rho h^2 / eta in the bulk, so it changes nothing away from bodies."""
+    cases.lattice.friction_norm: the rigid bodies' friction limit C K / gamma is the viscous limit
+    C rho h^2 / eta in the bulk."""
     from coffeering.cases.lattice import friction_norm
 
     data = {
@@ -265,3 +267,54 @@ def test_friction_rate_of_the_bulk_lattice_is_the_viscous_limits(dim):
     K0 = friction_norm(dim, sim.case.numerics.smoothing_factor, par.cond_eps)
     assert K0 > 10.0
     assert np.abs(K / K0 - 1.0).max() < 1e-9
+
+
+@pytest.mark.parametrize("dim, n", [(2, 16), (3, 10)])
+def test_fastest_friction_mode_of_the_lattice(dim, n):
+    """cases.lattice.friction_mode_ratio, xi = lambda_max / gamma from the modes' formula, against
+    the largest eigenvalue of the friction operator assembled pair by pair from
+    physics.pairs.viscous_pair on a periodic lattice of n^d unit masses at rest (h, rho of the
+    lattice's fixed point): equal in 2D, where the fastest mode (k = (0, pi)) lies on the periodic
+    lattice's wave vectors; in 3D it lies between them (|k| about 2.5), so the lattice's is the
+    largest of those it has: below xi and within 1 % of it."""
+    import itertools
+
+    from coffeering.cases.lattice import _lattice_at_rest, friction_mode_ratio
+    from coffeering.physics.kernels import kernel_hyperbolic_dwdr
+
+    eps = 0.01
+    h, _, S = _lattice_at_rest(dim, 1.8)
+    reach = int(math.ceil(2.0 * h))
+    offsets = [o for o in itertools.product(range(-reach, reach + 1), repeat=dim) if any(o)]
+    cells = list(itertools.product(range(n), repeat=dim))
+    index = {c: i for i, c in enumerate(cells)}
+    L = np.zeros((dim * len(cells), dim * len(cells)))
+    gamma = 0.0
+    for o in offsets:
+        x = np.array(o, dtype=float)
+        r = float(np.linalg.norm(x))
+        x_dot_grad = r * kernel_hyperbolic_dwdr(r, h, dim)
+        if x_dot_grad >= 0.0:
+            continue
+        gamma += (dim + 3) * pairs.viscous_coefficient(1.0, 1.0, 1.0, S, S, x_dot_grad, r * r, h, eps)
+        # the acceleration of a for each unit relative velocity component: the pair's 2x2 block
+        d3 = (*x, 0.0, 0.0)[:3]
+        block = np.zeros((dim, dim))
+        for j in range(dim):
+            v = [0.0, 0.0, 0.0]
+            v[j] = 1.0
+            acc = pairs.viscous_pair(1.0, 1.0, 1.0, S, S, x_dot_grad, r * r, h, eps, *d3, *v, dim)
+            block[:, j] = -np.array(acc[:dim])
+        for c in cells:
+            a = index[c]
+            b = index[tuple((ci - oi) % n for ci, oi in zip(c, o, strict=True))]
+            L[dim * a : dim * a + dim, dim * a : dim * a + dim] += block
+            L[dim * a : dim * a + dim, dim * b : dim * b + dim] -= block
+    lam = np.linalg.eigvalsh(0.5 * (L + L.T))[-1]
+    xi = friction_mode_ratio(dim, 1.8, eps)
+    if dim == 2:
+        assert lam / gamma == pytest.approx(xi, rel=1e-10)
+        assert xi == pytest.approx(0.8448, abs=1e-4)
+    else:
+        assert 0.99 * xi < lam / gamma <= xi * (1 + 1e-12)
+        assert xi == pytest.approx(0.5813, abs=1e-4)

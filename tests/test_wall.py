@@ -259,3 +259,28 @@ def test_inflow_through_the_open_top_is_booked_and_refills_the_buffer():
     assert abs(c["mass_closure_relative"]) <= 1e-12
     ids = st.pid[: st.n]
     assert len(np.unique(ids)) == st.n  # new particles got new ids
+
+
+def test_books_of_a_hot_vapour_box_once_the_film_has_dried():
+    """A thin film (two rows) on the wall at superheat 0.2 dries within 0.1, then the box holds
+    only hot, sparse vapour, where the particles' friction limit binds (the acoustic one does in a
+    liquid).  There the step damps the fastest friction mode stably only while its rate times dt
+    stays below 1 (cases.lattice.friction_mode_ratio); with the viscous limit's C = 0.125 in its
+    place the mode grew and the books were off by +0.73 of the wall heat at t = 1 (+0.08 by
+    t = 0.39).  With the friction limit they close to the time integration's error."""
+    from coffeering.validation.evaporation import film_case
+
+    d = film_case(False).model_dump()
+    d["case"].update(width=64.0, thickness=0.5)  # the vapour's reach grows to 30 as it heats
+    d["numerics"]["long_range"] = {"mode": "variational", "factor": 2.0}
+    d["run"]["t_end"] = 0.6
+    sim = Simulation(Case.model_validate(d))
+    sim.run(t_end=0.6)
+    st = sim.state
+    n = st.n
+    fluid = st.kind[:n] == KIND_FLUID
+    mid = 0.5 * (sim.info["rho_l_binodal"] + sim.info["rho_v_binodal"])
+    assert st.rho[:n][fluid].max() < 0.5 * mid  # dry: vapour only
+    c = sim.closure()
+    assert abs(c["mass_closure_relative"]) <= 1e-12
+    assert abs(c["energy_closure_relative_to_wall_heat"]) < 5e-3

@@ -60,14 +60,53 @@ def friction_norm(dim: int, eps_k: float, eps: float) -> float:
     """K = gamma rho h^2 / eta on the liquid's lattice at rest: gamma = sum_b (d + 3) c_ab, the
     bound of a particle's pair friction rate (physics.pairs.viscous_coefficient, which the rates
     pass sums with the no-slip factor beside rigid bodies), and rho h^2 / eta the viscous step
-    limit's length.  The friction limit dt <= C K / gamma (C = numerics.viscous_safety) is then
-    the viscous limit C rho h^2 / eta in the bulk of either phase, and tightens where a
-    particle's friction is stronger than the bulk's (integration.step_limit_particle).  In lattice
+    limit's length.  A rigid body's friction limit C K M_eff / sum_c m_c gamma_c (C =
+    numerics.viscous_safety, rigid.RigidBodies.step_limit) is then the viscous limit
+    C rho h^2 / eta of its children in the bulk.  In lattice
     units (dx = m = 1, rho = S): K = (d + 3) h^2 sum_b F_ab / S, F_ab = -r dW/dr / (r^2 + eps h^2);
     12.5 in 2D at eps_k = 1.8, eps = 0.01."""
     h, radii, S = _lattice_at_rest(dim, eps_k)
     F = sum(-r * kernel_hyperbolic_dwdr(r, h, dim) / (r * r + eps * h * h) for r in radii if r > 0)
     return (dim + 3) * h * h * F / S
+
+
+@functools.lru_cache(maxsize=None)
+def friction_mode_ratio(dim: int, eps_k: float, eps: float) -> float:
+    """xi = lambda_max / gamma on the liquid's lattice at rest: the relaxation rate of the fastest
+    velocity mode of the pairwise viscous friction (physics.pairs.viscous_pair) over gamma, a
+    particle's sum of pair friction rates (friction_norm).  A mode of wave vector k relaxes at the
+    largest eigenvalue of A(k) = sum_b c_b (1 - cos k.r_b) (I + (d + 2) e_b e_b^T), gamma =
+    (d + 3) sum_b c_b; the largest over k (a grid on [0, pi]^d, refined about its best point).
+    0.845 in 2D (k = (0, pi): rows moving against each other) and 0.581 in 3D at eps_k = 1.8,
+    eps = 0.01.  The step (kick, drift, kick with the rates at the predicted velocity) damps a
+    friction mode of rate lambda stably only while lambda dt < 1, so the particles' friction limit
+    is dt <= C / (xi gamma_a) (integration.step_limit_particle, numerics.friction_safety)."""
+    h, _, _ = _lattice_at_rest(dim, eps_k)
+    n = int(math.ceil(2 * eps_k)) + 1
+    offs = np.array([o for o in itertools.product(range(-n, n + 1), repeat=dim) if any(o)], dtype=float)
+    r = np.linalg.norm(offs, axis=1)
+    F = np.array([-x * kernel_hyperbolic_dwdr(x, h, dim) / (x * x + eps * h * h) for x in r])
+    keep = F > 0.0
+    offs, r, F = offs[keep], r[keep], F[keep]
+    e = offs / r[:, None]
+    gamma = (dim + 3) * F.sum()
+
+    def largest(ks):
+        w = (1.0 - np.cos(ks @ offs.T)) * F  # (nk, nb)
+        A = (dim + 2) * np.einsum("kb,bi,bj->kij", w, e, e) + w.sum(axis=1)[:, None, None] * np.eye(dim)
+        lam = np.linalg.eigvalsh(A)[:, -1]
+        i = int(np.argmax(lam))
+        return float(lam[i]), ks[i]
+
+    grid = np.linspace(0.0, math.pi, 17)
+    best, k = largest(np.array(list(itertools.product(grid, repeat=dim))))
+    step = grid[1]
+    for _ in range(12):  # refine about the best point (the 3D maximum lies between grid points)
+        local = np.linspace(-step, step, 5)
+        ks = np.clip(k + np.array(list(itertools.product(local, repeat=dim))), 0.0, math.pi)
+        best, k = max((best, k), largest(ks), key=lambda x: x[0])
+        step *= 0.5
+    return best / gamma
 
 
 def _lattice_at_rest(dim: int, eps_k: float) -> tuple:

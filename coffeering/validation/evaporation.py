@@ -106,8 +106,8 @@ def film_heat(case: Case, every: int) -> dict:
     from when the liquid has lost a tenth of its mass at t = 0.1 (after the film has warmed) to
     35 % of its start left or the end; and over that window's three thirds.  The energy books'
     closure is given at the window's end as well as at the run's: once the film has dried the box
-    holds only vapour and the step grows fifteenfold, and there the variational range's books drift
-    (docs/validation.md, latent_heat)."""
+    holds only vapour, the step grows several times, and the books take in that phase too (where
+    they drifted until the particles' friction limit was mended, docs/validation.md, latent_heat)."""
     run = film_records(case, every)
     recs = run["records"]
     info = run["info"]

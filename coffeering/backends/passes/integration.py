@@ -63,14 +63,15 @@ def step_limit_particle(a, arrays, par, safety):
     guards: inside the wall's short repulsion the length that matters is its range r0, not h (a
     vapour particle's h is many times r0); and a particle approaching the wall never covers more
     than a quarter of its gap in one step, so the repulsion is always felt before the plane is
-    reached (fast hot vapour).  And the friction limit: dt <= C K / gamma_a, gamma_a the sum of
-    a's pair friction rates (the rates pass's, with the no-slip factor beta of its pairs with
-    rigid children), which is the viscous limit in the bulk (cases.lattice.friction_norm) and
-    tightens beside a body: a pair with a child rubs beta times harder (up to
-    numerics.noslip_beta_max), and an explicit friction step is unstable (period two) once a
-    rate times dt passes 1.  A rigid child is its body's (coupling: the body's own limit).
-    ``arrays``: bundles.STEP_LIMIT; ``safety``: (cfl, viscous, thermal, force, cooling,
-    friction = C K)."""
+    reached (fast hot vapour).  And the friction limit: dt <= C / (xi gamma_a), gamma_a the sum
+    of a's pair friction rates (the rates pass's, with the no-slip factor beta of its pairs with
+    rigid children) and xi gamma_a the rate of the bulk lattice's fastest friction mode
+    (cases.lattice.friction_mode_ratio): an explicit friction step is unstable (period two) once
+    a mode's rate times dt passes 1.  It tightens beside a body, where a pair with a child rubs
+    beta times harder (up to numerics.noslip_beta_max).  In the liquid the acoustic limit is the
+    tighter; in a sparse hot vapour this one binds.  A rigid child is its body's (coupling: the
+    body's own limit).  ``arrays``: bundles.STEP_LIMIT; ``safety``: (cfl, viscous, thermal,
+    force, cooling, friction = C / xi, C = numerics.friction_safety)."""
     h, rho, T, vel, acc, pos, e, dedt, friction, kind = arrays
     cfl, visc, therm, force, cool, fric = safety
     c = vdw_sound_speed_bound(rho[a], T[a], par.beta, par.kbar, par.cv)
