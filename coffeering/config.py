@@ -510,20 +510,21 @@ class Numerics(Model):
     cfl: float = F(0.25, "acoustic limit dt <= cfl·h/(c + |v|)", "1", gt=0, le=1)
     viscous_safety: float = F(
         0.125,
-        "viscous limit dt <= C·rho h^2/eta, and a free rigid body's friction limit dt <= "
-        "C·K M/sum_c m_c gamma_c (gamma_c a child's sum of pair friction rates with the no-slip "
-        "factor, K its bulk value times rho h^2/eta)",
+        "viscous limit dt <= C·rho h^2/eta, and its friction form dt <= C·K/gamma (gamma a "
+        "particle's or a free rigid body's sum of pair friction rates, K its bulk value times "
+        "rho h^2/eta: the two agree in the bulk; beside a body gamma carries the no-slip factor)",
         "1",
         gt=0,
         le=1,
     )
     friction_safety: float = F(
         0.5,
-        "particles' friction stability limit dt <= C/(xi·gamma), gamma a particle's sum of pair "
-        "friction rates, xi·gamma the rate of the fastest friction mode of the bulk lattice "
-        "(xi = 0.845 in 2D, 0.581 in 3D, cases.lattice.friction_mode_ratio): the step damps "
-        "such a mode stably only while its rate times dt < 1.  It binds in a sparse hot vapour "
-        "(a box the liquid has left), where the viscous limit's 0.125 let it grow",
+        "the fluid's friction stability limit dt <= C/(xi·gamma_f), gamma_f a particle's sum of "
+        "its pair friction rates with fluid particles, xi·gamma_f the rate of the fastest "
+        "friction mode of the fluid's lattice (xi = 0.845 in 2D, 0.581 in 3D, "
+        "cases.lattice.friction_mode_ratio): the step damps such a mode stably only while its "
+        "rate times dt < 1.  It binds in a sparse hot vapour (a box the liquid has left), where "
+        "the viscous limit's friction form alone let the mode grow",
         "1",
         gt=0,
         le=1,

@@ -101,7 +101,7 @@ class RigidBodies:
 
     def step_limit(self, fric: float) -> float:
         """The friction limit of a free body, dt <= fric M_eff / sum_c m_c gamma_c (fric = C K, the
-        viscous limit's friction form, backends.base.friction_limit): its children's pairs with the
+        particles' friction limit, integration.step_limit_particle): its children's pairs with the
         fluid rub on the body as on a particle of the effective mass M_eff = 1 / (1/M + R^2/I) of
         its surface sliding tangentially (translation and rotation together: M/3 for a disc).  A
         light body against the fluid beside it is the stiffest friction a case has (a disc of

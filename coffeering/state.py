@@ -36,6 +36,7 @@ WORK = (
     "p_top",
     "p_solid",
     "friction",
+    "friction_fluid",
 )
 
 
@@ -68,6 +69,7 @@ class State:
     p_top: np.ndarray = field(default=None)  # per particle: work and conduction of the open top's images
     p_solid: np.ndarray = field(default=None)  # per child: its unbooked share of its pairs' pressure work
     friction: np.ndarray = field(default=None)  # per particle: sum of its pairs' friction rates (1/time)
+    friction_fluid: np.ndarray = field(default=None)  # the same over its pairs with fluid particles only
     pairs: np.ndarray = field(default=None)
     body: np.ndarray = field(default=None)  # rigid body of a child particle (-1: not a child)
     ref: np.ndarray = field(default=None)  # (3, N) a child's offset from its body's centre in the body frame
@@ -120,6 +122,7 @@ class State:
         self.p_top = np.zeros(n)
         self.p_solid = np.zeros(n)
         self.friction = np.zeros(n)
+        self.friction_fluid = np.zeros(n)
         self.pairs = np.zeros(n, np.int64)
 
     def cast(self, dtype) -> None:

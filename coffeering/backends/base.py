@@ -238,10 +238,11 @@ class Backend:
         )
 
     def _step_safety(self, numerics) -> tuple:
-        """The step limit's safety factors (cfl, viscous, thermal, force, cooling, friction); the
-        thermal and cooling limits only with conduction; friction = C / xi (C =
-        numerics.friction_safety, xi = cases.lattice.friction_mode_ratio), the particles' limit
-        on their friction rates' sums (the bodies' is friction_limit)."""
+        """The step limit's safety factors (cfl, viscous, thermal, force, cooling, friction, mode);
+        the thermal and cooling limits only with conduction; friction = viscous x K
+        (cases.lattice.friction_norm), the limit on a friction rate's sum, and mode = C_f / xi (C_f =
+        numerics.friction_safety, xi = cases.lattice.friction_mode_ratio), the limit on the sum
+        over the fluid pairs (integration.step_limit_particle)."""
         therm = numerics.thermal_safety if self.conduction else 0.0
         cool = numerics.cooling_safety if self.conduction else 0.0
         return (
@@ -250,12 +251,14 @@ class Backend:
             float(therm),
             float(numerics.force_safety),
             float(cool),
+            self.friction_limit(numerics),
             float(numerics.friction_safety / friction_mode_ratio(self.dim, self.eps_k, self.par.cond_eps)),
         )
 
     def friction_limit(self, numerics) -> float:
-        """C K of the free rigid bodies' friction limit (rigid.RigidBodies.step_limit; C =
-        numerics.viscous_safety, K = cases.lattice.friction_norm)."""
+        """C K of the friction limit dt <= C K / gamma (C = numerics.viscous_safety, K =
+        cases.lattice.friction_norm): the particles' (integration.step_limit_particle) and the
+        rigid bodies' (rigid.RigidBodies.step_limit)."""
         return float(numerics.viscous_safety * friction_norm(self.dim, self.eps_k, self.par.cond_eps))
 
     def density(self, state, update_h: bool = True, iterations: int = 1) -> None:

@@ -20,7 +20,7 @@ ARRAY_TYPES = {
     **dict.fromkeys(
         ("rho", "u", "T", "h", "m", "e", "dedt", "dudt", "lap_rho", "rho_lr", "drho_dh", "zeta", "chi"), _V
     ),
-    **dict.fromkeys(("q_wall", "p_wall", "p_top", "p_solid", "friction"), _V),
+    **dict.fromkeys(("q_wall", "p_wall", "p_top", "p_solid", "friction", "friction_fluid"), _V),
     "kind": types.int32[::1],
     "pid": _I,
     "pairs": _I,
@@ -44,7 +44,7 @@ GRADIENT_IN = ("pos", "kind", "h", "m", "rho", "T", "drho_dh", "zeta")
 GRADIENT_OUT = ("chi", "S", "C", "grad_rho", "lap_rho", "pairs")
 #: "vel" may be the step's predicted velocities
 RATES_IN = ("pos", "vel", "h", "m", "kind", "rho", "T", "chi", "S", "C")
-RATES_OUT = ("acc", "dedt", "dudt", "q_wall", "p_wall", "p_top", "p_solid", "friction", "pairs")
+RATES_OUT = ("acc", "dedt", "dudt", "q_wall", "p_wall", "p_top", "p_solid", "friction", "friction_fluid", "pairs")
 FREEZE = ("kind", "acc", "dedt", "q_wall", "p_wall", "p_top")
 BUFFER = ("pos", "vel", "h", "m", "kind", "rho", "T", "e", "acc", "dedt")
 #: the fluid the point particles sample, and the point arrays the sampling writes (the bundles
@@ -57,7 +57,7 @@ POINT_UPDATE = (
     "pos", "vel", "state", "event_time", "u", "rho_f", "mu_f", "T_f", "diameter", "density", "pid", "liquid",
     "rho_s", "grad_rho", "rho_w",
 )  # fmt: skip
-STEP_LIMIT = ("h", "rho", "T", "vel", "acc", "pos", "e", "dedt", "friction", "kind")
+STEP_LIMIT = ("h", "rho", "T", "vel", "acc", "pos", "e", "dedt", "friction", "friction_fluid", "kind")
 PIN = ("pos", "vel", "acc", "rho", "kind", "m")
 BOOKS = ("kind", "m", "vel", "q_wall", "p_wall", "p_top", "p_solid")
 #: the cell grid (not State arrays: Backend grid bundles): lo, length, periodic, csize, ncell,

@@ -642,7 +642,7 @@ SIGNATURES = {
     "kick": f"int64, int64, {_M}, {_M}, {_V}, {_V}, float64, int64, boolean",
     "predict": f"int64, int64, {_M}, {_M}, {_V}, {_V}, float64, int64, {_M}, {_V}",
     "drift": f"int64, int64, {_M}, {_M}, float64, int64, {_V}, {_V}, boolean[::1]",
-    "step_limit": f"int64, int64, STEP_LIMIT, PAR, UniTuple(float64, 6), {_V}",
+    "step_limit": f"int64, int64, STEP_LIMIT, PAR, UniTuple(float64, 7), {_V}",
     "rates": "int64, int64, RATES_IN, RATES_OUT, GRID, BODIES, PAR, int64, float64, UniTuple(float64, 6), "
     "UniTuple(boolean, 3)",
     "gradient": f"int64, int64, GRADIENT_IN, GRADIENT_OUT, {_PAIRS}, UniTuple(boolean, 2)",

@@ -60,9 +60,9 @@ def friction_norm(dim: int, eps_k: float, eps: float) -> float:
     """K = gamma rho h^2 / eta on the liquid's lattice at rest: gamma = sum_b (d + 3) c_ab, the
     bound of a particle's pair friction rate (physics.pairs.viscous_coefficient, which the rates
     pass sums with the no-slip factor beside rigid bodies), and rho h^2 / eta the viscous step
-    limit's length.  A rigid body's friction limit C K M_eff / sum_c m_c gamma_c (C =
-    numerics.viscous_safety, rigid.RigidBodies.step_limit) is then the viscous limit
-    C rho h^2 / eta of its children in the bulk.  In lattice
+    limit's length.  The friction limit dt <= C K / gamma (C = numerics.viscous_safety) is then
+    the viscous limit C rho h^2 / eta in the bulk of either phase, and tightens where a
+    particle's friction is stronger than the bulk's (integration.step_limit_particle).  In lattice
     units (dx = m = 1, rho = S): K = (d + 3) h^2 sum_b F_ab / S, F_ab = -r dW/dr / (r^2 + eps h^2);
     12.5 in 2D at eps_k = 1.8, eps = 0.01."""
     h, radii, S = _lattice_at_rest(dim, eps_k)
@@ -79,8 +79,9 @@ def friction_mode_ratio(dim: int, eps_k: float, eps: float) -> float:
     (d + 3) sum_b c_b; the largest over k (a grid on [0, pi]^d, refined about its best point).
     0.845 in 2D (k = (0, pi): rows moving against each other) and 0.581 in 3D at eps_k = 1.8,
     eps = 0.01.  The step (kick, drift, kick with the rates at the predicted velocity) damps a
-    friction mode of rate lambda stably only while lambda dt < 1, so the particles' friction limit
-    is dt <= C / (xi gamma_a) (integration.step_limit_particle, numerics.friction_safety)."""
+    friction mode of rate lambda stably only while lambda dt < 1, so the fluid's friction limit
+    is dt <= C / (xi gamma_f,a), gamma_f,a a particle's sum over its pairs with fluid particles
+    (integration.step_limit_particle, numerics.friction_safety)."""
     h, _, _ = _lattice_at_rest(dim, eps_k)
     n = int(math.ceil(2 * eps_k)) + 1
     offs = np.array([o for o in itertools.product(range(-n, n + 1), repeat=dim) if any(o)], dtype=float)

@@ -63,17 +63,21 @@ def step_limit_particle(a, arrays, par, safety):
     guards: inside the wall's short repulsion the length that matters is its range r0, not h (a
     vapour particle's h is many times r0); and a particle approaching the wall never covers more
     than a quarter of its gap in one step, so the repulsion is always felt before the plane is
-    reached (fast hot vapour).  And the friction limit: dt <= C / (xi gamma_a), gamma_a the sum
-    of a's pair friction rates (the rates pass's, with the no-slip factor beta of its pairs with
-    rigid children) and xi gamma_a the rate of the bulk lattice's fastest friction mode
-    (cases.lattice.friction_mode_ratio): an explicit friction step is unstable (period two) once
-    a mode's rate times dt passes 1.  It tightens beside a body, where a pair with a child rubs
-    beta times harder (up to numerics.noslip_beta_max).  In the liquid the acoustic limit is the
-    tighter; in a sparse hot vapour this one binds.  A rigid child is its body's (coupling: the
-    body's own limit).  ``arrays``: bundles.STEP_LIMIT; ``safety``: (cfl, viscous, thermal,
-    force, cooling, friction = C / xi, C = numerics.friction_safety)."""
-    h, rho, T, vel, acc, pos, e, dedt, friction, kind = arrays
-    cfl, visc, therm, force, cool, fric = safety
+    reached (fast hot vapour).  And two friction limits; an explicit friction step is unstable
+    (period two) once a friction mode's rate times dt passes 1.  dt <= C K / gamma_a, gamma_a the
+    sum of a's pair friction rates (the rates pass's, with the no-slip factor beta of its pairs with
+    rigid children; C = numerics.viscous_safety, K = cases.lattice.friction_norm): the viscous
+    limit in the bulk, tighter beside a body, where a pair with a child rubs beta times harder (up
+    to numerics.noslip_beta_max).  And dt <= C_f / (xi gamma_f,a), gamma_f,a the sum over a's
+    pairs with fluid particles: xi gamma_f the rate of the fastest mode of the fluid's friction on
+    its lattice (cases.lattice.friction_mode_ratio, xi = 0.845 in 2D), which the first limit puts
+    at 1.32 times its edge in 2D; it binds in a sparse hot vapour (in a liquid the acoustic limit
+    is tighter).  The children beside a fluid particle move with their body, not with the pair,
+    and keep the first limit, which the runs beside bodies were stable at.  A rigid child is its
+    body's (coupling: the body's own limit).  ``arrays``: bundles.STEP_LIMIT; ``safety``: (cfl,
+    viscous, thermal, force, cooling, C K, C_f / xi, C_f = numerics.friction_safety)."""
+    h, rho, T, vel, acc, pos, e, dedt, friction, friction_fluid, kind = arrays
+    cfl, visc, therm, force, cool, fric, fmode = safety
     c = vdw_sound_speed_bound(rho[a], T[a], par.beta, par.kbar, par.cv)
     vmag = math.sqrt(vel[0, a] ** 2 + vel[1, a] ** 2 + vel[2, a] ** 2)
     # the coefficients the rates pass acts with (its normalisation included)
@@ -98,4 +102,8 @@ def step_limit_particle(a, arrays, par, safety):
         dr = fric / friction[a]
         if dr < dt:
             dt = dr
+        if friction_fluid[a] > 0.0:
+            dm = fmode / friction_fluid[a]
+            if dm < dt:
+                dt = dm
     return dt

@@ -76,7 +76,7 @@ def rates_particle(a, fields, out, grid, bodies, par, dim, hmax_all, lb, flags, 
 @inline
 def rates_zero():
     """The rates sums before the first pair (rates_add)."""
-    return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0)
+    return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0)
 
 
 @inline
@@ -167,7 +167,7 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
     Written with one exit: on the CPU, with numba's reference counting on, an array held across
     many exits of an inlined function was counted in and out of use at every pair (the pass
     bodies are now compiled without it, cpu.phys)."""
-    axs = ays = azs = dew = dcs = pw = ptw = ps = deq = qw = ptq = axl = ayl = azl = dcl = ptl = nsf = 0.0
+    axs = ays = azs = dew = dcs = pw = ptw = ps = deq = qw = ptq = axl = ayl = azl = dcl = ptl = nsf = nff = 0.0
     vel, m, kind, rho, T, chi, S, C = src
     korteweg, conduction, chi_on = flags
     vari = cst.lr_mode == LR_VARIATIONAL
@@ -242,8 +242,11 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
                 # particle takes all the heat (a child's e changes by conduction only)
                 bf = child_noslip(a, b, kindb, links, length, periodic, nbeta)
                 share = 1.0
-            # the pair's largest friction rate on a (along the pair), the step limit's
+            # the pair's largest friction rate on a (along the pair), the step limit's; a pair of
+            # two fluid particles (wall images and the buffer's included) is also the fluid's own
             nsf = (dim + 3.0) * bf * c
+            if kinda != KIND_RIGID and kindb != KIND_RIGID:
+                nff = nsf
             f = (f[0] + bf * fv[0], f[1] + bf * fv[1], f[2] + bf * fv[2], f[3] + share * bf * fv[3])
         axs = f[0]
         ays = f[1]
@@ -331,7 +334,7 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
         if outside:
             # rho~ of the box leaves the buffer out: this force is external
             ptl = w * (vxa * f[0] + vya * f[1] + vza * f[2])
-    return RatesTerms(axs, ays, azs, dew, dcs, pw, ptw, ps, deq, qw, ptq, axl, ayl, azl, dcl, ptl, nsf)
+    return RatesTerms(axs, ays, azs, dew, dcs, pw, ptw, ps, deq, qw, ptq, axl, ayl, azl, dcl, ptl, nsf, nff)
 
 
 @inline
@@ -412,10 +415,11 @@ def child_noslip(a, b, kindb, links, length, periodic, nbeta):
 
 @inline
 def rates_add(sums, t, geo):
-    """A pair's terms t (RatesTerms) added to the sums (ax, ay, az, de, dc, qw, pw, pt, ps, nsf, cnt):
-    the short range's when the pair is in it, then the long range's; nsf the sum of the pairs'
-    friction rates (the step limit's, integration.step_limit_particle)."""
-    ax, ay, az, de, dc, qw, pw, pt, ps, nsf, cnt = sums
+    """A pair's terms t (RatesTerms) added to the sums (ax, ay, az, de, dc, qw, pw, pt, ps, nsf, nff,
+    cnt): the short range's when the pair is in it, then the long range's; nsf the sum of the pairs'
+    friction rates, nff that of the pairs with fluid particles (the step limit's,
+    integration.step_limit_particle)."""
+    ax, ay, az, de, dc, qw, pw, pt, ps, nsf, nff, cnt = sums
     if geo.short:
         ax, ay, az = ax + t.ax_s, ay + t.ay_s, az + t.az_s
         de += t.de_work
@@ -427,19 +431,20 @@ def rates_add(sums, t, geo):
         qw += t.q_wall
         pt += t.p_top_heat
         nsf += t.friction
+        nff += t.friction_fluid
     if geo.long:
         ax, ay, az = ax + t.ax_l, ay + t.ay_l, az + t.az_l
         dc += t.dc_long
         pt += t.p_top_long
-    return ax, ay, az, de, dc, qw, pw, pt, ps, nsf, cnt + 1
+    return ax, ay, az, de, dc, qw, pw, pt, ps, nsf, nff, cnt + 1
 
 
 def rates_finish(a, sums, fields, out, par):
     """The wall's repulsion and the body force added to a's rates sums, and the rates written."""
     pos, vel = fields[0], fields[1]
     m = fields[3]
-    acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, friction, pairs = out
-    ax, ay, az, de, dc, qw, pw, pt, ps, nsf, cnt = sums
+    acc, dedt, dudt, q_wall, p_wall, p_top, p_solid, friction, friction_fluid, pairs = out
+    ax, ay, az, de, dc, qw, pw, pt, ps, nsf, nff, cnt = sums
     nax = par.normal_axis
     vxa = vel[0, a]
     vya = vel[1, a]
@@ -467,4 +472,5 @@ def rates_finish(a, sums, fields, out, par):
     p_top[a] = ma * pt
     p_solid[a] = ma * ps
     friction[a] = nsf
+    friction_fluid[a] = nff
     pairs[a] = cnt

@@ -121,3 +121,4 @@ class RatesTerms(NamedTuple):
     dc_long: float
     p_top_long: float
     friction: float
+    friction_fluid: float
