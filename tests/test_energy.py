@@ -248,8 +248,8 @@ def test_stress_pressure_formula():
 def test_friction_rate_of_the_bulk_lattice_is_the_viscous_limits(dim):
     """The rates pass's friction-rate sum gamma_a = sum_b (d + 3) c_ab (the friction step limit's,
     integration.step_limit_particle) on the liquid's lattice at rest equals K eta / (rho h^2), K =
-    cases.lattice.friction_norm: the rigid bodies' friction limit C K / gamma is the viscous limit
-    C rho h^2 / eta in the bulk."""
+    cases.lattice.friction_norm: the friction limit C K / gamma is then the viscous limit
+    C rho h^2 / eta in the bulk, so it changes nothing away from bodies."""
     from coffeering.cases.lattice import friction_norm
 
     data = {

@@ -263,11 +263,12 @@ def test_inflow_through_the_open_top_is_booked_and_refills_the_buffer():
 
 def test_books_of_a_hot_vapour_box_once_the_film_has_dried():
     """A thin film (two rows) on the wall at superheat 0.2 dries within 0.1, then the box holds
-    only hot, sparse vapour, where the particles' friction limit binds (the acoustic one does in a
-    liquid).  There the step damps the fastest friction mode stably only while its rate times dt
-    stays below 1 (cases.lattice.friction_mode_ratio); with the viscous limit's C = 0.125 in its
-    place the mode grew and the books were off by +0.73 of the wall heat at t = 1 (+0.08 by
-    t = 0.39).  With the friction limit they close to the time integration's error."""
+    only hot, sparse vapour, where the fluid's friction mode limit binds (the acoustic one does in
+    a liquid).  There the step damps the fastest friction mode stably only while its rate times dt
+    stays below 1 (cases.lattice.friction_mode_ratio); with only the rate-sum limit C K / gamma
+    (C = 0.125) the mode grew and the books were off by +0.73 of the wall heat at t = 1 (+0.08 by
+    t = 0.39, +0.116 at this test's t = 0.6).  With the mode limit they close to the time
+    integration's error."""
     from coffeering.validation.evaporation import film_case
 
     d = film_case(False).model_dump()
