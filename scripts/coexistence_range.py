@@ -91,7 +91,13 @@ def main() -> None:
     ap.add_argument("--starts", type=float, nargs="+", default=[1.0, 0.5])
     ap.add_argument("--steps", type=int, default=6000)
     ap.add_argument("--every", type=int, default=500)
-    ap.add_argument("--widen", type=float, default=1.0, help="the box's width times this (box-size independence)")
+    ap.add_argument(
+        "--widen",
+        type=float,
+        default=1.0,
+        help="the box's width times this (box-size independence); not a whole number: a whole multiple "
+        "of the periodic lattice start replays the narrow box's motion until round-off parts them",
+    )
     ap.add_argument(
         "--mode",
         default="fixed",
