@@ -66,7 +66,7 @@ def friction_norm(dim: int, eps_k: float, eps: float) -> float:
     units (dx = m = 1, rho = S): K = (d + 3) h^2 sum_b F_ab / S, F_ab = -r dW/dr / (r^2 + eps h^2);
     12.5 in 2D at eps_k = 1.8, eps = 0.01."""
     h, radii, S = _lattice_at_rest(dim, eps_k)
-    F = sum(-r * kernel_hyperbolic_dwdr(r, h, dim) / (r * r + eps * h * h) for r in radii if r > 0)
+    F = sum(_friction_weight(r, h, dim, eps) for r in radii if r > 0)
     return (dim + 3) * h * h * F / S
 
 
@@ -83,10 +83,9 @@ def friction_mode_ratio(dim: int, eps_k: float, eps: float) -> float:
     is dt <= C / (xi gamma_f,a), gamma_f,a a particle's sum over its pairs with fluid particles
     (integration.step_limit_particle, numerics.friction_safety)."""
     h, _, _ = _lattice_at_rest(dim, eps_k)
-    n = int(math.ceil(2 * eps_k)) + 1
-    offs = np.array([o for o in itertools.product(range(-n, n + 1), repeat=dim) if any(o)], dtype=float)
+    offs = np.array([o for o in _lattice_offsets(dim, eps_k) if any(o)], dtype=float)
     r = np.linalg.norm(offs, axis=1)
-    F = np.array([-x * kernel_hyperbolic_dwdr(x, h, dim) / (x * x + eps * h * h) for x in r])
+    F = np.array([_friction_weight(x, h, dim, eps) for x in r])
     keep = F > 0.0
     offs, r, F = offs[keep], r[keep], F[keep]
     e = offs / r[:, None]
@@ -110,13 +109,23 @@ def friction_mode_ratio(dim: int, eps_k: float, eps: float) -> float:
     return best / gamma
 
 
+def _friction_weight(r: float, h: float, dim: int, eps: float) -> float:
+    """F = -r dW/dr / (r^2 + eps h^2), the pair friction's weight (physics.pairs.viscous_coefficient)
+    at distance r on the lattice."""
+    return -r * kernel_hyperbolic_dwdr(r, h, dim) / (r * r + eps * h * h)
+
+
+def _lattice_offsets(dim: int, eps_k: float) -> list:
+    """The unit lattice's offsets (the origin included) out past the kernel's support 2 h, h <= eps_k."""
+    n = int(math.ceil(2 * eps_k)) + 1
+    return list(itertools.product(range(-n, n + 1), repeat=dim))
+
+
 def _lattice_at_rest(dim: int, eps_k: float) -> tuple:
     """The unit square/cubic lattice at its fixed point h = eps_k S^(-1/d), S = sum_b W(r_b, h)
     (the SPH density of unit masses): (h, the radii of its offsets, S)."""
     h = eps_k
-    n = int(math.ceil(2 * eps_k)) + 1
-    offsets = [idx for idx in itertools.product(range(-n, n + 1), repeat=dim)]
-    radii = [math.sqrt(sum(i * i for i in idx)) for idx in offsets]
+    radii = [math.sqrt(sum(i * i for i in idx)) for idx in _lattice_offsets(dim, eps_k)]
     for _ in range(100):
         S = sum(kernel_hyperbolic_w(r, h, dim) for r in radii)
         h_next = eps_k * S ** (-1.0 / dim)
