@@ -34,8 +34,18 @@ def random_state(dim=2, n_side=14, seed=0, spacing=0.5, two_phase=True, box_scal
     return st, dom
 
 
-def params_for(dim=2, **over):
-    data = {"dim": dim, "body": {"gravity": 0.0}}
+#: the cohesive range of the tests whose subject is not the range itself (the wall's books and
+#: mechanics, the contact line, the particles, the run's plumbing): named, so that each tests the same
+#: thing whatever the schema's default is.  The fixed range is the cheapest, and its short-reaching
+#: vapour fits the small periodic boxes these cases use; the variational range's sparse vapour
+#: reaches 2 x 2 H_a = 4 factor h_a (41 in the tests' wall drop with vapour ratio 0.008, against the
+#: box's half-width 30), so it needs boxes some twice as wide.  The ranges themselves are tested by
+#: name (test_energy, test_variational, the CUDA parity, the quick validations of the default).
+FIXED_RANGE = {"mode": "fixed"}
+
+
+def params_for(dim=2, long_range=FIXED_RANGE, **over):
+    data = {"dim": dim, "body": {"gravity": 0.0}, "numerics": {"long_range": dict(long_range)}}
     for k, v in over.items():
         sec, key = k.split("__")
         data.setdefault(sec, {})[key] = v
@@ -60,7 +70,15 @@ def tiny_case_file(path, every=10, ckpt=5):
     from coffeering.validation.wall import sessile_case
 
     case = sessile_case(
-        0.5, 8.0, 0.3, "neutral", vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=20, name="tiny"
+        0.5,
+        8.0,
+        0.3,
+        "neutral",
+        vapour={"ratio": 0.008},
+        height_factor=3.0,
+        relax_steps=20,
+        name="tiny",
+        long_range=FIXED_RANGE,
     )
     d = case.model_dump(mode="json")
     d["particles"]["points"] = {"count": 20, "seed": 3}

@@ -129,6 +129,8 @@ def test_run_droplet_on_wall_writes_budget_and_droplet_series(tmp_path):
             "--quiet",
             "--set",
             "initial.relax_steps=50",
+            "--set",
+            "numerics.long_range.mode=fixed",  # tests/helpers.py, FIXED_RANGE: the run's plumbing, not the range
         ],
     )
     assert r.exit_code == 0, r.output

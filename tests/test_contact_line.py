@@ -12,6 +12,8 @@ from coffeering.config import Case, load_case
 from coffeering.errors import ConfigError
 from coffeering.physics.boundary import wall_factor_patch
 
+from .helpers import FIXED_RANGE
+
 
 @pytest.mark.parametrize("xi", [0.0, 2.5, 3.9, 4.0, 4.1, 6.0, 50.0])
 def test_patch_factor_is_a_smooth_step_and_its_derivative(xi):
@@ -45,6 +47,7 @@ def _patched(dx=0.5, seed=1, width=0.3):
             "case": {"kind": "droplet_on_wall"},
             "body": {"gravity": 0.0},
             "wall": {"pattern": {"radius": 1.5, "inside": 1.5, "outside": 0.6, "width": width}, "repulsion": 0.0},
+            "numerics": {"long_range": FIXED_RANGE},
         }
     )
     dom = Domain.wall_box([12.0, 20.0], 2, 0.0)
@@ -263,7 +266,9 @@ def test_the_line_check_compares_the_angle_it_is_told_to(angle):
     from coffeering.sim import Simulation
     from coffeering.validation.wall import sessile_case
 
-    d = sessile_case(0.5, 8.0, 0.2, "hydrophilic", relax_steps=0, height_factor=3.0).model_dump(mode="json")
+    d = sessile_case(0.5, 8.0, 0.2, "hydrophilic", relax_steps=0, height_factor=3.0, long_range=FIXED_RANGE).model_dump(
+        mode="json"
+    )
     d["case"]["initial_contact_angle"] = 60.0
     d["wall"]["contact_line"] = {
         "model": "hysteresis",
@@ -289,7 +294,9 @@ def test_the_barrier_is_off_while_the_line_advances(advancing):
     from coffeering.sim import Simulation
     from coffeering.validation.wall import sessile_case
 
-    d = sessile_case(0.5, 8.0, 0.2, "hydrophilic", relax_steps=0, height_factor=3.0).model_dump(mode="json")
+    d = sessile_case(0.5, 8.0, 0.2, "hydrophilic", relax_steps=0, height_factor=3.0, long_range=FIXED_RANGE).model_dump(
+        mode="json"
+    )
     d["case"]["initial_contact_angle"] = 60.0
     d["wall"]["contact_line"] = {
         "model": "hysteresis",
@@ -330,7 +337,9 @@ def _wetting_sim(receding=50.0, advancing=60.0, dx=0.5):
     from coffeering.sim import Simulation
     from coffeering.validation.wall import sessile_case
 
-    d = sessile_case(dx, 8.0, 0.2, "hydrophilic", relax_steps=0, height_factor=3.0).model_dump(mode="json")
+    d = sessile_case(dx, 8.0, 0.2, "hydrophilic", relax_steps=0, height_factor=3.0, long_range=FIXED_RANGE).model_dump(
+        mode="json"
+    )
     d["case"]["initial_contact_angle"] = 75.0
     d["wall"]["contact_line"] = {"model": "hysteresis", "receding_angle": receding, "advancing_angle": advancing}
     return Simulation(Case.model_validate(d))

@@ -14,6 +14,8 @@ from coffeering.physics.particles import drag_coefficient_schiller_naumann, drag
 from coffeering.sim import Simulation, build_params
 from coffeering.state import State
 
+from .helpers import FIXED_RANGE
+
 
 @pytest.mark.parametrize("re", [1e-3, 0.5, 0.999, 1.0, 10.0, 500.0, 999.0, 1000.0, 5e4])
 def test_schiller_naumann_in_every_regime(re):
@@ -143,7 +145,9 @@ def test_run_records_points_deposits_and_states(tmp_path):
     from coffeering.runner import run_case
     from coffeering.validation.wall import sessile_case
 
-    case = sessile_case(0.5, 8.0, 0.3, "neutral", vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=100)
+    case = sessile_case(
+        0.5, 8.0, 0.3, "neutral", vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=100, long_range=FIXED_RANGE
+    )
     data = case.model_dump()
     # heavy particles under gravity settle onto the wall within the run (the fluid's hydrostatic
     # pressure, rho g D ~ 1e3, is small beside its ~1e5; settling speed ~7): deposits happen for sure
@@ -185,7 +189,15 @@ def test_analyze_writes_every_output(tmp_path):
     paths = []
     for dT in (0.3, 0.25):
         case = sessile_case(
-            0.5, 8.0, dT, "neutral", vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=50, name=f"dT{dT}"
+            0.5,
+            8.0,
+            dT,
+            "neutral",
+            vapour={"ratio": 0.008},
+            height_factor=3.0,
+            relax_steps=50,
+            name=f"dT{dT}",
+            long_range=FIXED_RANGE,
         )
         data = case.model_dump()
         data["particles"]["points"] = {"count": 40, "seed": 2}
@@ -286,7 +298,9 @@ def test_confinement_returns_held_particles_and_releases_or_deposits_stranded_on
     from the drop, is left there deposited; a free particle outside is not touched."""
     from coffeering.validation.wall import sessile_case
 
-    case = sessile_case(0.5, 8.0, 0.0, "neutral", isothermal=True, relax_steps=50, height_factor=3.0)
+    case = sessile_case(
+        0.5, 8.0, 0.0, "neutral", isothermal=True, relax_steps=50, height_factor=3.0, long_range=FIXED_RANGE
+    )
     data = case.model_dump()
     data["particles"]["points"] = {"count": 4, "diameter": 0.25, "seed": 0}
     sim = Simulation(Case.model_validate(data))
@@ -321,7 +335,9 @@ def test_the_wedge_takes_particles_in_thin_liquid_at_the_wall_not_under_an_overh
     probe finds no liquid, and not where it does."""
     from coffeering.validation.wall import sessile_case
 
-    case = sessile_case(0.5, 8.0, 0.0, "neutral", isothermal=True, relax_steps=0, height_factor=3.0)
+    case = sessile_case(
+        0.5, 8.0, 0.0, "neutral", isothermal=True, relax_steps=0, height_factor=3.0, long_range=FIXED_RANGE
+    )
     data = case.model_dump()
     data["case"]["initial_contact_angle"] = 180.0
     data["particles"]["points"] = {"count": 3, "diameter": 0.25, "seed": 0}

@@ -6,6 +6,8 @@ import pytest
 from coffeering.config import Case
 from coffeering.sim import Simulation
 
+from .helpers import FIXED_RANGE
+
 
 def drop_with_bodies(bodies, **over):
     data = {
@@ -71,7 +73,7 @@ def test_body_reaching_the_wall_stays():
     meets a lubrication film first; in a 2D drop at -5 it bounced back at a gap of 0.31)."""
     from coffeering.validation.wall import sessile_case
 
-    case = sessile_case(0.5, 8.0, 0.0, 1.0, isothermal=True, relax_steps=50)
+    case = sessile_case(0.5, 8.0, 0.0, 1.0, isothermal=True, relax_steps=50, long_range=FIXED_RANGE)
     data = case.model_dump()
     data["particles"]["rigid"] = [{"count": 1, "diameter": 1.0, "positions": [[30.0, 0.95]]}]
     sim = Simulation(Case.model_validate(data))
@@ -109,7 +111,7 @@ def test_the_contact_rules_kinetic_energy_is_booked():
     hold them as contact_work (taken at the step's end, booked by its last book call)."""
     from coffeering.validation.wall import sessile_case
 
-    case = sessile_case(0.5, 8.0, 0.0, 1.0, relax_steps=10)
+    case = sessile_case(0.5, 8.0, 0.0, 1.0, relax_steps=10, long_range=FIXED_RANGE)
     data = case.model_dump()
     data["particles"]["rigid"] = [{"count": 3, "diameter": 1.0, "positions": [[30.0, 0.95], [25.0, 6.0], [26.05, 6.0]]}]
     sim = Simulation(Case.model_validate(data))
@@ -221,7 +223,9 @@ def test_energy_books_close_with_bodies_in_a_heated_drop():
     pairs with the wall's images was booked, 5.7 % before any of it was), and the mass to round-off."""
     from coffeering.validation.wall import sessile_case
 
-    case = sessile_case(0.5, 8.0, 0.2, "neutral", vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=100)
+    case = sessile_case(
+        0.5, 8.0, 0.2, "neutral", vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=100, long_range=FIXED_RANGE
+    )
     data = case.model_dump()
     data["particles"]["rigid"] = [{"count": 2, "diameter": 1.5}]
     sim = Simulation(Case.model_validate(data))

@@ -23,7 +23,7 @@ from typer.testing import CliRunner
 from coffeering.cli import app
 from coffeering.io.hdf5 import complete_snapshots
 
-from .helpers import STEPS, assert_same_groups, tiny_case_file
+from .helpers import FIXED_RANGE, STEPS, assert_same_groups, tiny_case_file
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
@@ -213,7 +213,9 @@ def test_particle_outside_the_domain_and_step_floor_are_named():
     from coffeering.sim import Simulation
     from coffeering.validation.wall import sessile_case
 
-    case = sessile_case(0.5, 8.0, 0.3, "neutral", vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=0)
+    case = sessile_case(
+        0.5, 8.0, 0.3, "neutral", vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=0, long_range=FIXED_RANGE
+    )
     sim = Simulation(case)
     st = sim.state
     st.pos[1, 5] = np.inf  # flung out (the cell search would clamp it into an edge cell)
@@ -246,6 +248,7 @@ def test_the_end_of_evaporation_stops_the_run_and_dries_the_remnant(tmp_path):
             "particles.points.count=6",
             "output.totals_every=5",
             "output.every_steps=50",
+            f"numerics.long_range.mode={FIXED_RANGE['mode']}",
         ],
     )
     out = tmp_path / "dry.h5"

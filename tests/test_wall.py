@@ -13,6 +13,8 @@ from coffeering.physics.params import KIND_BUFFER, KIND_FLUID
 from coffeering.sim import Simulation
 from coffeering.validation.wall import sessile_case
 
+from .helpers import FIXED_RANGE
+
 
 def test_images_continue_the_lattice_through_the_wall():
     """A lattice film whose first layer sits dx/2 above the wall is continued exactly by its
@@ -53,7 +55,9 @@ def test_images_continue_the_lattice_through_the_wall():
 @pytest.fixture(scope="module")
 def evaporating():
     """A 2D drop on a wall 0.3 above it: heats, evaporates, vapour leaves through the top."""
-    case = sessile_case(0.5, 8.0, 0.3, 1.0, vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=300)
+    case = sessile_case(
+        0.5, 8.0, 0.3, 1.0, vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=300, long_range=FIXED_RANGE
+    )
     sim = Simulation(case)
     lowest = np.inf
     v0 = sim.droplet()["volume"]
@@ -82,7 +86,11 @@ def test_evaporation_run_keeps_its_books(evaporating):
 def test_fluid_at_the_wall_reaches_the_wall_temperature():
     """0.1 above the drop (which does not evaporate at T_w = 0.7 in this model): the wall layer
     reaches T_w and the drop follows; the heat that came in is what warmed it."""
-    sim = Simulation(sessile_case(0.5, 8.0, 0.1, 1.0, vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=300))
+    sim = Simulation(
+        sessile_case(
+            0.5, 8.0, 0.1, 1.0, vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=300, long_range=FIXED_RANGE
+        )
+    )
     sim.run(steps=800)
     me = sim.droplet()
     Tw = sim.info["wall_temperature"]
@@ -159,7 +167,7 @@ def test_exchange_energy_is_exact_with_each_particles_own_range():
 
 
 def test_crossing_the_wall_is_an_error():
-    sim = Simulation(sessile_case(0.5, 8.0, 0.0, 1.0, isothermal=True, relax_steps=0))
+    sim = Simulation(sessile_case(0.5, 8.0, 0.0, 1.0, isothermal=True, relax_steps=0, long_range=FIXED_RANGE))
     st = sim.state
     i = int(np.argmin(st.pos[1, : st.n]))
     st.vel[1, i] = -1e4  # thrown at the wall far faster than the step can follow
@@ -240,7 +248,9 @@ def test_droplet_measures_of_a_lattice_cap():
 def test_inflow_through_the_open_top_is_booked_and_refills_the_buffer():
     """Vapour pushed into the box from above (as when the box's pressure drops): buffer particles
     enter and are booked in, the buffer's edge is refilled, and the books still close."""
-    sim = Simulation(sessile_case(0.5, 8.0, 0.0, 1.0, isothermal=True, relax_steps=0, height_factor=3.0))
+    sim = Simulation(
+        sessile_case(0.5, 8.0, 0.0, 1.0, isothermal=True, relax_steps=0, height_factor=3.0, long_range=FIXED_RANGE)
+    )
     st = sim.state
     n = st.n
     nbuf0 = int(np.sum(st.kind[:n] == KIND_BUFFER))

@@ -49,7 +49,7 @@ def check(which, steps):
         # denser vapour keeps it in the box
         ratio, D = (0.05, 6.0) if which in ("korteweg", "variational") else (0.008, 8.0)
         case = sessile_case(0.5, D, 0.3, "neutral", vapour={"ratio": ratio}, height_factor=3.0,
-                             relax_steps=2 if which == "wall" else 0)
+                             relax_steps=2 if which == "wall" else 0, long_range={"mode": "fixed"})
         d = case.model_dump(mode="json")
         d["particles"]["points"] = {"count": 20, "seed": 3}
         d["particles"]["rigid"] = [{"count": 1, "diameter": 1.5}]
