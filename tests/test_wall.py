@@ -295,3 +295,26 @@ def test_books_of_a_hot_vapour_box_once_the_film_has_dried():
     c = sim.closure()
     assert abs(c["mass_closure_relative"]) <= 1e-12
     assert abs(c["energy_closure_relative_to_wall_heat"]) < 5e-3
+
+
+@pytest.mark.parametrize("mode,box", [("fixed", 60.0), ("variational", None)])
+def test_the_wall_drops_box_holds_its_ranges_vapour_reach(mode, box):
+    """validation.wall.wall_box_factor: the study's 7.5 D where the fixed range's vapour reach (2 h_v)
+    fits half of it, so the validations' fixed-range cases are unchanged; wide enough for the
+    variational vapour's 4 h_v (which a 7.5 D box is not: reach 41 against 30), through 300 steps of
+    a heated drop whose vapour thins and its h grows (every density pass checks the reach)."""
+    case = sessile_case(
+        0.5, 8.0, 0.3, "neutral", vapour={"ratio": 0.008}, height_factor=3.0, relax_steps=20, long_range={"mode": mode}
+    )
+    L = case.case.box_factor * case.case.diameter
+    if box is not None:
+        assert L == box
+    else:
+        assert L > 60.0
+        small = case.model_dump(mode="json")
+        small["case"]["box_factor"] = 7.5
+        with pytest.raises(SimulationError, match="interaction reach"):
+            Simulation(Case.model_validate(small))
+    sim = Simulation(case)
+    sim.run(steps=300)
+    assert sim.step == 300 and 2.0 * sim.backend.reach(float(sim.state.h[: sim.state.n].max())) < L

@@ -22,7 +22,7 @@ def sessile_case(
     *,
     isothermal: bool = False,
     height_factor: float = 7.5,
-    box_factor: float = 7.5,
+    box_factor: float | None = None,
     vapour="binodal",
     relax_steps: int = 500,
     smoothing_factor: float = 1.8,
@@ -32,7 +32,10 @@ def sessile_case(
     long_range: dict | None = None,
 ) -> Case:
     """A 2D drop on the wall (the validation cases' common case); ``long_range``: the
-    numerics.long_range fields (default: the schema's)."""
+    numerics.long_range fields (default: the schema's); ``box_factor`` None: wall_box_factor's."""
+    if box_factor is None:
+        lr = Case.model_validate({"numerics": {"long_range": long_range or {}}}).numerics.long_range
+        box_factor = wall_box_factor(dx, diameter, vapour, smoothing_factor, lr.mode, lr.factor)
     return Case.model_validate(
         {
             "name": name,
@@ -51,6 +54,37 @@ def sessile_case(
             "numerics": {"smoothing_factor": smoothing_factor, **({"long_range": long_range} if long_range else {})},
             "run": {"steps": steps, "t_end": t_end} if (steps or t_end) else {"steps": 1000},
         }
+    )
+
+
+#: how far a drop case's vapour h may grow above the uniform vapour's eps s_v as it heats and thins
+#: (the tests' wall drop at superheat 0.3, vapour ratio 0.008: h_max 12.3 after 260 steps, 1.22 times
+#: the uniform 10.06)
+VAPOUR_H_MARGIN = 1.4
+
+
+def wall_box_factor(dx, diameter, vapour, smoothing_factor, mode, factor, T=0.6, least=7.5) -> float:
+    """The box side along the wall, as a multiple of the drop's diameter, of a 2D drop case: at least
+    ``least`` (7.5 D, the study's), and wide enough for the vapour's interaction reach: the periodic
+    sides need reach < half the box (Backend.check_reach), and the reach of a vapour particle of
+    h_v = eps s_v, s_v = dx (rho_l / rho_v)^(1/2), is 2 h_v in the fixed range and 2 factor h_v
+    (twice that at factor 2) in the adaptive and variational ones (backends.base.long_bound), with
+    h allowed to grow by VAPOUR_H_MARGIN.  ``vapour``: "binodal" (at T) or {"ratio": rho_v / rho_l}."""
+    if isinstance(vapour, dict):
+        ratio = float(vapour["ratio"])
+    else:
+        b = Case().vdw().binodal(T)
+        ratio = b.rho_v / b.rho_l
+    h_v = VAPOUR_H_MARGIN * smoothing_factor * dx * ratio ** (-0.5)
+    reach = (2.0 * factor if mode in ("adaptive", "variational") else 2.0) * h_v
+    return max(least, 2.0 * reach / diameter * 1.01)
+
+
+def _box(setup: dict, vapour) -> float:
+    """A validation setup's box factor: its own, or wider where the default range's vapour needs it."""
+    lr = Case().numerics.long_range
+    return wall_box_factor(
+        setup["dx"], setup["diameter"], vapour, setup["smoothing_factor"], lr.mode, lr.factor, least=setup["box_factor"]
     )
 
 
@@ -243,7 +277,7 @@ def sessile_evaporation(quick: bool, out: Path) -> dict:
             vapour={"ratio": 0.008},
             height_factor=setup["height_factor"],
             smoothing_factor=setup["smoothing_factor"],
-            box_factor=setup["box_factor"],
+            box_factor=_box(setup, {"ratio": 0.008}),
             name=f"sessile_dT{dT:g}",
         )
         sim = Simulation(case)
@@ -431,7 +465,7 @@ def droplet_flow(quick: bool, out: Path) -> dict:
         vapour={"ratio": 0.008},
         height_factor=setup["height_factor"],
         smoothing_factor=setup["smoothing_factor"],
-        box_factor=setup["box_factor"],
+        box_factor=_box(setup, {"ratio": 0.008}),
         name="droplet_flow",
     )
     sim = Simulation(case)
