@@ -11,6 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from coffeering.cli import app
+from coffeering.config import Case
 from coffeering.validation import REGISTRY
 
 runner = CliRunner()
@@ -43,12 +44,14 @@ def _check(name: str, data: dict) -> None:
         angles = dict(zip(data["metrics"]["factors"], data["metrics"]["angles"], strict=True))
         assert angles[0.75] > 100.0 and angles[1.5] < 80.0 and abs(angles[1.0] - 90.0) < 5.0
     elif name == "coexistence":
-        # at T = 0.6, the study's temperature, the default (fixed-range) film reaches the Maxwell
-        # binodal within the targets, 2 % for the liquid and 10 % for the vapour; at 0.7 and 0.8
-        # the vapour does not yet (the sparse vapour lacks its own mean-field cohesion: docs/validation.md)
-        (film,) = [p for p in data["points"] if p["T"] == 0.6 and p["dim"] == 2]
-        assert film["mode"] == "fixed" and film["steps"] == 3000
-        assert abs(film["err_l"]) < 0.02 and abs(film["err_v"]) < 0.10
+        # the quick film (T = 0.8, the default range) exchanged mass with its vapour, so what it
+        # reads is the coexistence its range gives, not the density the vapour started at
+        # (docs/validation.md, "What the coexistence films measure"); judged by the vapour's mass
+        (film,) = data["points"]
+        assert film["T"] == 0.8 and film["dim"] == 2 and film["steps"] == 3000
+        assert film["mode"] == Case().numerics.long_range.mode
+        assert abs(film["liquid_mass_change"]) > 0.01
+        assert data["metrics"]["max_abs_err_v"] == abs(film["err_v_mass"])
     elif name == "latent_heat":
         # the film evaporated over its window with the wall covered, and the books closed (the
         # ratio itself is the fluid's: 0.84 quick, docs/validation.md)
@@ -176,7 +179,8 @@ def test_coexistence_figure_draws_every_mode(tmp_path):
     assert "variational" in modes
     b = STUDY_FLUID.binodal(0.7)
     points = [
-        {"T": 0.7, "dim": 2, "mode": m, "rho_l": b.rho_l, "rho_v": b.rho_v, "vapour_start_factor": 1.0} for m in modes
+        {"T": 0.7, "dim": 2, "mode": m, "rho_l": b.rho_l, "rho_v_mass": b.rho_v, "vapour_start_factor": 1.0}
+        for m in modes
     ]
     path = tmp_path / "coexistence.png"
     _coexistence_figure(path, points, {})

@@ -167,14 +167,20 @@ def run_slab(T, dim, dx, steps, mode=None, rows=16, samples=20, vapour_factor=1.
 @register("coexistence")
 def coexistence(quick: bool, out: Path) -> dict:
     """Isothermal slabs: bulk densities against the Maxwell binodal, judged for the default
-    long-range mode (2D at three temperatures; full mode adds a coarse 3D slab and runs the
-    other long-range modes for comparison)."""
+    long-range mode: the liquid's mean SPH density in the film's middle half, the vapour's mass per
+    volume in the gap's middle third (the SPH mean of a disordered sparse vapour reads its own
+    kernel term too, 1.24 times an uncorrelated gas's density in 2D: slab_vapour_mass_density;
+    reported beside it).  Full: 2D at T = 0.6, 0.7, 0.8, a coarse 3D slab, the other long-range
+    modes and starts at half the binodal for comparison.  Quick (CI): the 2D film at T = 0.8 alone,
+    the one temperature at which a CI-sized film exchanges mass with its vapour within 3,000 steps
+    in every range (at 0.6 the fixed range's vapour keeps whatever density it started with, so a
+    reading there measures the start, not coexistence: docs/validation.md)."""
     tol_l, tol_v = 0.02, 0.10
     temps = [0.6, 0.7, 0.8]
     default = Case().numerics.long_range.mode
     # The coexistence state does not depend on dx (every length scales with it, and a flat
     # interface has no curvature), so dx = 0.5 is as good as finer; steps set the time.
-    runs = [(T, 2, 0.5, 3000, default, 16, 1.0) for T in temps]
+    runs = [(0.8, 2, 0.5, 3000, default, 16, 1.0)]
     if not quick:
         runs = [
             (T, 2, 0.5, 6000, mode, 16, 1.0) for mode in ("hybrid", "adaptive", "fixed", "variational") for T in temps
@@ -190,7 +196,7 @@ def coexistence(quick: bool, out: Path) -> dict:
         if vf == 1.0:
             profiles[(T, dim, mode)] = prof
     judged = [p for p in points if p["mode"] == default and p["vapour_start_factor"] == 1.0]
-    passed = all(abs(p["err_l"]) <= tol_l and abs(p["err_v"]) <= tol_v for p in judged)
+    passed = all(abs(p["err_l"]) <= tol_l and abs(p["err_v_mass"]) <= tol_v for p in judged)
     table = {}
     for p in points:
         tag = f"{p['dim']}D T={p['T']:g} {p['mode']}"
@@ -202,25 +208,27 @@ def coexistence(quick: bool, out: Path) -> dict:
             "reference": p["rho_l_ref"],
             "tolerance": "2 %" if judged_here else "reported",
         }
-        table[f"rho_v {tag}"] = {
-            "value": p["rho_v"],
-            "reference": p["rho_v_ref"],
-            "tolerance": "10 %" if judged_here else "reported",
-        }
         table[f"rho_v as mass per volume {tag}"] = {
             "value": p["rho_v_mass"],
             "reference": p["rho_v_ref"],
-            "tolerance": f"reported (liquid mass change {p['liquid_mass_change']:+.3f})",
+            "tolerance": ("10 %" if judged_here else "reported")
+            + f" (liquid mass change {p['liquid_mass_change']:+.3f})",
+        }
+        table[f"rho_v as mean SPH density {tag}"] = {
+            "value": p["rho_v"],
+            "reference": p["rho_v_ref"],
+            "tolerance": "reported",
         }
     _coexistence_figure(out / "coexistence.png", points, profiles)
     return {
         "passed": passed,
         "metrics": {
             "max_abs_err_l": max(abs(p["err_l"]) for p in judged),
-            "max_abs_err_v": max(abs(p["err_v"]) for p in judged),
+            "max_abs_err_v": max(abs(p["err_v_mass"]) for p in judged),
+            "max_abs_err_v_sph_mean": max(abs(p["err_v"]) for p in judged),
         },
         "reference": "Maxwell construction of the vdW binodal (coffeering.thermo)",
-        "tolerance": {"rho_l": tol_l, "rho_v": tol_v},
+        "tolerance": {"rho_l": tol_l, "rho_v_mass": tol_v},
         "points": points,
         "table": table,
         "figure": "coexistence.png",
@@ -242,7 +250,7 @@ def _coexistence_figure(path, points, profiles):
         mk = {"adaptive": "o", "fixed": "s", "hybrid": "D", "variational": "^"}[p["mode"]]
         col = "C0" if p["dim"] == 2 else "C3"
         axs[0].plot(
-            [p["rho_l"], p["rho_v"]],
+            [p["rho_l"], p["rho_v_mass"]],
             [p["T"], p["T"]],
             mk,
             color=col,
