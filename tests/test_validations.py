@@ -16,8 +16,8 @@ from coffeering.validation import REGISTRY
 
 runner = CliRunner()
 
-#: the cases run together because they read the same run files (wall.pinned_run)
-GROUPS = [("pinned_evaporation", "evaporation_flux", "deposition_pattern")]
+#: the cases run together because they read the same runs (wall.pinned_run, fluid.free_drop_run)
+GROUPS = [("pinned_evaporation", "evaporation_flux", "deposition_pattern"), ("conservation", "drop_stability")]
 #: the cases that pass on this code, quick
 MUST_PASS = {"conservation", "drop_stability", "contact_angle", "droplet_flow", "brownian"}
 
@@ -185,3 +185,20 @@ def test_coexistence_figure_draws_every_mode(tmp_path):
     path = tmp_path / "coexistence.png"
     _coexistence_figure(path, points, {})
     assert path.stat().st_size > 1000
+
+
+def test_each_validation_json_names_the_cohesive_range_it_ran(tmp_path, monkeypatch):
+    """run_validation writes the range a case ran in: QUICK_RANGE's where the case's quick run took
+    it (validation.quick_range), else the schema's default; the full run always the default."""
+    from coffeering.validation import QUICK_RANGE, quick_range, run_validation
+
+    def takes(quick, out):
+        return {**_stand_in(True)(quick, out), "lr": quick_range(quick)}
+
+    monkeypatch.setattr("coffeering.validation.REGISTRY", {"takes": takes, "plain": _stand_in(True)})
+    default = Case().numerics.long_range.mode
+    assert run_validation("takes", True, tmp_path)["long_range_mode"] == QUICK_RANGE["mode"]
+    assert run_validation("plain", True, tmp_path)["long_range_mode"] == default
+    full = run_validation("takes", False, tmp_path)
+    assert full["long_range_mode"] == default and full["lr"] is None
+    assert json.loads((tmp_path / "takes.json").read_text())["long_range_mode"] == default

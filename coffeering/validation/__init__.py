@@ -9,6 +9,28 @@ from typing import Callable
 
 REGISTRY: dict[str, Callable] = {}
 
+#: The cohesive range of the quick (CI-sized) runs of the validations whose subject is the wall, the
+#: contact line, the drop's flow or the surface tension's two definitions rather than the fluid's
+#: coexistence: `fixed`, named, so that CI's minutes do not go on the default range's sparse-vapour
+#: sums (the variational range costs 2.5-5 times as much per step and needs boxes twice as wide:
+#: docs/validation.md, "The default cohesive range").  Their full runs take the default range; the
+#: quick runs of coexistence, conservation, drop_stability, brownian and flow_past_sphere do too.
+QUICK_RANGE = {"mode": "fixed"}
+
+
+#: whether the validation running now took QUICK_RANGE (run_validation writes its JSON's
+#: "long_range_mode" from it)
+_TOOK_QUICK_RANGE = [False]
+
+
+def quick_range(quick: bool) -> dict | None:
+    """numerics.long_range for a validation's case: QUICK_RANGE when quick, else None (the schema's
+    default)."""
+    if quick:
+        _TOOK_QUICK_RANGE[0] = True
+        return dict(QUICK_RANGE)
+    return None
+
 
 def register(name: str):
     def deco(fn):
@@ -22,9 +44,13 @@ def run_validation(name: str, quick: bool, out: Path) -> dict:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
+    _TOOK_QUICK_RANGE[0] = False
     result = REGISTRY[name](quick=quick, out=out)
     result["name"] = name
     result["quick"] = quick
+    from ..config import Case
+
+    result["long_range_mode"] = QUICK_RANGE["mode"] if _TOOK_QUICK_RANGE[0] else Case().numerics.long_range.mode
     result["wall_seconds"] = time.perf_counter() - t0
     from ..jsonio import dumps
 

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..config import Case
 from ..physics.params import KIND_FLUID
-from . import register
+from . import quick_range, register
 from .fluid import _figure
 
 
@@ -17,8 +17,14 @@ def film_case(quick: bool) -> Case:
     hydrophilic wall at superheat 0.2, under an open top 24 above the wall, in a vapour at 0.008
     rho_l.  The box is as wide as the vapour's interaction reach allows (more than twice it):
     30 at dx = 0.25 (full), 60 at dx = 0.5 (quick: 6 rows): the reach, 9.6 and 19.2 at the start,
-    grows by a quarter as the vapour heats."""
+    grows by a quarter as the vapour heats.  Quick: the fixed range (quick_range); full: the default
+    range, in a box wide enough for its vapour's reach (wall.vapour_reach)."""
+    from .wall import vapour_reach
+
     dx, width, t_end = (0.5, 60.0, 1.0) if quick else (0.25, 30.0, 2.4)
+    lr = Case.model_validate({"numerics": {"long_range": quick_range(quick) or {}}}).numerics.long_range
+    reach = vapour_reach(dx, {"ratio": 0.008}, Case().numerics.smoothing_factor, lr.mode, lr.factor)
+    width = max(width, round(2.0 * reach * 1.01 / dx + 0.5) * dx)
     return Case.model_validate(
         {
             "name": "latent_heat",
@@ -27,6 +33,7 @@ def film_case(quick: bool) -> Case:
             "initial": {"vapour_density": {"ratio": 0.008}},
             "wall": {"superheat": 0.2, "wettability": "hydrophilic"},
             "body": {"gravity": 0.0},
+            "numerics": {"long_range": lr.model_dump()},
             "run": {"t_end": t_end},
         }
     )

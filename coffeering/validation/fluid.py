@@ -291,38 +291,73 @@ def conservation_case(steps: int, dx: float = 0.25) -> Case:
     )
 
 
-@register("conservation")
-def conservation(quick: bool, out: Path) -> dict:
-    """An isolated periodic box with a drop, not isothermal: momentum, energy and mass."""
-    steps = 2000 if quick else 10000
+#: the free-drop runs of conservation and drop_stability, made once per process and step count:
+#: the quick versions of both run the same case for the same 2,000 steps, so `validate conservation
+#: drop_stability --quick` runs it once
+_DROP_RUNS: dict = {}
+
+
+def free_drop_run(steps: int) -> dict:
+    """conservation_case(steps) run once, recording every 10 steps the total energy's and
+    momentum's change (conservation) and every steps / 40 the drop's shape (drop_stability)."""
+    if steps in _DROP_RUNS:
+        return _DROP_RUNS[steps]
     case = conservation_case(steps)
     sim = Simulation(case)
     st = sim.state
     e0 = st.totals()
-    m0 = float(np.sum(st.m[: st.n]))
-    thermal0 = float(np.sum(st.m[: st.n] * case.cv() * st.T[: st.n]))
-    rec = {"step": [], "dE": [], "dP": [], "P_scale": []}
-    pscale = 0.0
+    s0 = drop_shape(sim)
+    run = {
+        "sim": sim,
+        "e0": e0,
+        "m0": float(np.sum(st.m[: st.n])),
+        "thermal0": float(np.sum(st.m[: st.n] * case.cv() * st.T[: st.n])),
+        "s0": s0,
+        "rec": {"step": [], "dE": [], "dP": [], "P_scale": []},
+        "pscale": 0.0,
+        "hist": {k: [0 if k == "step" else s0[k]] for k in SHAPE_KEYS},
+    }
+    every = max(1, steps // 40)
 
     def cb(s, info):
-        nonlocal pscale
         if s.step % 10 == 0:
             t = s.state.totals()
             ps = s.state.momentum_scale()
-            pscale = max(pscale, ps)
+            run["pscale"] = max(run["pscale"], ps)
+            rec = run["rec"]
             rec["step"].append(s.step)
             rec["dE"].append((t["total_energy"] - e0["total_energy"]) / abs(e0["total_energy"]))
             rec["dP"].append(float(np.max(np.abs(t["momentum"] - e0["momentum"]))))
             rec["P_scale"].append(ps)
+        if s.step % every == 0 or s.step == steps:
+            shape = drop_shape(s)
+            for k in SHAPE_KEYS:
+                run["hist"][k].append(s.step if k == "step" else shape[k])
 
     sim.run(steps=steps, callback=cb)
+    _DROP_RUNS[steps] = run
+    return run
+
+
+#: the drop-shape series drop_stability keeps
+SHAPE_KEYS = ("step", "aspect", "radius_gyration", "liquid_mass", "min_separation_over_dx")
+
+
+@register("conservation")
+def conservation(quick: bool, out: Path) -> dict:
+    """An isolated periodic box with a drop, not isothermal: momentum, energy and mass (quick:
+    drop_stability's run, free_drop_run)."""
+    steps = 2000 if quick else 10000
+    run = free_drop_run(steps)
+    sim, rec, pscale, e0, m0 = run["sim"], run["rec"], run["pscale"], run["e0"], run["m0"]
+    st = sim.state
     e1 = st.totals()
     m1 = float(np.sum(st.m[: st.n]))
     dP = float(np.max(np.abs(e1["momentum"] - e0["momentum"])))
     mom_rel = float(max(rec["dP"]) / pscale) if pscale > 0 else 0.0
     dE = abs(e1["total_energy"] - e0["total_energy"]) / abs(e0["total_energy"])
     dE_max = float(np.max(np.abs(rec["dE"])))
-    dE_thermal = abs(e1["total_energy"] - e0["total_energy"]) / thermal0
+    dE_thermal = abs(e1["total_energy"] - e0["total_energy"]) / run["thermal0"]
     passed = mom_rel <= 1e-10 and dE_max <= 5e-3 and m1 == m0 and steps >= 2000
     plt = _figure()
     fig, axs = plt.subplots(1, 2, figsize=(10, 3.8))
@@ -400,25 +435,11 @@ def drop_shape(sim: Simulation) -> dict:
 @register("drop_stability")
 def drop_stability(quick: bool, out: Path) -> dict:
     """A free 2D drop in its vapour (not isothermal): it stays round, keeps its liquid, does
-    not clump and does not blow up (full: 20,000 steps)."""
+    not clump and does not blow up (full: 20,000 steps; quick: conservation's run, free_drop_run)."""
     steps = 2000 if quick else 20000
-    case = conservation_case(steps)
-    sim = Simulation(case)
-    e0 = sim.state.totals()["total_energy"]
-    s0 = drop_shape(sim)
-    hist = {
-        "step": [0],
-        "aspect": [s0["aspect"]],
-        "radius_gyration": [s0["radius_gyration"]],
-        "liquid_mass": [s0["liquid_mass"]],
-        "min_separation_over_dx": [s0["min_separation_over_dx"]],
-    }
-    every = max(1, steps // 40)
-    while sim.step < steps:
-        sim.run(steps=min(every, steps - sim.step))
-        s = drop_shape(sim)
-        for k in hist:
-            hist[k].append(sim.step if k == "step" else s[k])
+    run = free_drop_run(steps)
+    sim, hist, s0 = run["sim"], run["hist"], run["s0"]
+    e0 = run["e0"]["total_energy"]
     s1 = drop_shape(sim)
     dE = abs(sim.state.totals()["total_energy"] - e0) / abs(e0)
     late = slice(len(hist["aspect"]) // 2, None)

@@ -277,7 +277,11 @@ def deposition_pattern(quick: bool, out: Path) -> dict:
 
     su = pinned_setup(quick)
     dx, D, dT, th_r, t_end = su["dx"], su["D"], su["dT"], su["recedings"][0], su["t_end"]
-    paths = {"hysteresis": pinned_run(out, dx, D, dT, th_r, t_end), "free": pinned_run(out, dx, D, dT, None, t_end)}
+    lr = su["long_range"]
+    paths = {
+        "hysteresis": pinned_run(out, dx, D, dT, th_r, t_end, long_range=lr),
+        "free": pinned_run(out, dx, D, dT, None, t_end, long_range=lr),
+    }
     res = analyze(list(paths.values()), out / "deposition_pattern_analysis", bins=12, windows=4)
     runs = dict(zip(paths, res["runs"], strict=True))
     ph = pinning_phases(pinned_series(paths["hysteresis"]), th_r, dx)

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..config import Case
 from ..sim import Simulation
-from . import register
+from . import quick_range, register
 from .fluid import _figure, periodic_mean, slab_bulk, slab_case
 
 
@@ -43,14 +43,16 @@ def _disordered(case: Case) -> Case:
     return Case.model_validate(data)
 
 
-def film_tension(T: float, dim: int, dx: float, steps: int, samples: int = 10, rows: int = 16) -> dict:
+def film_tension(
+    T: float, dim: int, dx: float, steps: int, samples: int = 10, rows: int = 16, mode: str | None = None
+) -> dict:
     """sigma = (L_N / 2)(P_N - P_T) of a periodic box holding a flat film (two interfaces),
     P the box's pressure tensor (virial + kinetic), averaged over the second half of the run.
     Also kappa, the film's bulk SPH density over its number density (the particles in the middle
     half of the film over that slab's volume): the SPH volumes m / rho of this liquid are 1 / kappa
     of the volume each particle fills (the kernel's self term), which the drops' core pressure
     needs (drop_pressures)."""
-    case = _disordered(slab_case(T, dim, dx, rows=rows, steps=steps))
+    case = _disordered(slab_case(T, dim, dx, mode=mode, rows=rows, steps=steps))
     sim = Simulation(case)
     box = np.asarray(sim.info["box"], float)
     nax = dim - 1
@@ -83,9 +85,9 @@ def film_tension(T: float, dim: int, dx: float, steps: int, samples: int = 10, r
     }
 
 
-def drop_case(T: float, dim: int, dx: float, D: float, steps: int) -> Case:
+def drop_case(T: float, dim: int, dx: float, D: float, steps: int, mode: str | None = None) -> Case:
     """An isothermal free drop of diameter D in its vapour, in a periodic box wide enough for the
-    vapour's reach (5 D, at least 40)."""
+    vapour's reach (5 D, at least 40); ``mode``: the cohesive range (default the schema's)."""
     return Case.model_validate(
         {
             "name": f"laplace_{dim}d_T{T:g}_D{D:g}",
@@ -94,12 +96,22 @@ def drop_case(T: float, dim: int, dx: float, D: float, steps: int) -> Case:
             "initial": {"temperature": T, "rho_liquid": "binodal", "vapour_density": "binodal"},
             "thermal": {"isothermal": True},
             "body": {"gravity": 0.0},
+            "numerics": {"long_range": {"mode": mode or Case().numerics.long_range.mode}},
             "run": {"steps": steps},
         }
     )
 
 
-def drop_pressures(T: float, dim: int, dx: float, D: float, steps: int, samples: int = 10, kappa: float = 1.0) -> dict:
+def drop_pressures(
+    T: float,
+    dim: int,
+    dx: float,
+    D: float,
+    steps: int,
+    samples: int = 10,
+    kappa: float = 1.0,
+    mode: str | None = None,
+) -> dict:
     """The pressure jump of a free drop: inside, the virial pressure of the particles within half
     the equimolar radius of the centre (the per-particle half shares of each pair: exact in a
     uniform region, over the volume they fill: their SPH volumes m / rho times ``kappa``, the
@@ -108,7 +120,7 @@ def drop_pressures(T: float, dim: int, dx: float, D: float, steps: int, samples:
     equimolar radius from the box's mass, R_e^(d) = (M - rho_v V) / (c_d (rho_l - rho_v)) with
     the core's and the far vapour's mean densities (c_d = pi in 2D, 4 pi / 3 in 3D).  Averaged
     over the second half of the run."""
-    case = _disordered(drop_case(T, dim, dx, D, steps))
+    case = _disordered(drop_case(T, dim, dx, D, steps, mode=mode))
     sim = Simulation(case)
     L = np.asarray(sim.info["box"], float)
     V = float(np.prod(L))
@@ -179,10 +191,11 @@ def surface_tension(quick: bool, out: Path) -> dict:
     steps_film, steps_drop = (1000, 1000) if quick else (6000, 6000)
     temps = (0.6,) if quick else (0.6, 0.7)
     sizes = (16.0, 24.0, 32.0)
+    mode = (quick_range(quick) or {}).get("mode")
     rows = []
     for T in temps:
-        film = film_tension(T, 2, dx, steps_film)
-        drops = [drop_pressures(T, 2, dx, D, steps_drop, kappa=film["kappa"]) for D in sizes]
+        film = film_tension(T, 2, dx, steps_film, mode=mode)
+        drops = [drop_pressures(T, 2, dx, D, steps_drop, kappa=film["kappa"], mode=mode) for D in sizes]
         Re = np.array([d["R_e"] for d in drops])
         dp = np.array([d["dp"] for d in drops])
         slope, intercept = np.polyfit(Re, 1.0 / dp, 1)  # 1/dp = (R_e - delta) / sigma

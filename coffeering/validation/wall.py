@@ -10,7 +10,7 @@ import numpy as np
 from ..config import WETTABILITY_PRESETS, Case
 from ..measure import sim_measures
 from ..sim import Simulation
-from . import register
+from . import quick_range, register
 from .fluid import _figure
 
 
@@ -57,32 +57,41 @@ def sessile_case(
     )
 
 
-#: how far a drop case's vapour h may grow above the uniform vapour's eps s_v as it heats and thins
-#: (the tests' wall drop at superheat 0.3, vapour ratio 0.008: h_max 12.3 after 260 steps, 1.22 times
-#: the uniform 10.06)
-VAPOUR_H_MARGIN = 1.4
+#: how far a wall case's vapour h may grow above the uniform vapour's eps s_v as it heats, thins and
+#: fluctuates.  Measured on the variational range (2026-12-25, boxes wide enough not to bind): the
+#: quick sessile drops at superheat 0.2 / 0.3 and the quick pinned drops at 0.2 reach 1.09-1.10 of it
+#: over their runs; but in a 114-wide box one open-top buffer particle read 1.42 at t = 0.23 (it
+#: takes the density of the fluid at the plane below it, there 0.0055 against 0.0093 around).  1.45
+#: covers that, and keeps the fixed range's boxes at dx = 0.5 the study's 7.5 D (which hold 1.49).
+VAPOUR_H_MARGIN = 1.45
 
 
-def wall_box_factor(dx, diameter, vapour, smoothing_factor, mode, factor, T=0.6, least=7.5) -> float:
-    """The box side along the wall, as a multiple of the drop's diameter, of a 2D drop case: at least
-    ``least`` (7.5 D, the study's), and wide enough for the vapour's interaction reach: the periodic
-    sides need reach < half the box (Backend.check_reach), and the reach of a vapour particle of
-    h_v = eps s_v, s_v = dx (rho_l / rho_v)^(1/2), is 2 h_v in the fixed range and 2 factor h_v
-    (twice that at factor 2) in the adaptive and variational ones (backends.base.long_bound), with
-    h allowed to grow by VAPOUR_H_MARGIN.  ``vapour``: "binodal" (at T) or {"ratio": rho_v / rho_l}."""
+def vapour_reach(dx, vapour, smoothing_factor, mode, factor, dim=2, T=0.6) -> float:
+    """The interaction reach of a wall case's vapour particle: h_v = VAPOUR_H_MARGIN eps s_v with
+    s_v = dx (rho_l / rho_v)^(1/d); the reach is 2 h_v in the fixed range and 2 factor h_v (twice
+    that at factor 2) in the adaptive and variational ones (backends.base.long_bound).  ``vapour``:
+    "binodal" (at T) or {"ratio": rho_v / rho_l}."""
     if isinstance(vapour, dict):
         ratio = float(vapour["ratio"])
     else:
         b = Case().vdw().binodal(T)
         ratio = b.rho_v / b.rho_l
-    h_v = VAPOUR_H_MARGIN * smoothing_factor * dx * ratio ** (-0.5)
-    reach = (2.0 * factor if mode in ("adaptive", "variational") else 2.0) * h_v
+    h_v = VAPOUR_H_MARGIN * smoothing_factor * dx * ratio ** (-1.0 / dim)
+    return (2.0 * factor if mode in ("adaptive", "variational") else 2.0) * h_v
+
+
+def wall_box_factor(dx, diameter, vapour, smoothing_factor, mode, factor, T=0.6, least=7.5) -> float:
+    """The box side along the wall, as a multiple of the drop's diameter, of a 2D drop case: at least
+    ``least`` (7.5 D, the study's), and wide enough for the vapour's interaction reach (vapour_reach):
+    the periodic sides need reach < half the box (Backend.check_reach)."""
+    reach = vapour_reach(dx, vapour, smoothing_factor, mode, factor, T=T)
     return max(least, 2.0 * reach / diameter * 1.01)
 
 
-def _box(setup: dict, vapour) -> float:
-    """A validation setup's box factor: its own, or wider where the default range's vapour needs it."""
-    lr = Case().numerics.long_range
+def _box(setup: dict, vapour, long_range: dict | None = None) -> float:
+    """A validation setup's box factor: its own, or wider where its range's vapour needs it
+    (``long_range``: the numerics.long_range fields, default the schema's)."""
+    lr = Case.model_validate({"numerics": {"long_range": long_range or {}}}).numerics.long_range
     return wall_box_factor(
         setup["dx"], setup["diameter"], vapour, setup["smoothing_factor"], lr.mode, lr.factor, least=setup["box_factor"]
     )
@@ -122,7 +131,8 @@ def contact_angle(quick: bool, out: Path) -> dict:
     dx, D, steps = (0.5, 8.0, 3000) if quick else (0.25, 8.0, 6000)
     # quick (CI): the presets and 0.75, four drops; full: 0.5 ... 1.5 and the presets
     factors = sorted({0.75, *WETTABILITY_PRESETS.values()} | (set() if quick else {0.5, 1.25}))
-    curve = [equilibrium_angle(w, dx, D, steps) for w in factors]
+    lr = quick_range(quick)
+    curve = [equilibrium_angle(w, dx, D, steps, long_range=lr) for w in factors]
     angles = [c["angle"] for c in curve]
     decreasing = all(b < a for a, b in zip(angles, angles[1:], strict=False))
     preset = {k: angles[factors.index(v)] for k, v in WETTABILITY_PRESETS.items()}
@@ -277,8 +287,9 @@ def sessile_evaporation(quick: bool, out: Path) -> dict:
             vapour={"ratio": 0.008},
             height_factor=setup["height_factor"],
             smoothing_factor=setup["smoothing_factor"],
-            box_factor=_box(setup, {"ratio": 0.008}),
+            box_factor=_box(setup, {"ratio": 0.008}, quick_range(quick)),
             name=f"sessile_dT{dT:g}",
+            long_range=quick_range(quick),
         )
         sim = Simulation(case)
         rec = evaporation_series(sim, setup["t_end"])
@@ -465,8 +476,9 @@ def droplet_flow(quick: bool, out: Path) -> dict:
         vapour={"ratio": 0.008},
         height_factor=setup["height_factor"],
         smoothing_factor=setup["smoothing_factor"],
-        box_factor=_box(setup, {"ratio": 0.008}),
+        box_factor=_box(setup, {"ratio": 0.008}, quick_range(quick)),
         name="droplet_flow",
+        long_range=quick_range(quick),
     )
     sim = Simulation(case)
     D = setup["diameter"]
@@ -545,13 +557,22 @@ def pinned_case(
     t_end: float,
     name: str = "pinned",
     points: int = 0,
+    long_range: dict | None = None,
 ) -> Case:
     """A 2D drop cap of 75 degrees on a hydrophilic heated wall with an open top (the default
     cohesive range), the given wall.contact_line and ``points`` point particles of D_p = 0.25; snapshots every 0.02
     (the evaporation events are read from them), the droplet measures every 10 steps, run to
     t_end or the end of evaporation (5 % of the liquid left)."""
     case = sessile_case(
-        dx, diameter, superheat, "hydrophilic", vapour={"ratio": 0.008}, height_factor=3.0, name=name, t_end=t_end
+        dx,
+        diameter,
+        superheat,
+        "hydrophilic",
+        vapour={"ratio": 0.008},
+        height_factor=3.0,
+        name=name,
+        t_end=t_end,
+        long_range=long_range,
     )
     data = case.model_dump()
     data["case"]["initial_contact_angle"] = 75.0
@@ -581,12 +602,19 @@ def pinned_setup(quick: bool) -> dict:
     receding 55 degrees (one run fewer than the full: CI time); full: D = 8 to the end of evaporation (it dries
     by t = 2), receding 45 and 55 degrees."""
     if quick:
-        return {"dx": 0.25, "D": 6.0, "dT": 0.2, "recedings": (55.0,), "t_end": 0.9}
-    return {"dx": 0.25, "D": 8.0, "dT": 0.2, "recedings": (45.0, 55.0), "t_end": 4.0}
+        return {"dx": 0.25, "D": 6.0, "dT": 0.2, "recedings": (55.0,), "t_end": 0.9, "long_range": quick_range(quick)}
+    return {"dx": 0.25, "D": 8.0, "dT": 0.2, "recedings": (45.0, 55.0), "t_end": 4.0, "long_range": None}
 
 
 def pinned_run(
-    out: Path, dx: float, D: float, dT: float, receding: float | None, t_end: float, points: int = 60
+    out: Path,
+    dx: float,
+    D: float,
+    dT: float,
+    receding: float | None,
+    t_end: float,
+    points: int = 60,
+    long_range: dict | None = None,
 ) -> Path:
     """The run file of the pinned_evaporation drop (receding None: a free line), made once per
     process and output folder: pinned_evaporation, evaporation_flux and deposition_pattern read
@@ -595,7 +623,7 @@ def pinned_run(
 
     name = "free" if receding is None else f"hysteresis_{receding:g}"
     path = Path(out) / "runs" / f"{name}_dx{dx:g}_D{D:g}_dT{dT:g}.h5"
-    key = (str(path), t_end, points)
+    key = (str(path), t_end, points, str(long_range))
     if key not in _PINNED_RUNS:
         cl = (
             {"model": "free"}
@@ -605,7 +633,9 @@ def pinned_run(
         path.parent.mkdir(parents=True, exist_ok=True)
         for old in (path, path.with_name(path.stem + ".ckpt.h5")):
             old.unlink(missing_ok=True)  # the validation's own output folder
-        run_case(pinned_case(dx, D, dT, cl, t_end, name=name, points=points), path, progress=False)
+        run_case(
+            pinned_case(dx, D, dT, cl, t_end, name=name, points=points, long_range=long_range), path, progress=False
+        )
         _PINNED_RUNS[key] = path
     return _PINNED_RUNS[key]
 
@@ -724,10 +754,10 @@ def pinned_evaporation(quick: bool, out: Path) -> dict:
     dx, D, dT, recedings, t_end = su["dx"], su["D"], su["dT"], su["recedings"], su["t_end"]
     runs = {}
     for th_r in recedings:
-        rec = pinned_series(pinned_run(out, dx, D, dT, th_r, t_end))
+        rec = pinned_series(pinned_run(out, dx, D, dT, th_r, t_end, long_range=su["long_range"]))
         rec["phases"] = pinning_phases(rec, th_r, dx)
         runs[f"hysteresis_{th_r:g}"] = rec
-    free = pinned_series(pinned_run(out, dx, D, dT, None, t_end))
+    free = pinned_series(pinned_run(out, dx, D, dT, None, t_end, long_range=su["long_range"]))
     runs["free"] = free
     R = np.array(free["contact_radius"])
     v = np.array(free["volume"]) / free["v0"]
@@ -861,7 +891,7 @@ def evaporation_flux(quick: bool, out: Path) -> dict:
     the line predict."""
     su = pinned_setup(quick)
     dx, D, dT, th_r, t_end = su["dx"], su["D"], su["dT"], su["recedings"][0], su["t_end"]
-    rec = pinned_series(pinned_run(out, dx, D, dT, th_r, t_end))
+    rec = pinned_series(pinned_run(out, dx, D, dT, th_r, t_end, long_range=su["long_range"]))
     ph = pinning_phases(rec, th_r, dx)
     t0 = ph.get("pin_time", 0.0)
     t1 = ph.get("release_time") or rec["time"][-1]
