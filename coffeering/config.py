@@ -163,13 +163,15 @@ class LongRange(Model):
     the coexistence point; the coexistence validation decides the default)."""
 
     mode: Literal["adaptive", "fixed", "hybrid", "variational"] = F(
-        "fixed",
-        "adaptive: H_ab = factor·h_ab (the study's H = 2h); fixed: H = length (a molecular range, "
-        "the default: an exact pair potential, so energy is conserved and the free drop is stable); "
-        "hybrid: H_ab = max(length, h_ab) (closer coexistence, but a free drop's vapour goes unstable); "
-        "variational: each particle's own H_a = factor·h_a, h the gather smoothing length, with the "
-        "force the exact gradient of the cohesive energy (needs factor >= 1 and fluid.korteweg = 0). "
-        "See `coffeering validate coexistence` and docs/validation.md",
+        "variational",
+        "variational (the default): each particle's own H_a = factor·h_a, h the gather smoothing length, "
+        "with the force the exact gradient of the cohesive energy, so the vapour has its own cohesion, "
+        "films reach the binodal within 10 % and drops on a heated wall evaporate (needs factor >= 1 and "
+        "fluid.korteweg = 0; 2.5-5 times the cost of fixed, and the vapour reaches 4 h_v, so periodic "
+        "boxes must be wider than 8 h_v); fixed: H = length (a molecular range: an exact pair potential, "
+        "the cheapest, but its sparse vapour keeps whatever density it starts with); adaptive: H_ab = "
+        "factor·h_ab (the study's H = 2h; energy drifts); hybrid: H_ab = max(length, h_ab) (a free "
+        "drop's vapour goes unstable). See `coffeering validate coexistence` and docs/validation.md",
         "1",
     )
     factor: float = F(

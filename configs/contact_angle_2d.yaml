@@ -7,7 +7,7 @@ case:
   kind: droplet_on_wall
   dx: 0.5
   diameter: 8.0
-  box_factor: 7.5
+  box_factor: 12.5        # the default (variational) range's vapour reaches 4 h_v, ~49 here: the box must be twice that
   height_factor: 3.0
 initial:
   temperature: 0.6

@@ -1,12 +1,13 @@
 # A 2D drop on a heated wall: the study's droplet-on-wall case (docs/model.md §6) at a laptop size.
-# 7.5 D box, periodic sides, open top with a buffer layer; ~270 particles, about a minute on 2 cores.
+# 15 D box (the study's is 7.5 D: the default variational range's vapour reaches 4 h_v, ~58 at this
+# vapour density, and the periodic box must be twice that), periodic sides, open top with a buffer layer.
 name: droplet_2d
 dim: 2
 case:
   kind: droplet_on_wall
   dx: 0.5                 # liquid lattice spacing
   diameter: 8.0           # drop diameter D
-  box_factor: 7.5         # box width = 7.5 D
+  box_factor: 15.0        # box width = 15 D
   height_factor: 7.5      # wall to open top = 7.5 D
   initial_contact_angle: 90
 initial:

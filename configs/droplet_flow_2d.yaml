@@ -1,12 +1,12 @@
-# The droplet-flow validation's full case: the study's 200 x 200 liquid spacings in a 7.5 D box,
-# h = 2.0 dx, superheat 0.2 (coffeering validate droplet_flow bins the velocity from it).
+# The droplet-flow validation's full case: the study's resolution (200 liquid spacings across 7.5 D)
+# in a 10 D box (the default range's vapour reaches ~78 as it heats: twice that), h = 2.0 dx, superheat 0.2 (coffeering validate droplet_flow bins the velocity from it).
 name: droplet_flow_2d
 dim: 2
 case:
   kind: droplet_on_wall
   dx: 0.3
   diameter: 8.0
-  box_factor: 7.5
+  box_factor: 10.0
   height_factor: 7.5
 initial:
   temperature: 0.6

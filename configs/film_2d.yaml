@@ -1,13 +1,13 @@
 # A flat 2D liquid film, 3 thick, covering a hydrophilic wall at superheat 0.2, open top: the
-# evaporating film of `coffeering validate latent_heat` (1,152 liquid particles, ~2,300 in all;
-# about 3 minutes on 2 cores to t = 1.5).  The box must be wider than twice the vapour's
-# interaction reach (about 2 x 9.6 at this vapour density): hence 24 along the wall.
+# evaporating film of `coffeering validate latent_heat` (2,880 liquid particles).
+# The box must be wider than twice the vapour's interaction reach (the default variational range's
+# 4 h_v: about 2 x 29 at this vapour density as it heats): hence 60 along the wall.
 name: film_2d
 dim: 2
 case:
   kind: film_on_wall
   dx: 0.25
-  width: 24.0
+  width: 60.0
   height: 24.0
   thickness: 3.0
 initial:

@@ -1,14 +1,14 @@
 # The sessile-evaporation validation's full case at one superheat (coffeering validate
 # sessile_evaporation runs 0.2 and 0.3): the study's resolution (dx = D/13.3, 100 spacings across
-# 7.5 D) and h = 2.0 dx, open top, periodic sides.  10 D wide: with h = 2.0 dx the vapour's reach
-# outgrows half of a 7.5 D box.
+# 7.5 D) and h = 2.0 dx, open top, periodic sides.  20 D wide: with h = 2.0 dx the default (variational)
+# range's vapour reaches 4 h_v, ~78 as it heats, beyond half of a 10 D box.
 name: sessile_evaporation_2d
 dim: 2
 case:
   kind: droplet_on_wall
   dx: 0.6
   diameter: 8.0
-  box_factor: 10.0
+  box_factor: 20.0
   height_factor: 7.5
 initial:
   temperature: 0.6

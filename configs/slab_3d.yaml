@@ -4,7 +4,7 @@ dim: 3
 case:
   kind: slab
   dx: 0.5
-  box: [24.0, 24.0, 52.0]
+  box: [28.0, 28.0, 52.0]   # lateral > twice the default range's vapour reach (4 h_v)
   thickness: 8.0
 initial:
   temperature: 0.8

@@ -38,7 +38,11 @@ def digest(path: Path) -> str:
 
 
 def small_run(out: Path, *extra: str):
-    return runner.invoke(app, ["run", SMALL, "--out", str(out), "--steps", "3", "--threads", "1", "--quiet", *extra])
+    # the fixed range: the files a run writes, not the range, are tested here (tests/helpers.py, FIXED_RANGE)
+    fixed = ["--set", "numerics.long_range.mode=fixed"]
+    return runner.invoke(
+        app, ["run", SMALL, "--out", str(out), "--steps", "3", "--threads", "1", "--quiet", *fixed, *extra]
+    )
 
 
 # ---- data loss -------------------------------------------------------------------------

@@ -70,6 +70,8 @@ def test_run_writes_hdf5_and_xdmf(tmp_path):
             "12",
             "--set",
             "output.every_steps=5",
+            "--set",
+            "numerics.long_range.mode=fixed",  # tests/helpers.py, FIXED_RANGE: the files, not the range
             "--threads",
             "1",
             "--quiet",
@@ -131,6 +133,8 @@ def test_run_droplet_on_wall_writes_budget_and_droplet_series(tmp_path):
             "initial.relax_steps=50",
             "--set",
             "numerics.long_range.mode=fixed",  # tests/helpers.py, FIXED_RANGE: the run's plumbing, not the range
+            "--set",
+            "case.box_factor=7.5",  # the fixed range's vapour fits the study's box (the config's is the default's)
         ],
     )
     assert r.exit_code == 0, r.output

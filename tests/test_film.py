@@ -58,7 +58,9 @@ def test_a_film_run_records_its_liquid_and_no_contact_line(tmp_path):
 
     out = tmp_path / "film.h5"
     # the fixed range: the film's records, not the range, are tested here (tests/helpers.py, FIXED_RANGE)
-    args = ["--set", "numerics.long_range.mode=fixed", "--steps", "20", "--out", str(out), "--quiet", "--threads", "1"]
+    # and the width the fixed range's vapour needs (the config's is the default range's)
+    fixed = ["--set", "numerics.long_range.mode=fixed", "--set", "case.width=24"]
+    args = [*fixed, "--steps", "20", "--out", str(out), "--quiet", "--threads", "1"]
     r = runner.invoke(app, ["run", str(FILM), *args])
     assert r.exit_code == 0, r.output
     with h5py.File(out, "r") as f:

@@ -18,6 +18,8 @@ def drop_with_bodies(bodies, **over):
         "particles": {"rigid": bodies},
     }
     data.update(over)
+    # the fixed range: the bodies, not the range, are tested here (tests/helpers.py, FIXED_RANGE)
+    data["numerics"] = {"long_range": FIXED_RANGE, **data.get("numerics", {})}
     return Case.model_validate(data)
 
 

@@ -249,6 +249,7 @@ def test_the_end_of_evaporation_stops_the_run_and_dries_the_remnant(tmp_path):
             "output.totals_every=5",
             "output.every_steps=50",
             f"numerics.long_range.mode={FIXED_RANGE['mode']}",
+            "case.box_factor=7.5",  # the fixed range's vapour fits the study's box (the config's is the default's)
         ],
     )
     out = tmp_path / "dry.h5"

@@ -5,8 +5,12 @@ import numpy as np
 from coffeering.config import Case
 from coffeering.sim import Simulation
 
+from .helpers import FIXED_RANGE
+
 
 def small_drop(**over):
+    """A free 2D drop in the fixed range: the run's mechanics, not the range, are tested here
+    (tests/helpers.py, FIXED_RANGE; the default range's conservation: `validate conservation`)."""
     data = {
         "dim": 2,
         "case": {"kind": "drop", "dx": 0.25, "diameter": 8.0, "box_factor": 7.5},
@@ -14,6 +18,7 @@ def small_drop(**over):
         "body": {"gravity": 0.0},
     }
     data.update(over)
+    data["numerics"] = {"long_range": FIXED_RANGE, **data.get("numerics", {})}
     return Case.model_validate(data)
 
 

@@ -19,7 +19,7 @@ runner = CliRunner()
 #: the cases run together because they read the same runs (wall.pinned_run, fluid.free_drop_run)
 GROUPS = [("pinned_evaporation", "evaporation_flux", "deposition_pattern"), ("conservation", "drop_stability")]
 #: the cases that pass on this code, quick
-MUST_PASS = {"conservation", "drop_stability", "contact_angle", "droplet_flow", "brownian"}
+MUST_PASS = {"coexistence", "conservation", "drop_stability", "contact_angle", "droplet_flow", "brownian"}
 
 
 def _batches() -> list[tuple[str, ...]]:

@@ -559,10 +559,11 @@ def pinned_case(
     points: int = 0,
     long_range: dict | None = None,
 ) -> Case:
-    """A 2D drop cap of 75 degrees on a hydrophilic heated wall with an open top (the default
-    cohesive range), the given wall.contact_line and ``points`` point particles of D_p = 0.25; snapshots every 0.02
-    (the evaporation events are read from them), the droplet measures every 10 steps, run to
-    t_end or the end of evaporation (5 % of the liquid left)."""
+    """A 2D drop cap of 75 degrees on a hydrophilic heated wall with an open top (``long_range``:
+    the numerics.long_range fields, default the schema's), the given wall.contact_line and
+    ``points`` point particles of D_p = 0.25; snapshots every 0.02 (the evaporation events are read
+    from them), the droplet measures every 10 steps, run to t_end or the end of evaporation (5 % of
+    the liquid left)."""
     case = sessile_case(
         dx,
         diameter,
