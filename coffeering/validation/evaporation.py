@@ -15,10 +15,11 @@ from .fluid import _figure
 def film_case(quick: bool) -> Case:
     """The evaporating film of latent_heat: 2D, 12 rows (thickness 3) of liquid at T = 0.6 on a
     hydrophilic wall at superheat 0.2, under an open top 24 above the wall, in a vapour at 0.008
-    rho_l.  The box is as wide as the vapour's interaction reach allows (more than twice it):
-    30 at dx = 0.25 (full), 60 at dx = 0.5 (quick: 6 rows): the reach, 9.6 and 19.2 at the start,
-    grows by a quarter as the vapour heats.  Quick: the fixed range (quick_range); full: the default
-    range, in a box wide enough for its vapour's reach (wall.vapour_reach)."""
+    rho_l.  Quick (6 rows at dx = 0.5): the fixed range (quick_range), 60 wide; full (dx = 0.25): the
+    default range, at least 30 wide.  Either way the box is more than twice the vapour's reach with
+    its margin for heating (wall.vapour_reach): the fixed range's 9.6 and 19.2 at the start grow by a
+    quarter as the vapour heats; the variational range's vapour reaches twice as far (the full
+    film is then 59 wide)."""
     from .wall import vapour_reach
 
     dx, width, t_end = (0.5, 60.0, 1.0) if quick else (0.25, 30.0, 2.4)

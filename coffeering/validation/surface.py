@@ -174,7 +174,8 @@ def drop_pressures(
 
 @register("surface_tension")
 def surface_tension(quick: bool, out: Path) -> dict:
-    """Surface tension of the vdW fluid (2D, isothermal, the default cohesive range): the
+    """Surface tension of the vdW fluid (2D, isothermal; full: the default cohesive range, quick: the
+    fixed one, quick_range): the
     mechanical definition, sigma = (L_N/2)(P_N - P_T) across a periodic flat film
     (the box's pressure tensor from the pair virial of the very forces the run integrates), and
     the Laplace law of free drops of three radii, Delta p = sigma / R_s at the surface of tension
