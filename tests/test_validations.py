@@ -1,9 +1,9 @@
 """`coffeering validate NAME --quick` for every registered case (CI-sized runs), one test per
 case: each case writes its JSON, figure and report row with its verdict; the cases that pass on
 this code do (conservation to its formula-free limits: momentum 1e-10, energy 0.5 %, mass exact;
-the T = 0.6 film at the binodal), and the exit code says whether all that ran passed.  `--all`
-itself, and the report's assembly, are tested on two stand-in cases (the physics is tested here,
-case by case)."""
+the default range's T = 0.8 film at the binodal by its vapour's mass), and the exit code says
+whether all that ran passed.  `--all` itself, and the report's assembly, are tested on two
+stand-in cases (the physics is tested here, case by case)."""
 
 import json
 
