@@ -44,6 +44,13 @@ def random_state(dim=2, n_side=14, seed=0, spacing=0.5, two_phase=True, box_scal
 FIXED_RANGE = {"mode": "fixed"}
 
 
+def in_fixed_range(data: dict) -> dict:
+    """A case's data with FIXED_RANGE as its numerics.long_range unless it names one, its other
+    numerics kept."""
+    data["numerics"] = {"long_range": FIXED_RANGE, **data.get("numerics", {})}
+    return data
+
+
 def params_for(dim=2, long_range=FIXED_RANGE, **over):
     data = {"dim": dim, "body": {"gravity": 0.0}, "numerics": {"long_range": dict(long_range)}}
     for k, v in over.items():

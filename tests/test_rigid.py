@@ -6,7 +6,7 @@ import pytest
 from coffeering.config import Case
 from coffeering.sim import Simulation
 
-from .helpers import FIXED_RANGE
+from .helpers import FIXED_RANGE, in_fixed_range
 
 
 def drop_with_bodies(bodies, **over):
@@ -19,8 +19,7 @@ def drop_with_bodies(bodies, **over):
     }
     data.update(over)
     # the fixed range: the bodies, not the range, are tested here (tests/helpers.py, FIXED_RANGE)
-    data["numerics"] = {"long_range": FIXED_RANGE, **data.get("numerics", {})}
-    return Case.model_validate(data)
+    return Case.model_validate(in_fixed_range(data))
 
 
 def test_momentum_is_exchanged_exactly_between_fluid_and_bodies():

@@ -5,7 +5,7 @@ import numpy as np
 from coffeering.config import Case
 from coffeering.sim import Simulation
 
-from .helpers import FIXED_RANGE
+from .helpers import in_fixed_range
 
 
 def small_drop(**over):
@@ -18,8 +18,7 @@ def small_drop(**over):
         "body": {"gravity": 0.0},
     }
     data.update(over)
-    data["numerics"] = {"long_range": FIXED_RANGE, **data.get("numerics", {})}
-    return Case.model_validate(data)
+    return Case.model_validate(in_fixed_range(data))
 
 
 def test_isolated_box_conserves_momentum_energy_and_mass():

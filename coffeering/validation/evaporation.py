@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import Case
+from ..config import Case, LongRange
 from ..physics.params import KIND_FLUID
 from . import quick_range, register
 from .fluid import _figure
@@ -20,12 +20,12 @@ def film_case(quick: bool) -> Case:
     its margin for heating (wall.vapour_reach): the fixed range's 9.6 and 19.2 at the start grow by a
     quarter as the vapour heats; the variational range's vapour reaches twice as far (the full
     film is then 59 wide)."""
-    from .wall import vapour_reach
+    from .wall import periodic_side, vapour_reach
 
     dx, width, t_end = (0.5, 60.0, 1.0) if quick else (0.25, 30.0, 2.4)
-    lr = Case.model_validate({"numerics": {"long_range": quick_range(quick) or {}}}).numerics.long_range
+    lr = LongRange.model_validate(quick_range(quick) or {})
     reach = vapour_reach(dx, {"ratio": 0.008}, Case().numerics.smoothing_factor, lr.mode, lr.factor)
-    width = max(width, round(2.0 * reach * 1.01 / dx + 0.5) * dx)
+    width = max(width, round(periodic_side(reach) / dx + 0.5) * dx)
     return Case.model_validate(
         {
             "name": "latent_heat",

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import WETTABILITY_PRESETS, Case
+from ..config import WETTABILITY_PRESETS, Case, LongRange
 from ..measure import sim_measures
 from ..sim import Simulation
 from . import quick_range, register
@@ -34,7 +34,7 @@ def sessile_case(
     """A 2D drop on the wall (the validation cases' common case); ``long_range``: the
     numerics.long_range fields (default: the schema's); ``box_factor`` None: wall_box_factor's."""
     if box_factor is None:
-        lr = Case.model_validate({"numerics": {"long_range": long_range or {}}}).numerics.long_range
+        lr = LongRange.model_validate(long_range or {})
         box_factor = wall_box_factor(dx, diameter, vapour, smoothing_factor, lr.mode, lr.factor)
     return Case.model_validate(
         {
@@ -84,14 +84,18 @@ def wall_box_factor(dx, diameter, vapour, smoothing_factor, mode, factor, T=0.6,
     """The box side along the wall, as a multiple of the drop's diameter, of a 2D drop case: at least
     ``least`` (7.5 D, the study's), and wide enough for the vapour's interaction reach (vapour_reach):
     the periodic sides need reach < half the box (Backend.check_reach)."""
-    reach = vapour_reach(dx, vapour, smoothing_factor, mode, factor, T=T)
-    return max(least, 2.0 * reach / diameter * 1.01)
+    return max(least, periodic_side(vapour_reach(dx, vapour, smoothing_factor, mode, factor, T=T)) / diameter)
+
+
+def periodic_side(reach: float) -> float:
+    """The shortest periodic side that holds an interaction reach: twice it, with 1 % to spare."""
+    return 2.0 * reach * 1.01
 
 
 def _box(setup: dict, vapour, long_range: dict | None = None) -> float:
     """A validation setup's box factor: its own, or wider where its range's vapour needs it
     (``long_range``: the numerics.long_range fields, default the schema's)."""
-    lr = Case.model_validate({"numerics": {"long_range": long_range or {}}}).numerics.long_range
+    lr = LongRange.model_validate(long_range or {})
     return wall_box_factor(
         setup["dx"], setup["diameter"], vapour, setup["smoothing_factor"], lr.mode, lr.factor, least=setup["box_factor"]
     )
@@ -278,6 +282,7 @@ def sessile_evaporation(quick: bool, out: Path) -> dict:
             "t_end": 1.5,
         }
     runs = {}
+    lr = quick_range(quick)
     for dT in superheats:
         case = sessile_case(
             setup["dx"],
@@ -287,9 +292,9 @@ def sessile_evaporation(quick: bool, out: Path) -> dict:
             vapour={"ratio": 0.008},
             height_factor=setup["height_factor"],
             smoothing_factor=setup["smoothing_factor"],
-            box_factor=_box(setup, {"ratio": 0.008}, quick_range(quick)),
+            box_factor=_box(setup, {"ratio": 0.008}, lr),
             name=f"sessile_dT{dT:g}",
-            long_range=quick_range(quick),
+            long_range=lr,
         )
         sim = Simulation(case)
         rec = evaporation_series(sim, setup["t_end"])
@@ -468,6 +473,7 @@ def droplet_flow(quick: bool, out: Path) -> dict:
             "t_start": 0.1,
             "t_end": 0.6,
         }
+    lr = quick_range(quick)
     case = sessile_case(
         setup["dx"],
         setup["diameter"],
@@ -476,9 +482,9 @@ def droplet_flow(quick: bool, out: Path) -> dict:
         vapour={"ratio": 0.008},
         height_factor=setup["height_factor"],
         smoothing_factor=setup["smoothing_factor"],
-        box_factor=_box(setup, {"ratio": 0.008}, quick_range(quick)),
+        box_factor=_box(setup, {"ratio": 0.008}, lr),
         name="droplet_flow",
-        long_range=quick_range(quick),
+        long_range=lr,
     )
     sim = Simulation(case)
     D = setup["diameter"]
