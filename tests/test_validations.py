@@ -48,7 +48,7 @@ def _check(name: str, data: dict) -> None:
         # reads is the coexistence its range gives, not the density the vapour started at
         # (docs/validation.md, "What the coexistence films measure"); judged by the vapour's mass
         (film,) = data["points"]
-        assert film["T"] == 0.8 and film["dim"] == 2 and film["steps"] == 3000
+        assert film["T"] == 0.8 and film["dim"] == 2 and film["steps"] == 2000
         assert film["mode"] == Case().numerics.long_range.mode
         assert abs(film["liquid_mass_change"]) > 0.01
         assert data["metrics"]["max_abs_err_v"] == abs(film["err_v_mass"])

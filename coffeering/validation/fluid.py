@@ -172,15 +172,18 @@ def coexistence(quick: bool, out: Path) -> dict:
     kernel term too, 1.24 times an uncorrelated gas's density in 2D: slab_vapour_mass_density;
     reported beside it).  Full: 2D at T = 0.6, 0.7, 0.8, a coarse 3D slab, the other long-range
     modes and starts at half the binodal for comparison.  Quick (CI): the 2D film at T = 0.8 alone,
-    the one temperature at which a CI-sized film exchanges mass with its vapour within 3,000 steps
-    in every range (at 0.6 the fixed range's vapour keeps whatever density it started with, so a
-    reading there measures the start, not coexistence: docs/validation.md)."""
+    2,000 steps, the one temperature at which a CI-sized film exchanges mass with its vapour in every
+    range within 3,000 steps (the default's liquid changed by 2.7 % within 2,000; at 0.6 the fixed
+    range's vapour keeps whatever density it started with, so a reading there measures the start,
+    not coexistence: docs/validation.md)."""
     tol_l, tol_v = 0.02, 0.10
     temps = [0.6, 0.7, 0.8]
     default = Case().numerics.long_range.mode
     # The coexistence state does not depend on dx (every length scales with it, and a flat
     # interface has no curvature), so dx = 0.5 is as good as finer; steps set the time.
-    runs = [(0.8, 2, 0.5, 3000, default, 16, 1.0)]
+    # quick: 2,000 steps read what 3,000 did (the default range: vapour +5.1 % by mass both,
+    # liquid +0.74 % against +0.78 %; docs/validation.md) at two thirds of CI's minutes
+    runs = [(0.8, 2, 0.5, 2000, default, 16, 1.0)]
     if not quick:
         runs = [
             (T, 2, 0.5, 6000, mode, 16, 1.0) for mode in ("hybrid", "adaptive", "fixed", "variational") for T in temps
