@@ -93,7 +93,7 @@ def test_compiled_equals_plain():
 
 @pytest.mark.parametrize("dim", [1, 2, 3])
 def test_h_derivative_matches_finite_differences(dim):
-    from coffeering.physics.kernels import kernel_hyperbolic_dwdh
+    from coffeering.physics.kernels import kernel_hyperbolic_dwdh, kernel_hyperbolic_w_dwdh
 
     for h in (0.5, 1.3):
         for r in np.linspace(0.0, 2.2 * h, 41):
@@ -102,3 +102,8 @@ def test_h_derivative_matches_finite_differences(dim):
             eps = 1e-7
             fd = (kernel_hyperbolic_w(r, h + eps, dim) - kernel_hyperbolic_w(r, h - eps, dim)) / (2 * eps)
             assert kernel_hyperbolic_dwdh(r, h, dim) == pytest.approx(fd, rel=1e-5, abs=1e-9)
+            # the pair the density pass takes: the same W, and dW/dh = -(d W + r dW/dr) / h
+            w, dwdh = kernel_hyperbolic_w_dwdh(r, h, dim)
+            assert w == pytest.approx(kernel_hyperbolic_w(r, h, dim), rel=1e-14)
+            ref = -(dim * w + r * kernel_hyperbolic_dwdr(r, h, dim)) / h
+            assert dwdh == pytest.approx(ref, rel=1e-13, abs=1e-15)

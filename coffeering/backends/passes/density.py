@@ -7,7 +7,7 @@ import math
 
 from ...physics.boundary import wall_factor_patch
 from ...physics.compile import inline
-from ...physics.kernels import kernel_hyperbolic_dwdh, kernel_hyperbolic_w
+from ...physics.kernels import kernel_hyperbolic_w_dwdh
 from ...physics.pairs import long_range_pair
 from ...physics.params import (
     IMG_WALL,
@@ -158,15 +158,17 @@ def density_pair(a, b, bs, src, xq, yq, zq, ha, cf, pat, length, periodic, mode,
         r = math.sqrt(r2)
         mb = m[bs]
         if in_short:
-            s = mb * kernel_hyperbolic_w(r, 0.5 * sup, dim)
-            sh = dfac * mb * kernel_hyperbolic_dwdh(r, 0.5 * sup, dim)
+            wk, dwh = kernel_hyperbolic_w_dwdh(r, 0.5 * sup, dim)
+            s = mb * wk
+            sh = dfac * mb * dwh
         if in_long:
             w = cf
             if pat.on:
                 w, gwx, gwy, gwz = image_pair_factor(pat, xq, yq, zq, dx, dy, dz, length, periodic)
             inside = kind[bs] != KIND_BUFFER or b == a
+            wk, dwh = kernel_hyperbolic_w_dwdh(r, Hab, dim)
             if inside:
-                sl = w * mb * kernel_hyperbolic_w(r, Hab, dim)
+                sl = w * mb * wk
             if inside or mode != LR_VARIATIONAL:  # the variational zeta is d rho~ / dH, the box's only
-                sz = w * mb * kernel_hyperbolic_dwdh(r, Hab, dim)
+                sz = w * mb * dwh
     return DensityTerms(s, sl, sh, sz, in_short, in_long)

@@ -109,6 +109,9 @@ def rates_own(a, fields, par, korteweg, grad_h):
     """Particle a's own data in its rates pairs (RatesOwn)."""
     pos, vel, h, m, kind, rho, T, chi, S, C = fields
     kappa_a = par.lap_norm * blend_phase(rho[a], par.kappa_v, par.kappa_l, par.rho_v_ref, par.rho_l_ref)
+    # a's viscosity once here, not in every one of its pairs (rates_pair)
+    ln = par.lap_norm
+    eta_a = blend_phase(rho[a], ln * par.eta_v, ln * par.eta_l, par.rho_v_ref, par.rho_l_ref)
     return RatesOwn(
         vel[0, a],
         vel[1, a],
@@ -117,6 +120,7 @@ def rates_own(a, fields, par, korteweg, grad_h):
         rho[a],
         T[a],
         kappa_a,
+        eta_a,
         (S[0, a], S[1, a], S[2, a], S[3, a], S[4, a], S[5, a]),
         chi[a] if grad_h else 0.0,
         (C[0, a], C[1, a], C[2, a], C[3, a], C[4, a], C[5, a]) if korteweg else (0.0,) * 6,
@@ -173,10 +177,11 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
     vari = cst.lr_mode == LR_VARIATIONAL
     grad_h = chi_on and not vari
     xq, yq, zq, img, cf, pat = q
-    vxa, vya, vza, ha, rhoa, Ta, kappa_a, Sa, chia, Ca, kinda = ad
+    vxa, vya, vza, ha, rhoa, Ta, kappa_a, eta_a, Sa, chia, Ca, kinda = ad
     alpha, beta, kbar, eps, mode, lfac, llen, kv, kl, rv, rl, etav, etal, nax, T_wall, nbeta = cst
     ok, dx, dy, dz, r2, sup, Hab, in_short, in_long = geo
     r = math.sqrt(r2)
+    rinv = 1.0 / r  # one division for the pair's every 1 / r
     mb = m[bs]
     kindb = kind[bs]
     # relative velocity in the work terms: the rate at which x_a - x_b' changes
@@ -186,9 +191,15 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
     vy = vya - vby
     vz = vza - vbz
     outside = kindb == KIND_BUFFER and kinda != KIND_BUFFER
+    dwa = dwb = 0.0
+    # each end's own kernel, in the pressure pair and again in the cohesion's phi terms; both are
+    # zero beyond 2 max(h_a, h_b), where the pair is in the long range only (most pairs)
+    if vari and in_short:
+        dwa = kernel_hyperbolic_dwdr(r, ha, dim)
+        dwb = kernel_hyperbolic_dwdr(r, sup - ha, dim)
     if in_short:
         hab = 0.5 * sup
-        fr = kernel_hyperbolic_dwdr(r, hab, dim) / r
+        fr = kernel_hyperbolic_dwdr(r, hab, dim) * rinv
         gx = fr * dx
         gy = fr * dy
         gz = fr * dz
@@ -198,14 +209,14 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
                 Sa[0],
                 S[0, bs],
                 mb,
-                kernel_hyperbolic_dwdr(r, ha, dim),
-                kernel_hyperbolic_dwdr(r, sup - ha, dim),
+                dwa,
+                dwb,
                 vx,
                 vy,
                 vz,
-                dx / r,
-                dy / r,
-                dz / r,
+                dx * rinv,
+                dy * rinv,
+                dz * rinv,
             )
         else:
             Sb = (S[0, bs], S[1, bs], S[2, bs], S[3, bs], S[4, bs], S[5, bs])
@@ -231,7 +242,6 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
                 wy = vy
                 wz = vz
             rhob = rho[bs]
-            eta_a = blend_phase(rhoa, etav, etal, rv, rl)
             eta_b = blend_phase(rhob, etav, etal, rv, rl)
             c = viscous_coefficient(mb, eta_a, eta_b, rhoa, rhob, fr * r2, r2, hab, eps)
             fv = viscous_pair_from(c, r2, dx, dy, dz, wx, wy, wz, dim)
@@ -283,6 +293,9 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
             b,
             bs,
             r,
+            rinv,
+            dwa,
+            dwb,
             dx,
             dy,
             dz,
@@ -304,7 +317,7 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
             dim,
         )
     elif in_long:
-        fr = kernel_hyperbolic_dwdr(r, Hab, dim) / r
+        fr = kernel_hyperbolic_dwdr(r, Hab, dim) * rinv
         gx = fr * dx
         gy = fr * dy
         gz = fr * dz
@@ -339,7 +352,32 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
 
 @inline
 def rates_variational(
-    a, b, bs, r, dx, dy, dz, vx, vy, vz, vbx, vby, vbz, mb, kindb, phib, sup, q, ad, cst, length, periodic, dim
+    a,
+    b,
+    bs,
+    r,
+    rinv,
+    dwa,
+    dwb,
+    dx,
+    dy,
+    dz,
+    vx,
+    vy,
+    vz,
+    vbx,
+    vby,
+    vbz,
+    mb,
+    kindb,
+    phib,
+    sup,
+    q,
+    ad,
+    cst,
+    length,
+    periodic,
+    dim,
 ):
     """The variational mode's cohesion of the pair (physics.pairs.cohesion_variational_pair), from a
     or its wall image q: s_a = w dW/dr(r, H_a) - phi_a dW/dr(r, h_a) and s_b the same with b's
@@ -351,7 +389,8 @@ def rates_variational(
     v_a . a + du (du: -alpha d rho~_a/dt through the pair) with U's books exact: that is the
     top's work.  On a patterned wall the weight's gradient adds
     alpha m_b (W(r, H_a) + W(r, H_b))/2 grad w to the force and -alpha m_b W(r, H_a) grad w . (v_a + v_b)/2
-    to du.  Returns (ax, ay, az, du, p_top)."""
+    to du.  dwa, dwb: dW/dr at (r, h_a) and (r, h_b), which the pair's pressure (rates_pair) shares;
+    rinv = 1 / r.  Returns (ax, ay, az, du, p_top)."""
     xq, yq, zq, img, cf, pat = q
     ha = ad.h
     hb = sup - ha
@@ -359,8 +398,6 @@ def rates_variational(
     alpha = cst.alpha
     Ha = cst.lr_factor * ha
     Hb = cst.lr_factor * hb
-    dwa = kernel_hyperbolic_dwdr(r, ha, dim)
-    dwb = kernel_hyperbolic_dwdr(r, hb, dim)
     w = cf
     gwx = gwy = gwz = 0.0
     if pat.on:
@@ -368,9 +405,9 @@ def rates_variational(
     la = w * kernel_hyperbolic_dwdr(r, Ha, dim)
     s_a = la - ad.chi * dwa
     s_b = w * kernel_hyperbolic_dwdr(r, Hb, dim) - phib * dwb
-    ex = dx / r
-    ey = dy / r
-    ez = dz / r
+    ex = dx * rinv
+    ey = dy * rinv
+    ez = dz * rinv
     f = cohesion_variational_pair(alpha, mb, s_a, s_b, vx, vy, vz, ex, ey, ez)
     du = f[3]
     if kindb == KIND_BUFFER and b != a:  # b is not in rho~_a: only its phi term is a's cohesive energy

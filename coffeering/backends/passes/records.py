@@ -77,6 +77,7 @@ class RatesOwn(NamedTuple):
     rho: float
     T: float
     kappa: float
+    eta: float
     S: tuple
     chi: float
     C: tuple
