@@ -232,10 +232,12 @@ sys.exit(0 if all(e <= 1e-12 and same for e, same in results) else 1)
 
 def test_cuda_backend_matches_the_cpu_stage_by_stage_and_over_steps():
     # two processes, one per strategy (the simulator runs on one core): the gather's three cases in
-    # one, so the CPU path compiles once, and the tiles' case beside it
+    # one, so the CPU path compiles once, and the tiles' case beside it.  Whole steps: two of the
+    # wall case (a step and the hand-over to the next; each costs ~19 s under the simulator), one
+    # of the others, none of the box and the tiles, whose stages are compared one by one
     from concurrent.futures import ThreadPoolExecutor
 
-    runs = [["wall", "3", "korteweg", "1", "flow3d", "0"], ["korteweg:tiles", "0", "variational", "1"]]
+    runs = [["wall", "2", "korteweg", "1", "flow3d", "0"], ["korteweg:tiles", "0", "variational", "1"]]
     with ThreadPoolExecutor(len(runs)) as pool:
         results = list(pool.map(lambda args: run_under_cudasim(SCRIPT, timeout=900, args=args), runs))
     for args, r in zip(runs, results, strict=True):
