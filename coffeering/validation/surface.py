@@ -187,7 +187,9 @@ def surface_tension(quick: bool, out: Path) -> dict:
     0.5-1.4 %, on the lattice); full: T = 0.6 and 0.7, 6,000 steps.  The liquid starts disordered
     (DISORDER); on the lattice the drops' Delta p R_e came out 12-15 % above the film's sigma.
     Smaller drops are not a cheaper quick: on the lattice at D = 12, 16, 20 each drop's Delta p R_e
-    came out 36,950 / 34,800 / 35,270 (not monotone in R), so the fit's slope was set by the noise."""
+    came out 36,950 / 34,800 / 35,270 (not monotone in R), so the fit's slope was set by the noise;
+    disordered, D = 12, 16, 24 read sigma_L 9.4 % below the film, and half the relaxation 7.0 %
+    (docs/validation.md)."""
     dx = 0.5
     steps_film, steps_drop = (1000, 1000) if quick else (6000, 6000)
     temps = (0.6,) if quick else (0.6, 0.7)
