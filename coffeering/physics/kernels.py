@@ -38,60 +38,40 @@ def kernel_hyperbolic_sigma(h, dim):
 def kernel_hyperbolic_w(r, h, dim):
     """W(r, h)."""
     hinv = 1.0 / h
-    q = r * hinv
-    if q < 1.0:
-        f = q * q * q - 6.0 * q + 6.0
-    elif q < 2.0:
-        s = 2.0 - q
-        f = s * s * s
-    else:
-        return 0.0
-    return kernel_hyperbolic_norm(hinv, dim) * f
+    return kernel_hyperbolic_parts(r * hinv, hinv, dim)[0]
 
 
 def kernel_hyperbolic_dwdr(r, h, dim):
     """dW/dr at (r, h); the gradient is grad_a W_ab = dW/dr * (x_a - x_b) / r."""
     hinv = 1.0 / h
-    q = r * hinv
+    return kernel_hyperbolic_parts(r * hinv, hinv, dim)[1] * hinv
+
+
+def kernel_hyperbolic_parts(q, hinv, dim):
+    """(W, h dW/dr) at q = r / h from 1/h: sigma_d h^-d times the shape w(q) and its slope w'(q)."""
+    if q >= 2.0:
+        return 0.0, 0.0
+    sig = kernel_hyperbolic_norm(hinv, dim)
     if q < 1.0:
-        f = 3.0 * q * q - 6.0
-    elif q < 2.0:
-        s = 2.0 - q
-        f = -3.0 * s * s
-    else:
-        return 0.0
-    return kernel_hyperbolic_norm(hinv, dim) * f * hinv
+        return sig * (q * q * q - 6.0 * q + 6.0), sig * (3.0 * q * q - 6.0)
+    s = 2.0 - q
+    return sig * s * s * s, -3.0 * sig * s * s
 
 
 def kernel_hyperbolic_w_dwdr(r, h, dim):
     """(W, dW/dr) together, sharing q and the normalisation."""
     hinv = 1.0 / h
-    q = r * hinv
-    if q >= 2.0:
-        return 0.0, 0.0
-    sig = kernel_hyperbolic_norm(hinv, dim)
-    if q < 1.0:
-        return sig * (q * q * q - 6.0 * q + 6.0), sig * (3.0 * q * q - 6.0) * hinv
-    s = 2.0 - q
-    return sig * s * s * s, -3.0 * sig * s * s * hinv
+    w, g = kernel_hyperbolic_parts(r * hinv, hinv, dim)
+    return w, g * hinv
 
 
 def kernel_hyperbolic_w_dwdh(r, h, dim):
     """(W, dW/dh) together at fixed r: W = sigma_d h^-d w(r/h) gives dW/dh = -(d W + r dW/dr) / h,
-    with r dW/dr = sigma_d h^-d q w'(q)."""
+    with r dW/dr = q (h dW/dr)."""
     hinv = 1.0 / h
     q = r * hinv
-    if q >= 2.0:
-        return 0.0, 0.0
-    sig = kernel_hyperbolic_norm(hinv, dim)
-    if q < 1.0:
-        w = sig * (q * q * q - 6.0 * q + 6.0)
-        qdw = sig * q * (3.0 * q * q - 6.0)
-    else:
-        s = 2.0 - q
-        w = sig * s * s * s
-        qdw = -3.0 * sig * q * s * s
-    return w, -(dim * w + qdw) * hinv
+    w, g = kernel_hyperbolic_parts(q, hinv, dim)
+    return w, -(dim * w + q * g) * hinv
 
 
 def kernel_hyperbolic_dwdh(r, h, dim):
