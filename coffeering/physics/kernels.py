@@ -30,11 +30,6 @@ def kernel_hyperbolic_norm(hinv, dim):
     return KERNEL_NORM_3 * hinv * hinv * hinv
 
 
-def kernel_hyperbolic_sigma(h, dim):
-    """Normalisation sigma_d / h^d."""
-    return kernel_hyperbolic_norm(1.0 / h, dim)
-
-
 def kernel_hyperbolic_w(r, h, dim):
     """W(r, h)."""
     hinv = 1.0 / h

@@ -191,12 +191,9 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
     vy = vya - vby
     vz = vza - vbz
     outside = kindb == KIND_BUFFER and kinda != KIND_BUFFER
+    # the variational ends' own dW/dr(r, h), in the pressure pair and again in the cohesion's phi
+    # terms: both zero beyond 2 max(h_a, h_b), where the pair is in the long range only (most pairs)
     dwa = dwb = 0.0
-    # each end's own kernel, in the pressure pair and again in the cohesion's phi terms; both are
-    # zero beyond 2 max(h_a, h_b), where the pair is in the long range only (most pairs)
-    if vari and in_short:
-        dwa = kernel_hyperbolic_dwdr(r, ha, dim)
-        dwb = kernel_hyperbolic_dwdr(r, sup - ha, dim)
     if in_short:
         hab = 0.5 * sup
         fr = kernel_hyperbolic_dwdr(r, hab, dim) * rinv
@@ -204,6 +201,8 @@ def rates_pair(a, b, bs, geo, src, links, q, ad, cst, length, periodic, dim, fla
         gy = fr * dy
         gz = fr * dz
         if vari:
+            dwa = kernel_hyperbolic_dwdr(r, ha, dim)
+            dwb = kernel_hyperbolic_dwdr(r, sup - ha, dim)
             # S is isotropic (no Korteweg in this mode), so a wall image's is its particle's
             f = pair_pressure_own(
                 Sa[0],
